@@ -26,9 +26,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from lammpsgran.analysis import AzimuthalProfile, EnergySeries  # noqa: E402
-from lammpsgran.engines import prepare, run_plan  # noqa: E402
+from lammpsgran.engines.orchestrator import prepare, run_plan  # noqa: E402
 from lammpsgran.plan import conservative_dt, smallest_m_eff  # noqa: E402
-from lammpsgran.runview import Run  # noqa: E402
+from lammpsgran.rundir.reader import Run  # noqa: E402
 from lammpsgran.timestep import collision_error, peak_error  # noqa: E402
 
 

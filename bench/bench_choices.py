@@ -29,10 +29,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from lammpsgran.deck import render  # noqa: E402
-from lammpsgran.lammps_engine import run_subprocess  # noqa: E402
+from lammpsgran.engines.lammps.deck import render  # noqa: E402
+from lammpsgran.engines.lammps.runner import run_subprocess  # noqa: E402
 from lammpsgran.plan import make_plan  # noqa: E402
-from lammpsgran.scene import load_scene  # noqa: E402
+from lammpsgran.scene.model import load_scene  # noqa: E402
 
 LOOP = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 COSTS = Path(__file__).resolve().parent.parent / "lammpsgran" / "data" / "costs.json"

@@ -22,8 +22,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from lammpsgran.engines import prepare, run_plan  # noqa: E402
-from lammpsgran.lammps_engine import run_subprocess  # noqa: E402
+from lammpsgran.engines.orchestrator import prepare, run_plan  # noqa: E402
+from lammpsgran.engines.lammps.runner import run_subprocess  # noqa: E402
 
 LOOP = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 

@@ -36,8 +36,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from lammpsgran.contact import ContactLaw  # noqa: E402
-from lammpsgran.system import FREE, WALL, System  # noqa: E402
+from lammpsgran.laws.common import ContactLaw  # noqa: E402
+from lammpsgran.setup.system import FREE, WALL, System  # noqa: E402
 
 D0 = 0.01             # mean diameter [m]
 AREAL = 3.6           # kg/m^2 (1200 kg/m^3 x 3 mm)
@@ -81,7 +81,7 @@ def packing(n: int, seed: int = 0) -> System:
 
 
 def timestep() -> float:
-    from lammpsgran import contact as C
+    from lammpsgran.laws import common as C
     m = AREAL * math.pi * (0.48 * D0) ** 2
     return C.contact_time(LAW, m / 2) / 50
 
@@ -91,7 +91,7 @@ def settle(system: System, dt: float, steps: int) -> System:
     PRL 97, 170201 (2006)) at fixed dt: velocities are mixed towards the force direction while
     the power F.v is positive and zeroed when it turns negative.  The returned System is at
     rest (v, omega zero), the same start for both engines."""
-    from lammpsgran.reference_engine import integrate
+    from lammpsgran.engines.numpy import integrate
     model, st = integrate.make_model(system, LAW, dt, GRAVITY)
     integrate.setup(st, model)
     nf = model.n_free
@@ -120,7 +120,7 @@ def settle(system: System, dt: float, steps: int) -> System:
 
 
 def contacts_per_disk(system: System) -> float:
-    from lammpsgran.reference_engine import integrate
+    from lammpsgran.engines.numpy import integrate
     model, st = integrate.make_model(system, LAW, 1e-6)
     integrate.setup(st, model)
     t = integrate.pair_terms(st, model, update_history=False)
@@ -132,7 +132,7 @@ def contacts_per_disk(system: System) -> float:
 def lammps_plan(system: System, dt: float, steps: int):
     """lammpsgran's own deck for this System (a box scene with its System replaced)."""
     from lammpsgran.plan import make_plan
-    from lammpsgran.scene import load_scene
+    from lammpsgran.scene.model import load_scene
     scene = load_scene({"name": "bench", "domain": {"shape": "box", "width": 0.1, "height": 0.1},
                         "walls": {"kind": "ghost", "spacing": "tangent"},
                         "particles": {"count": 10, "diameters": [D0], "density": 1200.0,
@@ -147,8 +147,8 @@ def lammps_plan(system: System, dt: float, steps: int):
 
 
 def time_lammps(system: System, dt: float, steps: int) -> tuple[float, dict]:
-    from lammpsgran.deck import render
-    from lammpsgran.lammps_engine import run_inprocess
+    from lammpsgran.engines.lammps.deck import render
+    from lammpsgran.engines.lammps.runner import run_inprocess
     plan = lammps_plan(system, dt, steps)
     with tempfile.TemporaryDirectory() as tmp:
         run_inprocess(render(plan), Path(tmp), steps)
@@ -163,7 +163,7 @@ def time_lammps(system: System, dt: float, steps: int) -> tuple[float, dict]:
 
 
 def time_numpy(system: System, dt: float, steps: int) -> tuple[float, dict]:
-    from lammpsgran.reference_engine import simulate
+    from lammpsgran.engines.numpy import simulate
     with tempfile.TemporaryDirectory() as tmp:
         res = simulate(system, LAW, gravity=GRAVITY, dt=dt, steps=steps, dump_every=steps + 1,
                        rundir=Path(tmp))

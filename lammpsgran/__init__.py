@@ -13,18 +13,18 @@ Heavy modules (lammps, MDAnalysis, matplotlib) load only when a function needs t
 
 __version__ = "0.1.0"
 
-from .scene import Scene, SceneError, load_scene  # noqa: E402
+from lammpsgran.scene.model import Scene, SceneError, load_scene  # noqa: E402
 
 
 def run(scene, out, *, engine: str = "lammps", overrides=None, np: int = 1, progress=True):
     """Run a scene (name, path, dict or Scene) into run directory ``out``; returns the manifest."""
-    from .engines import run_scene
+    from lammpsgran.engines.orchestrator import run_scene
     return run_scene(scene, out, engine=engine, overrides=overrides, nprocs=np, progress=progress)
 
 
 def open_run(path):
     """A finished (or failed) run directory as a :class:`lammpsgran.run.Run`."""
-    from .runview import Run
+    from lammpsgran.rundir.reader import Run
     return Run(path)
 
 

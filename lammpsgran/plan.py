@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import contact as C
-from .geometry import build_system
-from .scene import Scene
-from .system import FREE, WHEEL, System
+from lammpsgran.laws import common as C
+from lammpsgran.setup.packing import build_system
+from lammpsgran.scene.model import Scene
+from lammpsgran.setup.system import FREE, WHEEL, System
 
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up
@@ -64,7 +64,7 @@ def make_law(scene: Scene, system: System) -> tuple[C.ContactLaw, dict]:
         return C.ContactLaw(model=c.model, epsilon=c.epsilon, sigma=c.sigma, cutoff=c.cutoff), notes
     kn, kt, gamma_n, gamma_t = c.kn, c.kt, c.gamma_n, c.gamma_t
     if c.material:
-        from .elastic.forcelaw import hooke_from_material
+        from lammpsgran.elastic.forcelaw import hooke_from_material
         r = 0.5 * scene.mean_diameter
         mat = hooke_from_material(c.material["youngs_modulus"], c.material["poisson_ratio"],
                                   c.material["restitution"], r, scene.particles.thickness,
@@ -100,7 +100,7 @@ def conservative_dt(law: C.ContactLaw, system: System) -> tuple[float, str]:
 def auto_dt(law: C.ContactLaw, system: System, accuracy: float = 0.01,
             engine: str = "lammps") -> tuple[float, str, dict]:
     """``run.dt = "auto"``: the largest dt meeting ``accuracy`` (:mod:`lammpsgran.timestep`)."""
-    from .timestep import accurate_dt
+    from lammpsgran.timestep import accurate_dt
     free = system.role == FREE
     v_typ = float(np.sqrt(np.mean(np.sum(system.v[free] ** 2, axis=1)))) if free.any() else 0.0
     res = accurate_dt(law, smallest_m_eff(system), accuracy, v_typ, engine=engine)

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from . import contact as C
+from lammpsgran.laws import common as C
 
 SAFETY = 0.8
 PHASES = 16

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lammpsgran.cli import main
+from lammpsgran.cli.main import main
 
 
 @pytest.fixture

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from lammpsgran.deck import render
+from lammpsgran.engines.lammps.deck import render
 from lammpsgran.plan import make_plan
-from lammpsgran.scene import builtin_names, load_scene
+from lammpsgran.scene.model import builtin_names, load_scene
 
 GOLDEN = Path(__file__).resolve().parent.parent / "reference" / "decks"
 
@@ -83,7 +83,7 @@ def test_cheaper_form_where_the_physics_is_the_same():
     assert "gran/hooke/history" not in d and "pair_style      gran/hooke " in d
     assert "fix             integrate free nve\n" in d and "nve/sphere disc" not in d
     plan = make_plan(load_scene("box", ["contact.mu=0"]))
-    from lammpsgran.deck import choices
+    from lammpsgran.engines.lammps.deck import choices
     assert {c["key"] for c in choices(plan)} == {"history", "rotation"}
     # with friction both stay: the physics needs them
     assert choices(make_plan(load_scene("box"))) == []

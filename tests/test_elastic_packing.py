@@ -193,7 +193,7 @@ def test_rendering_a_run_frame(tmp_path):
 
 # ------------------------------------------------------------------ CLI
 def _cli(argv):
-    from lammpsgran.elastic import commands
+    from lammpsgran.cli import elastic as commands
     parser = argparse.ArgumentParser(prog="lammpsgran")
     commands.register(parser.add_subparsers())
     args = parser.parse_args(argv)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from lammpsgran import _mpi
-from lammpsgran.lammps_engine import LammpsError, run_inprocess
+from lammpsgran.engines.lammps import mpi as _mpi
+from lammpsgran.engines.lammps.runner import LammpsError, run_inprocess
 
 
 def test_libmpi_is_found_in_the_mpich_wheel_without_ld_library_path(monkeypatch):

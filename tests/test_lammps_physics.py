@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import lammpsgran
-from lammpsgran import contact as C
-from lammpsgran.rundir import iter_contacts, iter_frames
+from lammpsgran.laws import common as C
+from lammpsgran.rundir.format import iter_contacts, iter_frames
 
 from .conftest import free_mask
 
@@ -136,7 +136,7 @@ def test_plain_lmp_runs_the_deck_unchanged_and_matches(cli, tmp_path):
     """`lammpsgran deck couette > in.lammps` runs as it stands with the wheel's plain `lmp`,
     and gives the same trajectory, bit for bit, as the in-process run (the progress hook adds
     zero force)."""
-    from lammpsgran.lammps_engine import run_subprocess
+    from lammpsgran.engines.lammps.runner import run_subprocess
     plain = tmp_path / "plain"
     plain.mkdir()
     code, deck, _ = cli("deck", "couette", "--set", "run.duration=0.01")

@@ -16,11 +16,13 @@ import math
 import numpy as np
 import pytest
 
-from lammpsgran import contact as C
-from lammpsgran import rundir as rd
-from lammpsgran.contact import ContactLaw
-from lammpsgran.reference_engine import forces, integrate, simulate
-from lammpsgran.system import FREE, WALL, System
+from lammpsgran.laws import common as C
+from lammpsgran.rundir import format as rd
+from lammpsgran.laws.common import ContactLaw
+from lammpsgran.engines.numpy import simulate
+from lammpsgran.engines.numpy import forces
+from lammpsgran.engines.numpy import integrate
+from lammpsgran.setup.system import FREE, WALL, System
 
 R = 0.005          # disk radius [m]
 KN = 3.2e3         # seed stiffness [N/m]

@@ -9,10 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lammpsgran import rundir as rd
-from lammpsgran.contact import ContactLaw
-from lammpsgran.reference_engine import cells, forces, integrate, simulate
-from lammpsgran.system import FREE, WALL, WHEEL, System, atom_types
+from lammpsgran.rundir import format as rd
+from lammpsgran.laws.common import ContactLaw
+from lammpsgran.engines.numpy import simulate
+from lammpsgran.engines.numpy import cells
+from lammpsgran.engines.numpy import forces
+from lammpsgran.engines.numpy import integrate
+from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
 
 HOOKE = ContactLaw("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)
 HISTORY = ContactLaw("cundall-strack", kn=3200.0, kt=900.0, gamma_n=1000.0, gamma_t=500.0,

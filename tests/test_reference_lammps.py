@@ -28,11 +28,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lammpsgran import rundir as rd
-from lammpsgran.compare import divergence, like_for_like
-from lammpsgran.engines import prepare, run_plan
-from lammpsgran.reference_engine import simulate
-from lammpsgran.scene import load_scene
+from lammpsgran.rundir import format as rd
+from lammpsgran.studies.crosscheck import divergence, like_for_like
+from lammpsgran.engines.orchestrator import prepare, run_plan
+from lammpsgran.engines.numpy import simulate
+from lammpsgran.scene.model import load_scene
 
 TOL = 1e-9                     # of a diameter (issue 3)
 HOOKE = {"model": "hooke", "kn": 3200.0, "gamma_n": 1000.0, "gamma_t": 500.0, "mu": 0.28}
@@ -105,7 +105,7 @@ def fixed_dt(data, fraction=50):
     """dt = t_c / 50 (LJ: T / 50 of the oscillation about the potential minimum) for the
     lightest pair, set explicitly so these tests do not depend on the "auto" rule."""
     import math
-    from lammpsgran import contact as C
+    from lammpsgran.laws import common as C
     from lammpsgran.plan import make_plan, smallest_m_eff
     plan = make_plan(load_scene(data))
     m, law = smallest_m_eff(plan.system), plan.law

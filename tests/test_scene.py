@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from lammpsgran.geometry import build_system
-from lammpsgran.scene import SceneError, load_scene
+from lammpsgran.setup.packing import build_system
+from lammpsgran.scene.model import SceneError, load_scene
 
 # (scene, overrides, key the message must name, words the message must contain)
 INVALID = [

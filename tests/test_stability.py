@@ -10,11 +10,11 @@ import math
 
 import pytest
 
-from lammpsgran import contact as C
-from lammpsgran.analysis import stability as S
+from lammpsgran.laws import common as C
+from lammpsgran.studies import stability as S
 from lammpsgran.analysis.base import NotComputedError
 from lammpsgran.plan import make_plan
-from lammpsgran.scene import load_scene
+from lammpsgran.scene.model import load_scene
 
 ENGINES = ["lammps", "numpy"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from lammpsgran.analysis.tradeoff import read_csv
+from lammpsgran.studies.tradeoff import read_csv
 
 
 def test_tradeoff_cli_writes_csv_and_chart(cli, tmp_path):

@@ -4,6 +4,6 @@ Analyses follow the freud pattern: ``Analysis(...).compute(run)`` returns ``self
 are properties; reading one before ``compute`` says what to call.
 """
 
-from .base import Analysis, NotComputedError  # noqa: F401
-from .profiles import AzimuthalProfile  # noqa: F401
-from .energy import EnergySeries  # noqa: F401
+from lammpsgran.analysis.base import Analysis, NotComputedError  # noqa: F401
+from lammpsgran.analysis.profiles import AzimuthalProfile  # noqa: F401
+from lammpsgran.analysis.energy import EnergySeries  # noqa: F401

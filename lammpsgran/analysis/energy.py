@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Analysis
+from lammpsgran.analysis.base import Analysis
 
 
 class EnergySeries(Analysis):

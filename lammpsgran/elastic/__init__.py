@@ -10,13 +10,13 @@ Hondros), :mod:`.assembly` (touching disks, the seed's three-disk example), :mod
 :mod:`.commands` (CLI subcommands).
 """
 
-from .assembly import Assembly, solve_assembly, three_disks  # noqa: F401
+from lammpsgran.elastic.assembly import Assembly, solve_assembly, three_disks  # noqa: F401
 from .disk import (DiskSolution, Load, solve_disk, solve_disk_displacement,  # noqa: F401
                    solve_disk_traction)
-from .errors import ElasticInputError  # noqa: F401
-from .forcelaw import (disk_approach, hertz_line_approach, hooke_from_material)  # noqa: F401
-from .packing import contact_loads, read_frame, solve_packing  # noqa: F401
-from .photoelastic import intensity, render, render_rundir, save_png  # noqa: F401
+from lammpsgran.elastic.errors import ElasticInputError  # noqa: F401
+from lammpsgran.elastic.forcelaw import disk_approach, hertz_line_approach, hooke_from_material  # noqa: F401
+from lammpsgran.elastic.packing import contact_loads, read_frame, solve_packing  # noqa: F401
+from lammpsgran.elastic.photoelastic import intensity, render, render_rundir, save_png  # noqa: F401
 
 __all__ = ["Load", "solve_disk", "solve_disk_traction", "solve_disk_displacement",
            "DiskSolution", "ElasticInputError", "solve_assembly", "three_disks", "Assembly",

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .disk import Load, solve_disk
-from .errors import ElasticInputError, in_range, positive
+from lammpsgran.elastic.disk import Load, solve_disk
+from lammpsgran.elastic.errors import ElasticInputError, in_range, positive
 
 
 @dataclass

@@ -103,7 +103,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ElasticInputError, in_range, one_of, positive, positive_int, real
+from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive, positive_int, real
 
 BALANCES = ("strict", "inertial")
 MAX_WIDTH = 1.0          # rad; wider Gaussians stop being "a load at an angle"

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .disk import Load, solve_disk
-from .errors import ElasticInputError, in_range, one_of, positive
+from lammpsgran.elastic.disk import Load, solve_disk
+from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive
 
 CASES = ("diametral", "single", "three-disk", "loads")
 
@@ -18,7 +18,7 @@ def polar_fields(centres, radii, solutions, *, pixels=400, extent=None):
     Returns (diff (H, W), shear (H, W), extent); NaN outside the disks.  Polar components are
     about each disk's own centre, as in the seed's figures.
     """
-    from .photoelastic import _grid, bounding_extent
+    from lammpsgran.elastic.photoelastic import _grid, bounding_extent
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float)
     if extent is None:
@@ -105,7 +105,7 @@ def case(name, *, radius=0.01, force=100.0, width=None, loads=(), balance="stric
         return [(0.0, 0.0)], [R], [sol], (f"one load at pi/2, P = {F:g} N/m, balanced by "
                                           "inertia")
     if name == "three-disk":
-        from .assembly import three_disks
+        from lammpsgran.elastic.assembly import three_disks
         a = three_disks(R, F, width=0.05 if width is None else width, **kw)
         return a.centres, a.radii, a.solutions, f"three disks, external P = {F:g} N/m"
     if not loads:

@@ -56,7 +56,7 @@ import math
 
 import numpy as np
 
-from .errors import ElasticInputError, in_range, one_of, positive
+from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive
 
 MODELS = ("hooke", "cundall-strack", "ciamarra")
 COUNTERS = ("diametral", "inertial")
@@ -120,7 +120,7 @@ def disk_approach(load_per_thickness, radius, youngs_modulus, poisson_ratio, *,
     solution (:mod:`.disk`, plane stress) with the Hertz pressure of half-width ``b`` on the
     rim and the counter-load ``"diametral"`` or ``"inertial"`` (see module docstring).
     ``modes`` defaults to ``40 R / b`` rounded up to a power of two (>= 1024)."""
-    from .disk import solve_disk_traction
+    from lammpsgran.elastic.disk import solve_disk_traction
     P = positive("load_per_thickness", load_per_thickness, "N/m")
     R = positive("radius", radius, "m")
     E, nu = _material(youngs_modulus, poisson_ratio)

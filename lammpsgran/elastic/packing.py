@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .disk import Load, solve_disk
-from .errors import ElasticInputError
+from lammpsgran.elastic.disk import Load, solve_disk
+from lammpsgran.elastic.errors import ElasticInputError
 
 
 @dataclass

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .errors import ElasticInputError, positive, positive_int
+from lammpsgran.elastic.errors import ElasticInputError, positive, positive_int
 
 WAVELENGTH = 550e-9       # m
 STRESS_OPTIC = 1.1e-9     # 1/Pa
@@ -128,7 +128,7 @@ def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
     are not in the contact list, so their own fields would be fiction.
     Returns (image, extent, info dict).
     """
-    from .packing import read_frame, solve_packing
+    from lammpsgran.elastic.packing import read_frame, solve_packing
     fr = read_frame(rundir, frame)
     t = fr.thickness if thickness is None else positive("thickness", thickness, "m")
     positive("wavelength", wavelength, "m")

@@ -9,9 +9,9 @@ to a deck is always a deliberate, reviewed change: rerun this script and commit 
 
 from pathlib import Path
 
-from lammpsgran.deck import render
+from lammpsgran.engines.lammps.deck import render
 from lammpsgran.plan import make_plan
-from lammpsgran.scene import builtin_names, load_scene
+from lammpsgran.scene.model import builtin_names, load_scene
 
 HERE = Path(__file__).resolve().parent
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from lammpsgran.elastic import commands  # noqa: E402
+from lammpsgran.cli import elastic as commands
 
 HERE = Path(__file__).resolve().parent
 

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from .scene import HEX_PACKING, Scene, SceneError
-from .system import FREE, WALL, WHEEL, System
+from lammpsgran.scene.model import HEX_PACKING, Scene, SceneError
+from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 
 MAX_OVERLAP = 0.01      # of the smallest diameter, after packing generation
 

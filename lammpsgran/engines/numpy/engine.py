@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import rundir as rd
-from ..contact import ContactLaw
-from ..system import System, atom_types
-from . import integrate
-from .integrate import Model, State
+from lammpsgran.rundir import format as rd
+from lammpsgran.laws.common import ContactLaw
+from lammpsgran.setup.system import System, atom_types
+from lammpsgran.engines.numpy import integrate
+from lammpsgran.engines.numpy.integrate import Model, State
 
 
 _TUNED = False

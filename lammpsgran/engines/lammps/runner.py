@@ -21,8 +21,8 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from ._mpi import child_env, import_lammps
-from .deck import split_run
+from lammpsgran.engines.lammps.mpi import child_env, import_lammps
+from lammpsgran.engines.lammps.deck import split_run
 
 
 class LammpsError(RuntimeError):

@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import contact as C
-from ..scene import load_scene
-from ..system import FREE
+from lammpsgran.laws import common as C
+from lammpsgran.scene.model import load_scene
+from lammpsgran.setup.system import FREE
 
 LAWS = ("hooke", "ciamarra", "cundall-strack", "lennard-jones")
 ENGINES = ("lammps", "numpy")
@@ -60,7 +60,7 @@ class Point:
 
 
 def _scene_with_law(scene, law: str, overrides) -> dict:
-    from ..scene import apply_overrides, scene_data
+    from lammpsgran.scene.model import apply_overrides, scene_data
     data = scene_data(scene)
     data["contact"] = dict(LAW_TABLES[law])
     return apply_overrides(data, list(overrides or []))
@@ -72,7 +72,7 @@ def _is_collision(plan) -> bool:
 
 
 def _time_unit(plan) -> float:
-    from ..plan import smallest_m_eff
+    from lammpsgran.plan import smallest_m_eff
     law, m = plan.law, smallest_m_eff(plan.system)
     if law.is_granular:
         return C.contact_time(law, m)
@@ -92,7 +92,7 @@ def _collision_window(plan) -> float:
 
 
 def _run(data, engine, out: Path, dt: float, steps: int, dump_every: int) -> tuple[dict, object]:
-    from ..engines import prepare, run_plan
+    from lammpsgran.engines.orchestrator import prepare, run_plan
     d = {**data, "run": {**data.get("run", {}), "dt": dt, "steps": steps,
                          "dump_every": dump_every}}
     d["run"].pop("duration", None)
@@ -121,8 +121,8 @@ def _timed(data, engine, out: Path, dt: float, steps: int) -> float:
 
 
 def _collision_error(plan, rundir: Path) -> tuple[float, str]:
-    from ..plan import smallest_m_eff
-    from ..rundir import iter_contacts, iter_frames, read_thermo
+    from lammpsgran.plan import smallest_m_eff
+    from lammpsgran.rundir.format import iter_contacts, iter_frames, read_thermo
     frames = list(iter_frames(rundir))
     law, m = plan.law, smallest_m_eff(plan.system)
     if not law.is_granular:
@@ -143,7 +143,7 @@ def _collision_error(plan, rundir: Path) -> tuple[float, str]:
 
 
 def _trajectory_error(a: Path, b: Path, diameter: float) -> float:
-    from ..rundir import iter_frames
+    from lammpsgran.rundir.format import iter_frames
     fa = list(iter_frames(a))[-1]
     fb = list(iter_frames(b))[-1]
     return float(np.max(np.abs(fa.x - fb.x)) / diameter)
@@ -152,7 +152,7 @@ def _trajectory_error(a: Path, b: Path, diameter: float) -> float:
 def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=None,
           workdir: Path | None = None, progress=None) -> list[Point]:
     """Run every (law, engine, dt) case; returns the measured points."""
-    from ..plan import make_plan
+    from lammpsgran.plan import make_plan
     points: list[Point] = []
     tmp = tempfile.TemporaryDirectory() if workdir is None else None
     root = Path(workdir or tmp.name)
@@ -250,7 +250,7 @@ def chart(points: list[Point], path: Path, title: str = "") -> Path:
 
 
 def cmd_tradeoff(args) -> int:
-    from ..cli import EXIT_INPUT, _err
+    from lammpsgran.cli.main import EXIT_INPUT, _err
     laws = [l.strip() for l in args.laws.split(",")]
     engines = [e.strip() for e in args.engines.split(",")]
     for l in laws:

@@ -3,23 +3,13 @@
 from __future__ import annotations
 
 import math
-from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .runview import Run
+from lammpsgran.rundir.reader import Run
 
 SNAPSHOTS = 4
-
-
-@lru_cache(maxsize=1)
-def _env():
-    import jinja2
-    return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(resources.files("lammpsgran") / "report_templates")),
-        undefined=jinja2.StrictUndefined, autoescape=True)
 
 
 def _plt():
@@ -91,7 +81,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
 
 
 def energy_figure(run: Run, path: Path) -> str:
-    from .analysis import EnergySeries
+    from lammpsgran.analysis import EnergySeries
     plt = _plt()
     e = EnergySeries().compute(run)
     fig, ax = plt.subplots(figsize=(7, 3.6))
@@ -108,7 +98,7 @@ def energy_figure(run: Run, path: Path) -> str:
 
 
 def profile_figure(run: Run, path: Path) -> str:
-    from .analysis import AzimuthalProfile
+    from lammpsgran.analysis import AzimuthalProfile
     plt = _plt()
     p = AzimuthalProfile().compute(run)
     fig, ax = plt.subplots(figsize=(6, 3.6))
@@ -125,7 +115,7 @@ def profile_figure(run: Run, path: Path) -> str:
 
 
 def _costs() -> dict:
-    from .engines import measured_costs
+    from lammpsgran.engines.orchestrator import measured_costs
     return measured_costs()
 
 
@@ -194,7 +184,7 @@ def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] 
                  title: str | None = None) -> Path:
     """Write ``report.html`` (default: inside the first run directory) with its figures in a
     ``figures/`` folder beside it; returns the report's path."""
-    from . import __version__
+    from lammpsgran import __version__
     runs = [Run(d) for d in rundirs]
     out = Path(out) if out else runs[0].path / "report.html"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -202,8 +192,9 @@ def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] 
     sections = [run_section(r, fig_dir, Path("figures")) for r in runs]
     if extra:
         sections[-1]["extra"] = extra
-    html = _env().get_template("report.html.j2").render(
-        title=title or ", ".join(s["name"] for s in sections), version=__version__,
+    from lammpsgran.jinja import render
+    html = render(
+        "report.html.j2", title=title or ", ".join(s["name"] for s in sections), version=__version__,
         runs=sections)
     out.write_text(html)
     return out

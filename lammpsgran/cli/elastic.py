@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .errors import ElasticInputError
+from lammpsgran.elastic.errors import ElasticInputError
 
 
 def _fringe(text):
@@ -19,7 +19,7 @@ def _fringe(text):
 
 def register(subparsers):
     """Add ``photoelastic`` and ``stress`` to an argparse ``add_subparsers()`` object."""
-    from .photoelastic import STRESS_OPTIC, WAVELENGTH
+    from lammpsgran.elastic.photoelastic import STRESS_OPTIC, WAVELENGTH
     p = subparsers.add_parser(
         "photoelastic", help="dark-field circular polariscope image of a run frame (PNG)",
         description="I = sin^2(pi C t (sigma_1 - sigma_2) / lambda) in every disk, from the "
@@ -79,7 +79,7 @@ def _fail(err) -> int:
 
 def photoelastic_main(args) -> int:
     """Handler of ``lammpsgran photoelastic``."""
-    from .photoelastic import render_rundir, save_png
+    from lammpsgran.elastic.photoelastic import render_rundir, save_png
     try:
         rundir = Path(args.rundir)
         if not rundir.is_dir():
@@ -100,8 +100,8 @@ def photoelastic_main(args) -> int:
 
 def stress_main(args) -> int:
     """Handler of ``lammpsgran stress``."""
-    from .figures import case, parse_load, stress_figure
-    from .photoelastic import auto_stress_optic, render, save_png
+    from lammpsgran.elastic.figures import case, parse_load, stress_figure
+    from lammpsgran.elastic.photoelastic import auto_stress_optic, render, save_png
     try:
         loads = [parse_load(t) for t in args.load]
         name = "loads" if loads else args.case

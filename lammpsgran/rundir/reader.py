@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import rundir as R
+from lammpsgran.rundir import format as R
 
 
 class Run:

@@ -5,7 +5,9 @@ pure functions of per-contact arrays, ``integrate`` steps a small state in LAMMP
 ``engine.simulate`` runs a System and writes the same run directory as the LAMMPS engine.
 """
 
-from .engine import simulate
-from . import cells, forces, integrate
+from lammpsgran.engines.numpy.engine import simulate
+from lammpsgran.engines.numpy import cells
+from lammpsgran.engines.numpy import forces
+from lammpsgran.engines.numpy import integrate
 
 __all__ = ["simulate", "cells", "forces", "integrate"]

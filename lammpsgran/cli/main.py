@@ -12,14 +12,14 @@ import importlib
 import sys
 from pathlib import Path
 
-from .scene import SceneError
+from lammpsgran.scene.model import SceneError
 
 EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_UNSTABLE = 0, 1, 2, 3
 DEMO_SCENE = "couette"
 
 # Subcommands contributed by other modules: (module, attribute) with register(subparsers).
-PLUGINS = [("lammpsgran.elastic.commands", "register"), ("lammpsgran.compare", "register"),
-           ("lammpsgran.analysis.stability", "register"), ("lammpsgran.analysis.tradeoff",
+PLUGINS = [("lammpsgran.cli.elastic", "register"), ("lammpsgran.studies.crosscheck", "register"),
+           ("lammpsgran.studies.stability", "register"), ("lammpsgran.studies.tradeoff",
                                                           "register")]
 
 
@@ -39,7 +39,7 @@ def _status_exit(manifest: dict, out: Path) -> int:
 
 
 def cmd_scenes(args) -> int:
-    from .scene import builtin_names, builtin_text, load_scene
+    from lammpsgran.scene.model import builtin_names, builtin_text, load_scene
     if args.name:
         print(builtin_text(args.name), end="")
         return EXIT_OK
@@ -49,9 +49,9 @@ def cmd_scenes(args) -> int:
 
 
 def cmd_deck(args) -> int:
-    from .deck import render
-    from .plan import make_plan
-    from .scene import load_scene
+    from lammpsgran.engines.lammps.deck import render
+    from lammpsgran.plan import make_plan
+    from lammpsgran.scene.model import load_scene
     text = render(make_plan(load_scene(args.scene, args.set)))
     if args.output:
         Path(args.output).write_text(text)
@@ -61,7 +61,7 @@ def cmd_deck(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .engines import run_scene
+    from lammpsgran.engines.orchestrator import run_scene
     out = Path(args.out or f"runs/{Path(args.scene).stem}-{args.engine}")
     manifest = run_scene(args.scene, out, engine=args.engine, overrides=args.set,
                          nprocs=args.np, progress=not args.quiet)
@@ -73,7 +73,7 @@ def cmd_report(args) -> int:
         if args.rundirs:
             _err("report: give RUNDIR... or --compare SCENE, not both")
             return EXIT_INPUT
-        from .comparison import comparison_report
+        from lammpsgran.studies.comparison import comparison_report
         path = comparison_report(args.compare, Path(args.out or "comparison/report.html"),
                                  steps=args.steps, overrides=args.set,
                                  stability_cases=args.cases, tradeoff_points=args.points)
@@ -82,15 +82,15 @@ def cmd_report(args) -> int:
     if not args.rundirs:
         _err("report: give one or more RUNDIRs, or --compare SCENE")
         return EXIT_INPUT
-    from .report import write_report
+    from lammpsgran.report.run_report import write_report
     path = write_report([Path(d) for d in args.rundirs], Path(args.out) if args.out else None)
     print(f"report: {path}")
     return EXIT_OK
 
 
 def cmd_demo(args) -> int:
-    from .engines import run_scene
-    from .report import write_report
+    from lammpsgran.engines.orchestrator import run_scene
+    from lammpsgran.report.run_report import write_report
     out = Path(args.out)
     print(f"lammpsgran demo: the built-in '{DEMO_SCENE}' scene in LAMMPS -> {out}")
     manifest = run_scene(DEMO_SCENE, out, overrides=args.set, progress=not args.quiet)
@@ -116,8 +116,8 @@ def _ranks(text: str):
 def cmd_lmp(args) -> int:
     """The wheel's plain ``lmp`` with MPICH's library found (what ``LD_LIBRARY_PATH`` would do)."""
     import subprocess
-    from ._mpi import child_env
-    from .lammps_engine import lmp_command, mpiexec_command
+    from lammpsgran.engines.lammps.mpi import child_env
+    from lammpsgran.engines.lammps.runner import lmp_command, mpiexec_command
     rest = [a for a in args.args if a != "--"]
     cmd = lmp_command() + rest
     if args.np > 1:
@@ -128,7 +128,7 @@ def cmd_lmp(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="lammpsgran", description=(
         "2D granular simulations of elastic disks: scene -> LAMMPS deck -> run -> report."))
-    from . import __version__
+    from lammpsgran import __version__
     p.add_argument("--version", action="version", version=f"lammpsgran {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 

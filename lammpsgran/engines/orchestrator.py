@@ -14,13 +14,13 @@ import sys
 import time
 from pathlib import Path
 
-from . import __version__
-from .deck import choices, render
-from .lammps_engine import LammpsError, UnstableRun, run_inprocess, run_subprocess
-from .plan import Plan, make_plan
-from .rundir import DECK, SCENE, write_manifest
-from .scene import Scene, load_scene
-from .system import atom_types
+from lammpsgran import __version__
+from lammpsgran.engines.lammps.deck import choices, render
+from lammpsgran.engines.lammps.runner import LammpsError, UnstableRun, run_inprocess, run_subprocess
+from lammpsgran.plan import Plan, make_plan
+from lammpsgran.rundir.format import DECK, SCENE, write_manifest
+from lammpsgran.scene.model import Scene, load_scene
+from lammpsgran.setup.system import atom_types
 
 ENGINES = ("lammps", "numpy")
 
@@ -110,7 +110,7 @@ def run_plan(plan: Plan, out: Path, deck: str, *, engine: str = "lammps", nprocs
     status, message, timings = "ok", "", {}
     try:
         if engine == "numpy":
-            from .reference_engine.engine import simulate
+            from lammpsgran.engines.numpy.engine import simulate
             timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                                steps=plan.steps, dump_every=plan.dump_every, rundir=out,
                                progress=bar, energy_limit=plan.energy_limit)
@@ -136,7 +136,7 @@ def run_plan(plan: Plan, out: Path, deck: str, *, engine: str = "lammps", nprocs
     if done and status == "ok":
         manifest["ns_per_atom_step"] = 1e9 * run_time / (done * plan.system.n)
     if status == "unstable":
-        from .plan import conservative_dt
+        from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])
         manifest["suggested_dt"] = suggestion
         manifest["message"] += f"; try run.dt = {suggestion:.3g} s"

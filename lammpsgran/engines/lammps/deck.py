@@ -14,14 +14,11 @@ skin sized from the real interaction range.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
-from .plan import Plan
-from .system import FREE, WALL, WHEEL, System, atom_types
+from lammpsgran.plan import Plan
+from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
 
 RUN_MARKER = "# --- run ---"
 
@@ -29,22 +26,6 @@ RUN_MARKER = "# --- run ---"
 def _f(x: float) -> str:
     """Shortest text that parses back to the same double."""
     return repr(float(x))
-
-
-def template_dir() -> Path:
-    """``templates/`` shipped in the wheel (``lammpsgran/templates``) or beside the package."""
-    inside = resources.files("lammpsgran") / "templates"
-    if inside.is_dir():
-        return Path(str(inside))
-    return Path(__file__).resolve().parent.parent / "templates"
-
-
-@lru_cache(maxsize=1)
-def _environment():
-    import jinja2
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(template_dir())),
-                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
-                              trim_blocks=True, lstrip_blocks=True)
 
 
 def no_torque_reason(law) -> str:
@@ -120,7 +101,7 @@ def skin(plan: Plan) -> tuple[float, float]:
 
 
 def context(plan: Plan, flat_walls: bool = False) -> dict:
-    from . import __version__
+    from lammpsgran import __version__
     s, law, scene = plan.system, plan.law, plan.scene
     flat = None
     if flat_walls:
@@ -188,7 +169,8 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
 def render(plan: Plan, flat_walls: bool = False) -> str:
     """The complete deck for ``plan``.  ``flat_walls``: a measurement variant of a box scene
     with ``fix wall/gran`` planes instead of ghost disks (LAMMPS only; different physics)."""
-    return _environment().get_template("disks.lammps.j2").render(**context(plan, flat_walls))
+    from lammpsgran.jinja import render as render_template
+    return render_template("disks.lammps.j2", **context(plan, flat_walls))
 
 
 def split_run(deck: str) -> tuple[str, str]:

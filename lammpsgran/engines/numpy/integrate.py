@@ -25,9 +25,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..contact import ContactLaw
-from ..system import FREE, WALL, WHEEL, System
-from . import cells, forces
+from lammpsgran.laws.common import ContactLaw
+from lammpsgran.setup.system import FREE, WALL, WHEEL, System
+from lammpsgran.engines.numpy import cells
+from lammpsgran.engines.numpy import forces
 
 DISC_INERTIA = 0.5     # fix nve/sphere disc: I = 0.5 m r^2
 MY_2PI = 2.0 * math.pi

@@ -128,11 +128,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..timestep import verlet_bound  # noqa: F401  (the one copy of the bound)
-from .. import contact as C
-from ..rundir import iter_contacts, iter_frames, read_manifest, read_thermo
-from ..scene import Scene, SceneError, load_scene
-from .base import Analysis
+from lammpsgran.timestep import verlet_bound  # noqa: F401  (the one copy of the bound)
+from lammpsgran.laws import common as C
+from lammpsgran.rundir.format import iter_contacts, iter_frames, read_manifest, read_thermo
+from lammpsgran.scene.model import Scene, SceneError, load_scene
+from lammpsgran.analysis.base import Analysis
 
 ENERGY_GROWTH = 2.0     # unstable when the energy error exceeds this (in units of E_s)
 BISECT_RTOL = 0.02      # bisection stops when (hi - lo) / lo < this
@@ -202,7 +202,7 @@ class Bound:
 
 def bound_for(plan, engine: str = "lammps") -> Bound:
     """The bound for a :class:`lammpsgran.plan.Plan` run by ``engine`` (module docstring)."""
-    from ..plan import smallest_m_eff
+    from lammpsgran.plan import smallest_m_eff
     law, m = plan.law, smallest_m_eff(plan.system)
     if not law.is_granular:
         d = 2.0 ** (1.0 / 6.0) * law.sigma
@@ -383,7 +383,7 @@ def run_case(scene: Scene, dt: float, out, *, engine: str = "lammps",
              duration: float | None = None) -> tuple[Case, object]:
     """Run ``scene`` with ``run.dt = dt`` into ``out`` and classify it.  Returns
     ``(Case, plan)``."""
-    from ..engines import prepare, run_plan
+    from lammpsgran.engines.orchestrator import prepare, run_plan
     over = [f"run.dt={dt!r}"]
     if duration is not None:
         over.append(f"run.duration={duration!r}")
@@ -416,7 +416,7 @@ class StabilitySweep(Analysis):
                 dt_max: float | None = None, n: int = DEFAULT_CASES,
                 duration: float | None = None, overrides=None, out=None,
                 bisect: bool = True) -> "StabilitySweep":
-        from ..plan import make_plan
+        from lammpsgran.plan import make_plan
         base = load_scene(scene, list(overrides or []))
         if duration is not None:
             base = load_scene(base, [f"run.duration={duration!r}"])
@@ -599,7 +599,7 @@ def lj_head_on(speed: float, dt: float, out, *, engine: str = "lammps",
     frames, "peak_force" [N], "frames"}``.  Exact dynamics never lets them closer than
     ``r*`` with ``4 eps (sigma/r*)^12 ~ m_eff v_rel^2 / 2``.
     """
-    from ..engines import prepare, run_plan
+    from lammpsgran.engines.orchestrator import prepare, run_plan
     width = 0.4
     gap = gap * diameter
     steps = max(4, int(math.ceil(2.0 * gap / (speed * dt))))
@@ -625,7 +625,7 @@ def lj_head_on(speed: float, dt: float, out, *, engine: str = "lammps",
 
 # --------------------------------------------------------------------------- CLI
 def cmd_stability(args) -> int:
-    from ..cli import EXIT_INPUT, EXIT_OK, _err
+    from lammpsgran.cli.main import EXIT_INPUT, EXIT_OK, _err
     try:
         for flag, v in (("--dt-min", args.dt_min), ("--dt-max", args.dt_max),
                         ("--duration", args.duration)):

@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
-from .contact import HOOKE_FAMILY, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
+from lammpsgran.laws.common import HOOKE_FAMILY, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
 
 
 class SceneError(ValueError):
@@ -503,12 +503,12 @@ def _check_fit(s: Scene) -> None:
 
 # ---------------------------------------------------------------------------- loading
 def builtin_names() -> list[str]:
-    files = resources.files("lammpsgran") / "scenes"
+    files = resources.files("lammpsgran.scene") / "builtin"
     return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
 
 
 def builtin_text(name: str) -> str:
-    path = resources.files("lammpsgran") / "scenes" / f"{name}.toml"
+    path = resources.files("lammpsgran.scene") / "builtin" / f"{name}.toml"
     if not path.is_file():
         raise SceneError("SCENE", name, "no such built-in scene or file; built-in scenes: "
                          + ", ".join(builtin_names()))

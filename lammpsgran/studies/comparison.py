@@ -19,7 +19,7 @@ import html
 import math
 from pathlib import Path
 
-from . import contact as C
+from lammpsgran.laws import common as C
 
 
 STABILITY_DURATION = 0.1   # s, per stability case on the comparison page
@@ -68,8 +68,8 @@ def stability_figure(sweeps: dict, path: Path) -> Path:
 
 
 def analytic_rows(plan) -> list[tuple]:
-    from .plan import conservative_dt, smallest_m_eff
-    from .timestep import stability_bound
+    from lammpsgran.plan import conservative_dt, smallest_m_eff
+    from lammpsgran.timestep import stability_bound
     law, m = plan.law, smallest_m_eff(plan.system)
     rows = [("stiffest pair m_eff", f"{m:.4g} kg")]
     if law.is_granular:
@@ -106,11 +106,12 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
                       stability_cases: int = 8, tradeoff_points: int = 4,
                       stability_duration: float | None = None, progress=print) -> Path:
     """Run everything and write ``out`` (an HTML file; figures and runs beside it)."""
-    from .analysis import stability, tradeoff
-    from .compare import compare
-    from .engines import prepare
-    from .report import write_report
-    from .scene import load_scene
+    from lammpsgran.studies import stability
+    from lammpsgran.studies import tradeoff
+    from lammpsgran.studies.crosscheck import compare
+    from lammpsgran.engines.orchestrator import prepare
+    from lammpsgran.report.run_report import write_report
+    from lammpsgran.scene.model import load_scene
 
     out = Path(out)
     work = out.parent / (out.stem + "-runs")
@@ -141,7 +142,7 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
 
     e = res.engines
     cmp_png = figs / f"{out.stem}-compare.png"
-    from .compare import plot
+    from lammpsgran.studies.crosscheck import plot
     plot(res, cmp_png)
     sections = [
         "<h2>LAMMPS against NumPy</h2>",

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import rundir as rd
-from .contact import ContactLaw
+from lammpsgran.rundir import format as rd
+from lammpsgran.laws.common import ContactLaw
 
 TOLERANCE = 1e-9   # of a diameter
 
@@ -145,7 +145,7 @@ class CompareResult:
 
 def _scene_data(scene, overrides, steps, dump_every) -> dict:
     """The scene as a TOML dict with the overrides, ``run.steps`` and ``run.dump_every``."""
-    from .scene import apply_overrides, scene_data
+    from lammpsgran.scene.model import apply_overrides, scene_data
     data = apply_overrides(scene_data(scene), list(overrides or []))
     run = data.setdefault("run", {})
     if steps is not None:
@@ -171,9 +171,9 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     ``out_dir`` gets ``lammps/``, ``numpy/``, ``numpy-perturbed/`` (and ``numpy-exact/`` for
     ciamarra) run directories, ``compare.json``, ``compare.csv`` and ``compare.png``.
     """
-    from .engines import prepare, run_plan
-    from .reference_engine import simulate
-    from .scene import load_scene
+    from lammpsgran.engines.orchestrator import prepare, run_plan
+    from lammpsgran.engines.numpy import simulate
+    from lammpsgran.scene.model import load_scene
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,5 @@
+import sys
+
+from lammpsgran.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,2 @@
+"""Contact laws: parameters, the physics of one binary collision, and how each engine applies
+them."""

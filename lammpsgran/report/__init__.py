@@ -1,0 +1,1 @@
+"""HTML pages (Jinja2, templates in the top-level ``templates/``) and their figures."""

@@ -1,0 +1,7 @@
+"""The run directory: its format and writers (:mod:`.format`) and the one reader
+(:class:`~lammpsgran.rundir.reader.Run`)."""
+
+from lammpsgran.rundir.format import (  # noqa: F401
+    ATOM_COLUMNS, CONTACT_COLUMNS, CONTACTS, DECK, MANIFEST, SCENE, THERMO, THERMO_COLUMNS, TRAJ,
+    ContactFrame, DumpWriter, Frame, ThermoWriter, iter_contacts, iter_frames, read_manifest,
+    read_thermo, write_manifest)

@@ -1,0 +1,2 @@
+"""Experiments that run engines: the engine cross-check, timestep stability, the
+speed/accuracy trade-off and the comparison page."""
