@@ -193,11 +193,8 @@ def test_rendering_a_run_frame(tmp_path):
 
 # ------------------------------------------------------------------ CLI
 def _cli(argv):
-    from lammpsgran.cli import elastic as commands
-    parser = argparse.ArgumentParser(prog="lammpsgran")
-    commands.register(parser.add_subparsers())
-    args = parser.parse_args(argv)
-    return args.func(args)
+    from lammpsgran.cli.main import main
+    return main(argv)
 
 
 def test_cli_photoelastic_writes_a_small_png(tmp_path, capsys):

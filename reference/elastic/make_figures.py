@@ -13,26 +13,22 @@ field polariscope image with the stress-optic coefficient chosen so a contact's 
 fringe at R/2 (``--fringe-constant auto``), R = 1 cm, P = 100 N/m, t = 6.35 mm.
 """
 
-import argparse
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from lammpsgran.cli import elastic as commands
+from lammpsgran.cli.main import main as lammpsgran
 
 HERE = Path(__file__).resolve().parent
 
 
 def main():
-    parser = argparse.ArgumentParser(prog="lammpsgran")
-    commands.register(parser.add_subparsers())
     for case, px in (("single", 300), ("diametral", 300), ("three-disk", 400)):
         stem = case.replace("-", "_")
-        args = parser.parse_args(["stress", "--case", case, "--pixels", str(px), "--out",
+        if lammpsgran(["stress", "--case", case, "--pixels", str(px), "--out",
                                   str(HERE / f"{stem}_stress.png"), "--photoelastic",
-                                  str(HERE / f"{stem}_photoelastic.png")])
-        if args.func(args) != 0:
+                       str(HERE / f"{stem}_photoelastic.png")]) != 0:
             return 1
     return 0
 

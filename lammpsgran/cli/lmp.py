@@ -1,0 +1,25 @@
+"""``lammpsgran lmp [--np N] -- ARGS``: the wheel's plain ``lmp``, MPICH found for it."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def cmd(args) -> int:
+    """The wheel's plain ``lmp`` with MPICH's library found (what ``LD_LIBRARY_PATH`` would do)."""
+    import subprocess
+    from lammpsgran.engines.lammps.mpi import child_env
+    from lammpsgran.engines.lammps.runner import lmp_command, mpiexec_command
+    rest = [a for a in args.args if a != "--"]
+    cmd = lmp_command() + rest
+    if args.np > 1:
+        cmd = [mpiexec_command(), "-n", str(args.np)] + cmd
+    return subprocess.call(cmd, env=child_env())
+
+
+def register(sub) -> None:
+    q = sub.add_parser("lmp", help="the lammps wheel's plain lmp binary, MPICH found for it: "
+                                   "lammpsgran lmp [--np N] -- -in in.lammps")
+    q.add_argument("--np", type=int, default=1, help="MPI ranks (mpiexec from the mpich wheel)")
+    q.add_argument("args", nargs=argparse.REMAINDER, help="arguments for lmp")
+    q.set_defaults(func=cmd)

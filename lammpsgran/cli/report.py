@@ -1,0 +1,42 @@
+"""``lammpsgran report``: the HTML report of run directories, or the comparison page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from lammpsgran.cli.common import EXIT_INPUT, EXIT_OK, error, set_arg
+
+
+def cmd(args) -> int:
+    if args.compare:
+        if args.rundirs:
+            error("report: give RUNDIR... or --compare SCENE, not both")
+            return EXIT_INPUT
+        from lammpsgran.studies.comparison import comparison_report
+        path = comparison_report(args.compare, Path(args.out or "comparison/report.html"),
+                                 steps=args.steps, overrides=args.set,
+                                 stability_cases=args.cases, tradeoff_points=args.points)
+        print(f"report: {path}")
+        return EXIT_OK
+    if not args.rundirs:
+        error("report: give one or more RUNDIRs, or --compare SCENE")
+        return EXIT_INPUT
+    from lammpsgran.report.run_report import write_report
+    path = write_report([Path(d) for d in args.rundirs], Path(args.out) if args.out else None)
+    print(f"report: {path}")
+    return EXIT_OK
+
+
+def register(sub) -> None:
+    q = sub.add_parser("report", help="HTML report of run directories, or the comparison view "
+                                      "of a scene (--compare)")
+    q.add_argument("rundirs", nargs="*", metavar="RUNDIR")
+    q.add_argument("--out", help="report file (default: RUNDIR/report.html, or "
+                                 "comparison/report.html with --compare)")
+    q.add_argument("--compare", metavar="SCENE", help="LAMMPS vs NumPy vs analytic for SCENE, "
+                   "with the stability sweep and the trade-off chart, on one page")
+    q.add_argument("--steps", type=int, help="--compare: steps of the engine comparison")
+    q.add_argument("--cases", type=int, default=8, help="--compare: stability cases per engine")
+    q.add_argument("--points", type=int, default=4, help="--compare: trade-off dts per engine")
+    set_arg(q)
+    q.set_defaults(func=cmd)
