@@ -36,12 +36,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from lammpsgran.laws.common import ContactLaw  # noqa: E402
+from lammpsgran.laws import make_law  # noqa: E402
 from lammpsgran.setup.system import FREE, WALL, System  # noqa: E402
 
 D0 = 0.01             # mean diameter [m]
 AREAL = 3.6           # kg/m^2 (1200 kg/m^3 x 3 mm)
-LAW = ContactLaw("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)
+LAW = make_law("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)
 GRAVITY = (0.0, 0.0)     # a confined packing at rest: no creep, no rebuilds
 SETTLE = 3000         # settling steps
 VACANCIES = 0.08      # empty lattice sites: ~3.5 contacts per disk once settled
@@ -81,9 +81,8 @@ def packing(n: int, seed: int = 0) -> System:
 
 
 def timestep() -> float:
-    from lammpsgran.laws import common as C
     m = AREAL * math.pi * (0.48 * D0) ** 2
-    return C.contact_time(LAW, m / 2) / 50
+    return LAW.contact_time(m / 2) / 50
 
 
 def settle(system: System, dt: float, steps: int) -> System:

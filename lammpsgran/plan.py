@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lammpsgran.laws import common as C
+from lammpsgran.laws import ContactLaw, law_class, make_law
 from lammpsgran.setup.packing import build_system
 from lammpsgran.scene.model import Scene
 from lammpsgran.setup.system import FREE, WHEEL, System
@@ -24,7 +24,7 @@ ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale 
 class Plan:
     scene: Scene
     system: System
-    law: C.ContactLaw
+    law: ContactLaw
     dt: float
     steps: int
     dump_every: int
@@ -57,47 +57,41 @@ def reference_m_eff(system: System) -> float:
     return float(m_free.mean()) / 2 if len(m_free) else float(system.mass.mean()) / 2
 
 
-def make_law(scene: Scene, system: System) -> tuple[C.ContactLaw, dict]:
+def law_for(scene: Scene, system: System) -> tuple[ContactLaw, dict]:
+    """The scene's contact law with everything that depends on the system fixed (material
+    constants, the ciamarra mapping for the typical pair); notes for the manifest."""
     c = scene.contact
     notes: dict = {}
-    if c.model == "lennard-jones":
-        return C.ContactLaw(model=c.model, epsilon=c.epsilon, sigma=c.sigma, cutoff=c.cutoff), notes
-    kn, kt, gamma_n, gamma_t = c.kn, c.kt, c.gamma_n, c.gamma_t
-    if c.material:
+    names = law_class(c.model).parameters
+    params = {k: getattr(c, k) for k in ("kn", "kt", "gamma_n", "gamma_t", "mu", "epsilon",
+                                         "sigma", "cutoff") if k in names}
+    if "material" in names and c.material:
         from lammpsgran.elastic.forcelaw import hooke_from_material
         r = 0.5 * scene.mean_diameter
         mat = hooke_from_material(c.material["youngs_modulus"], c.material["poisson_ratio"],
                                   c.material["restitution"], r, scene.particles.thickness,
                                   scene.particles.density, model=c.model)
-        kn, kt, gamma_n = mat["kn"], mat["kt"], mat["gamma_n"]
+        params.update(kn=mat["kn"], kt=mat["kt"], gamma_n=mat["gamma_n"])
         notes["material"] = {k: v for k, v in mat.items() if k != "derivation"}
         notes["material_derivation"] = mat.get("derivation", "")
-    law = C.ContactLaw(model=c.model, kn=kn, kt=kt, gamma_n=gamma_n, gamma_t=gamma_t, mu=c.mu)
-    if c.model == "ciamarra":
-        mapping = C.ciamarra_to_hooke(kn, gamma_n, reference_m_eff(system))
-        law.lammps_gamma_n = mapping["hooke_gamma_n"]
-        notes["ciamarra_mapping"] = mapping
+    law = make_law(c.model, **params)
+    notes.update(law.prepare(reference_m_eff(system)))
     return law, notes
 
 
-def conservative_dt(law: C.ContactLaw, system: System) -> tuple[float, str]:
+def conservative_dt(law: ContactLaw, system: System) -> tuple[float, str]:
     """The fixed rule of thumb ``t_c / 50`` (Lennard-Jones: ``T / 50`` of the small oscillation
-    about the potential minimum) -- what ``dt = "auto"`` is measured against."""
+    about the potential minimum) -- what ``dt = "auto"`` is measured against.  A law LAMMPS
+    runs as a mapping (ciamarra) honours the shorter of the two contacts."""
     m = smallest_m_eff(system)
-    if law.is_granular:
-        tc = C.contact_time(law, m)
-        if law.model == "ciamarra":  # LAMMPS runs the mapped law: honour the shorter contact
-            tc = min(tc, C.contact_time(C.ContactLaw("hooke", kn=law.kn,
-                                                     gamma_n=law.lammps_gamma_n), m))
-        return tc / AUTO_DT_FRACTION, f"t_c/{AUTO_DT_FRACTION}, t_c = {tc:.4g} s at m_eff = {m:.4g} kg"
-    r_min = 2 ** (1 / 6) * law.sigma
-    w = math.sqrt(C.lj_stiffness(r_min, law.epsilon, law.sigma) / m)
-    period = 2 * math.pi / w
-    return period / AUTO_DT_FRACTION, (f"T/{AUTO_DT_FRACTION}, T = 2 pi sqrt(m_eff/U''(r_min)) = "
-                                       f"{period:.4g} s")
+    unit = min(law.time_unit(m), law.as_run_by("lammps").time_unit(m))
+    what = "t_c" if law.is_granular else "T"
+    how = (f"t_c = {unit:.4g} s at m_eff = {m:.4g} kg" if law.is_granular else
+           f"T = 2 pi sqrt(m_eff/U''(r_min)) = {unit:.4g} s")
+    return unit / AUTO_DT_FRACTION, f"{what}/{AUTO_DT_FRACTION}, {how}"
 
 
-def auto_dt(law: C.ContactLaw, system: System, accuracy: float = 0.01,
+def auto_dt(law: ContactLaw, system: System, accuracy: float = 0.01,
             engine: str = "lammps") -> tuple[float, str, dict]:
     """``run.dt = "auto"``: the largest dt meeting ``accuracy`` (:mod:`lammpsgran.timestep`)."""
     from lammpsgran.timestep import accurate_dt
@@ -107,7 +101,7 @@ def auto_dt(law: C.ContactLaw, system: System, accuracy: float = 0.01,
     return res["dt"], f"auto: {res['rule']}", res
 
 
-def energy_scale(system: System, law: C.ContactLaw, gravity) -> float:
+def energy_scale(system: System, law: ContactLaw, gravity) -> float:
     """An energy [J] no healthy run exceeds by orders of magnitude (for the blow-up guard)."""
     free = system.role == FREE
     M = float(system.mass[free].sum())
@@ -125,7 +119,7 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     """Resolve a scene for ``engine`` (which matters only to ``dt = "auto"`` for ciamarra:
     the NumPy engine runs the exact law, LAMMPS its gran/hooke mapping)."""
     system = build_system(scene)
-    law, notes = make_law(scene, system)
+    law, notes = law_for(scene, system)
     if scene.run.dt == "auto":
         dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine)
         notes["dt_rule"] = rule

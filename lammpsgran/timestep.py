@@ -26,7 +26,9 @@ import math
 
 import numpy as np
 
-from lammpsgran.laws import common as C
+from lammpsgran.laws import ContactLaw
+from lammpsgran.laws.collision import hooke_collision
+from lammpsgran.laws.lennard_jones import lj_force
 
 SAFETY = 0.8
 PHASES = 16
@@ -50,7 +52,15 @@ def stability_bound(kn: float, gamma_n: float, m_eff: float) -> float:
     return verlet_bound(math.sqrt(kn / m_eff), gamma_n)
 
 
-def collide(law: C.ContactLaw, m_eff: float, v0: float, dt: float, *, exact_ciamarra=True,
+def law_bound(law: ContactLaw, m_eff: float) -> float:
+    """The linear stability bound [s] of ``law`` as integrated, for a pair of ``m_eff`` [kg]:
+    :func:`verlet_bound` of the law's mode
+    (:meth:`~lammpsgran.laws.base.ContactLaw.stability_mode`)."""
+    w, g = law.stability_mode(m_eff)
+    return 2.0 / w if g == 0 else verlet_bound(w, g)
+
+
+def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
             phases: int = PHASES, r0: float = 0.0) -> dict:
     """Integrate head-on collisions of one pair for ``phases`` onset phases at once.
 
@@ -61,14 +71,13 @@ def collide(law: C.ContactLaw, m_eff: float, v0: float, dt: float, *, exact_ciam
     """
     phi = (np.arange(phases) + 1.0) / phases
     if law.is_granular:
-        return _collide_granular(law, m_eff, v0, dt, phi, exact_ciamarra)
+        return _collide_granular(law, m_eff, v0, dt, phi)
     return _collide_lj(law, m_eff, v0, dt, phi, r0)
 
 
-def _collide_granular(law, m_eff, v0, dt, phi, exact):
-    kn = law.kn
-    gamma = law.gamma_n if (law.model != "ciamarra" or exact) else law.lammps_gamma_n
-    loading_only = law.model == "ciamarra" and exact
+def _collide_granular(law, m_eff, v0, dt, phi):
+    # the law as given: pass law.as_run_by(engine) for what an engine integrates
+    kn, gamma, loading_only = law.kn, law.gamma_n, law.loading_only
     x = -v0 * dt * phi            # overlap delta (negative: apart)
     u = np.full_like(phi, v0)     # approach rate d(delta)/dt, full step
     def accel(x, uh):
@@ -100,7 +109,7 @@ def _collide_lj(law, m_eff, v0, dt, phi, r0):
     eps, sig, rc = law.epsilon, law.sigma, law.cutoff
 
     def force(r):   # on the coordinate r (repulsive positive)
-        return np.where(r < rc, C.lj_force(np.maximum(r, 1e-3 * sig), eps, sig), 0.0)
+        return np.where(r < rc, lj_force(np.maximum(r, 1e-3 * sig), eps, sig), 0.0)
 
     u_rc = 4 * eps * ((sig / rc) ** 12 - (sig / rc) ** 6)
 
@@ -113,8 +122,7 @@ def _collide_lj(law, m_eff, v0, dt, phi, r0):
     if r0 > 0:
         r = np.full_like(phi, r0)
         u = np.zeros_like(phi)
-        n_steps = int(20 * 2 * math.pi / (math.sqrt(C.lj_stiffness(2 ** (1 / 6) * sig, eps, sig)
-                                                    / m_eff) * dt)) + 10   # 20 periods
+        n_steps = int(20 * law.time_unit(m_eff) / dt) + 10   # 20 periods
     else:
         r = rc - v0 * dt * phi + 1e-12
         u = np.full_like(phi, -v0)
@@ -135,58 +143,60 @@ def _collide_lj(law, m_eff, v0, dt, phi, r0):
     return {"energy_error": worst / scale, "e": np.ones_like(phi)}
 
 
-def collision_error(law: C.ContactLaw, m_eff: float, v0: float, dt: float, *,
+def collision_error(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
                     engine: str = "lammps", **kw) -> float:
-    """The error measure of ``run.accuracy`` at this dt (see the module docstring).  For
-    ``ciamarra`` the NumPy engine runs the exact law, LAMMPS the mapped ``gran/hooke``: each
-    engine's own integrator-and-law is measured (``engine="both"``: the worse)."""
+    """The error measure of ``run.accuracy`` at this dt (see the module docstring).  Each
+    engine's own integrator-and-law is measured: a law LAMMPS lacks runs there as its mapping
+    (:meth:`~lammpsgran.laws.base.ContactLaw.as_run_by`); ``engine="both"``: the worse."""
     if law.is_granular:
+        engines = ("lammps", "numpy") if engine == "both" else (engine,)
         errs = []
-        variants = {"lammps": [False], "numpy": [True], "both": [True, False]}[engine] \
-            if law.model == "ciamarra" else [True]
-        for exact in variants:
-            res = collide(law, m_eff, v0, dt, exact_ciamarra=exact)
-            probe = law if exact or law.model != "ciamarra" else C.ContactLaw(
-                "hooke", kn=law.kn, gamma_n=law.lammps_gamma_n)
-            e_th = C.restitution(probe, m_eff)
+        for name in engines:
+            run = law.as_run_by(name)
+            res = collide(run, m_eff, v0, dt)
+            e_th = run.restitution(m_eff)
             errs.append(abs(float(np.mean(res["e"] ** 2)) - e_th**2))
         return max(errs)
     return float(np.max(collide(law, m_eff, v0, dt, **kw)["energy_error"]))
 
 
-def peak_error(law: C.ContactLaw, m_eff: float, dt: float, engine: str = "lammps") -> float:
+def peak_error(law: ContactLaw, m_eff: float, dt: float, engine: str = "lammps") -> float:
     """Mean relative error of the peak overlap (hence peak contact force) of a head-on
     collision at this dt, over onset phases (reported beside the chosen dt)."""
-    exact = engine == "numpy"
-    tc = C.contact_time(law, m_eff) if law.is_granular else dt
-    fine = collide(law, m_eff, 1.0, tc / 4000, exact_ciamarra=exact)["peak"].max()
-    coarse = collide(law, m_eff, 1.0, dt, exact_ciamarra=exact)["peak"]
+    run = law.as_run_by(engine)
+    tc = law.contact_time(m_eff) if law.is_granular else dt
+    fine = collide(run, m_eff, 1.0, tc / 4000)["peak"].max()
+    coarse = collide(run, m_eff, 1.0, dt)["peak"]
     return float(np.mean(np.abs(coarse - fine)) / fine)
 
 
-def accurate_dt(law: C.ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0.0,
+def _dashpot_contact_time(kn: float, gamma: float, m_eff: float) -> float:
+    """Contact time [s] of a spring-dashpot damped in both phases (``pi/w0`` if it sticks)."""
+    tc = hooke_collision(kn, gamma, m_eff)[1]
+    return tc if math.isfinite(tc) else math.pi / math.sqrt(kn / m_eff)
+
+
+def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0.0,
                 engine: str = "lammps") -> dict:
     """The largest dt whose collision error is <= ``accuracy`` (bisection on a log scale), the
     error it gives, the safety factor, and the chosen dt."""
+    # a law LAMMPS runs as a mapping (ciamarra) is bounded by both forms: the exact law's
+    # damping and contact, and the mapping's
+    forms = [law, law.as_run_by("lammps")]
     if law.is_granular:
-        w0 = C.natural_frequency(law.kn, m_eff)
-        gammas = [law.gamma_n] + ([law.lammps_gamma_n] if law.model == "ciamarra" else [])
+        gammas = sorted({f.gamma_n for f in forms})
         bound = min(stability_bound(law.kn, g, m_eff) for g in gammas)
-        tc = min(C.contact_time(C.ContactLaw("hooke", kn=law.kn, gamma_n=g), m_eff)
-                 for g in gammas)
-        if law.model == "ciamarra":
-            tc = min(tc, C.contact_time(law, m_eff))
+        tc = min([f.contact_time(m_eff) for f in forms]
+                 + [_dashpot_contact_time(law.kn, g, m_eff) for g in gammas])
         v0 = 1.0   # linear law: the restitution does not depend on the speed
         kw: dict = {}
         lo, hi = tc / 2000, min(tc / MIN_STEPS_PER_CONTACT, 0.99 * bound)
         unit = tc
     else:
-        r_min = 2 ** (1 / 6) * law.sigma
-        w = math.sqrt(C.lj_stiffness(r_min, law.epsilon, law.sigma) / m_eff)
-        bound = 2 / w
-        unit = 2 * math.pi / w
+        bound = law_bound(law, m_eff)
+        unit = law.time_unit(m_eff)
         v0 = max(2 * v_typ, 0.0)
-        kw = {} if v0 > 0 else {"r0": 0.99 * r_min}
+        kw = {} if v0 > 0 else {"r0": 0.99 * law.r_min}
         v0 = v0 or 1.0
         lo, hi = unit / 5000, 0.99 * bound
     err = lambda dt: collision_error(law, m_eff, v0, dt, engine=engine, **kw)  # noqa: E731

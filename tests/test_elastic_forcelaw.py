@@ -6,9 +6,15 @@ import numpy as np
 import pytest
 
 from lammpsgran.elastic import ElasticInputError
-from lammpsgran.elastic.forcelaw import (MODELS, ciamarra_rebound, disk_approach,
-                                         hertz_half_width, hertz_line_approach,
-                                         hooke_from_material)
+from lammpsgran.elastic.forcelaw import (MODELS, disk_approach, hertz_half_width,
+                                         hertz_line_approach, hooke_from_material)
+from lammpsgran.laws import make_law
+from lammpsgran.laws.collision import ciamarra_collision
+
+
+def ciamarra_rebound(gamma_n, omega0):
+    """(e, t_c) of the loading-only law for a unit mass with frequency ``omega0``."""
+    return ciamarra_collision(omega0**2, gamma_n, 1.0)
 
 E, NU, R, T, RHO = 4.0e6, 0.5, 4.5e-3, 6.35e-3, 1.06e3    # PSM-4-like disk (see forcelaw doc)
 
@@ -46,11 +52,12 @@ def test_tangent_stiffness_formula_is_the_derivative_of_the_hertz_law():
 def _collide(model, kn, gamma, m_eff, v0=0.1, steps=20000):
     """Integrate a head-on normal collision; returns (restitution, contact time)."""
     w0 = math.sqrt(kn / m_eff)
+    loading_only = make_law(model).loading_only
     dt = (math.pi / w0) * 3 / steps
     d, v, t = 0.0, v0, 0.0                # overlap and its rate (>0 approaching)
 
     def acc(d, v):
-        damp = gamma * v if (model != "ciamarra" or v > 0) else 0.0
+        damp = gamma * v if (not loading_only or v > 0) else 0.0
         return -kn / m_eff * d - damp
 
     while True:                           # RK4 until the overlap is gone
@@ -72,7 +79,7 @@ def test_hooke_constants_give_the_requested_restitution(model, e):
     c = hooke_from_material(E, NU, e, R, T, RHO, model=model, load=0.05)
     m = RHO * math.pi * R * R * T
     assert c["m_eff"] == pytest.approx(m / 2)
-    if model != "ciamarra" and e == 0.05:
+    if not make_law(model).loading_only and e == 0.05:
         assert c["gamma_n"] < 2 * math.sqrt(c["kn"] / c["m_eff"])   # still underdamped
     e_sim, tc_sim = _collide(model, c["kn"], c["gamma_n"], c["m_eff"])
     assert e_sim == pytest.approx(e, rel=2e-3)
@@ -105,7 +112,7 @@ def test_typical_photoelastic_disk_stiffness_is_the_hertz_secant_at_its_weight()
 @pytest.mark.parametrize("kw, match", [
     (dict(restitution=0.0), r"restitution = 0\.0.*\(0, 1\]"),
     (dict(restitution=1.5), r"restitution = 1\.5"),
-    (dict(model="hertz"), r"model = 'hertz'.*'hooke', 'cundall-strack', 'ciamarra'"),
+    (dict(model="hertz"), r"model = 'hertz'.*'hooke', 'ciamarra', 'cundall-strack'"),
     (dict(radius=-1e-3), r"radius = -0\.001.*> 0"),
     (dict(poisson_ratio=0.6), r"poisson_ratio = 0\.6"),
 ])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import lammpsgran
-from lammpsgran.laws import common as C
+from lammpsgran.laws import collision as C
 from lammpsgran.rundir.format import iter_contacts, iter_frames
 
 from .conftest import free_mask

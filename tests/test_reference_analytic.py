@@ -16,11 +16,12 @@ import math
 import numpy as np
 import pytest
 
-from lammpsgran.laws import common as C
+from lammpsgran.laws import collision as C
+from lammpsgran.laws.ciamarra import ciamarra_to_hooke
+from lammpsgran.laws.lennard_jones import lj_stiffness
 from lammpsgran.rundir import format as rd
-from lammpsgran.laws.common import ContactLaw
+from lammpsgran.laws import ContactLaw, make_law
 from lammpsgran.engines.numpy import simulate
-from lammpsgran.engines.numpy import forces
 from lammpsgran.engines.numpy import integrate
 from lammpsgran.setup.system import FREE, WALL, System
 
@@ -33,7 +34,7 @@ def head_on(law: ContactLaw, m1: float, m2: float, *, wall=False, v0=0.1, dt_fra
     disk).  Returns (restitution, contact time, smallest normal force during contact,
     m_eff)."""
     m_eff = m1 if wall else m1 * m2 / (m1 + m2)
-    tc_guess = C.contact_time(law, m_eff)
+    tc_guess = law.contact_time(m_eff)
     if not math.isfinite(tc_guess):
         tc_guess = math.pi / math.sqrt(law.kn / m_eff)
     dt = tc_guess * dt_frac
@@ -84,7 +85,7 @@ MASS = 7.5e-4   # kg, a 1 cm disk of ~1 g/cm^3 x 1 cm thick
                                                (1500.0, 2.5 * MASS, False),
                                                (800.0, MASS, True)])
 def test_hooke_restitution_and_contact_time(gamma_n, m2, wall):
-    law = ContactLaw("hooke", kn=KN, gamma_n=gamma_n)
+    law = make_law("hooke", kn=KN, gamma_n=gamma_n)
     e, tc, _, m_eff = head_on(law, MASS, m2, wall=wall)
     e_th, tc_th = C.hooke_collision(KN, gamma_n, m_eff)
     assert e == pytest.approx(e_th, rel=5e-3)
@@ -101,7 +102,7 @@ def test_ciamarra_exact_restitution_and_contact_time(gamma_n, m1):
     """Loading-only damping: the disks always rebound, e = w0 delta_max / v0 (see
     contact.ciamarra_collision), even where damping on both phases would make them stick;
     the normal force is never attractive."""
-    law = ContactLaw("ciamarra", kn=KN, gamma_n=gamma_n, gamma_t=8e3, mu=0.28)
+    law = make_law("ciamarra", kn=KN, gamma_n=gamma_n, gamma_t=8e3, mu=0.28)
     # The damping force is evaluated with the half-step velocity (as LAMMPS does), an O(gamma
     # dt) error: the step must resolve the damping time 1/gamma as well as t_c.
     tc0 = C.ciamarra_collision(KN, gamma_n, m1 / 2)[1]
@@ -123,7 +124,7 @@ def test_hooke_overdamped_sticks():
     returning to zero, held by an attractive force (-m_eff r+^2 delta).  After ~30 decay
     times it reaches rounding level and may cross zero: any separation speed left is rounding
     (e < 1e-9), where the exact law rebounds with e = 0.248."""
-    law = ContactLaw("hooke", kn=KN, gamma_n=1e4)
+    law = make_law("hooke", kn=KN, gamma_n=1e4)
     e, tc, min_fn, m_eff = head_on(law, MASS, MASS, dt_frac=2e-3)
     assert 1e4 / 2 > math.sqrt(KN / m_eff)
     assert e < 1e-9
@@ -136,9 +137,9 @@ def test_ciamarra_mapping_same_restitution_and_contact_time_difference():
     restitution; the contact times differ, by the amount the closed forms predict."""
     m = 1.5e-4                       # couette-size disk; reference m_eff = m/2
     m_eff = m / 2
-    mapping = C.ciamarra_to_hooke(KN, 1e4, m_eff)
-    exact = ContactLaw("ciamarra", kn=KN, gamma_n=1e4)
-    mapped = ContactLaw("hooke", kn=KN, gamma_n=mapping["hooke_gamma_n"])
+    mapping = ciamarra_to_hooke(KN, 1e4, m_eff)
+    exact = make_law("ciamarra", kn=KN, gamma_n=1e4)
+    mapped = make_law("hooke", kn=KN, gamma_n=mapping["hooke_gamma_n"])
     e_x, tc_x, _, _ = head_on(exact, m, m)
     e_h, tc_h, _, _ = head_on(mapped, m, m)
     assert e_h == pytest.approx(e_x, rel=5e-3)
@@ -157,7 +158,7 @@ def test_lennard_jones_conserves_energy(tmp_path):
     """No dissipation: velocity Verlet keeps E = KE + U within its O((w dt)^2) band and does
     not drift.  16 LJ disks, open domain, dt = T/200 of the pair oscillation."""
     eps, sigma = 1e-4, 0.008
-    law = ContactLaw("lennard-jones", epsilon=eps, sigma=sigma, cutoff=2.5 * sigma)
+    law = make_law("lennard-jones", epsilon=eps, sigma=sigma, cutoff=2.5 * sigma)
     rmin = 2 ** (1 / 6) * sigma
     a = 1.02 * rmin   # a triangular patch, slightly stretched: it breathes and rattles
     g = np.array([[(j + 0.5 * (i % 2)) * a, i * a * math.sqrt(3) / 2]
@@ -168,7 +169,7 @@ def test_lennard_jones_conserves_energy(tmp_path):
     v -= v.mean(axis=0)
     s = System(x=g, v=v, omega=np.zeros(16), radius=np.full(16, 0.004), mass=np.full(16, m),
                role=[FREE] * 16, box=(-1, 1, -1, 1))
-    w = math.sqrt(C.lj_stiffness(rmin, eps, sigma) / (m / 2))
+    w = math.sqrt(lj_stiffness(rmin, eps, sigma) / (m / 2))
     dt = 2 * math.pi / w / 200
     res = simulate(s, law, dt=dt, steps=10000, dump_every=50, rundir=tmp_path)
     assert res["status"] == "ok", res["message"]
@@ -186,8 +187,8 @@ def test_lennard_jones_conserves_energy(tmp_path):
 def test_lj_force_is_minus_gradient():
     r = np.linspace(0.007, 0.02, 50)
     eps, sigma = 1e-4, 0.008
-    fpair, u = forces.lennard_jones(r * r, eps, sigma, energy=True)
+    fpair, u = make_law("lennard-jones", epsilon=eps, sigma=sigma).central_force(r * r, energy=True)
     h = 1e-9
-    _, up = forces.lennard_jones((r + h) ** 2, eps, sigma, energy=True)
-    _, um = forces.lennard_jones((r - h) ** 2, eps, sigma, energy=True)
+    _, up = make_law("lennard-jones", epsilon=eps, sigma=sigma).central_force((r + h) ** 2, energy=True)
+    _, um = make_law("lennard-jones", epsilon=eps, sigma=sigma).central_force((r - h) ** 2, energy=True)
     assert np.allclose(fpair * r, -(up - um) / (2 * h), rtol=1e-5, atol=1e-12)

@@ -10,15 +10,30 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lammpsgran.rundir import format as rd
-from lammpsgran.laws.common import ContactLaw
+from lammpsgran.laws import make_law
+from lammpsgran.laws.granular import kinematics
 from lammpsgran.engines.numpy import simulate
 from lammpsgran.engines.numpy import cells
-from lammpsgran.engines.numpy import forces
 from lammpsgran.engines.numpy import integrate
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
 
-HOOKE = ContactLaw("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)
-HISTORY = ContactLaw("cundall-strack", kn=3200.0, kt=900.0, gamma_n=1000.0, gamma_t=500.0,
+
+# The laws' NumPy forces with their parameters given positionally, as the checks below read.
+def _hooke(k, kn, gamma_n, gamma_t, mu):
+    return make_law("hooke", kn=kn, gamma_n=gamma_n, gamma_t=gamma_t, mu=mu).pair_force(k)[:3]
+
+
+def _ciamarra(k, kn, gamma_n, gamma_t, mu):
+    return make_law("ciamarra", kn=kn, gamma_n=gamma_n, gamma_t=gamma_t, mu=mu).pair_force(k)[:3]
+
+
+def _cundall_strack(k, shear1, shear2, kn, kt, gamma_n, gamma_t, mu, dt, update):
+    law = make_law("cundall-strack", kn=kn, kt=kt, gamma_n=gamma_n, gamma_t=gamma_t, mu=mu)
+    ccel, fs1, fs2, (s1, s2) = law.pair_force(k, (shear1, shear2), dt, update)
+    return ccel, fs1, fs2, s1, s2
+
+HOOKE = make_law("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)
+HISTORY = make_law("cundall-strack", kn=3200.0, kt=900.0, gamma_n=1000.0, gamma_t=500.0,
                      mu=0.28)
 
 
@@ -77,14 +92,14 @@ def test_rebuild_only_after_half_skin_and_history_survives():
 # ------------------------------------------------------------------------------ laws
 def _kin(dx, dy, vr, wsum, radsum=0.0101, meff=5e-4):
     dx, dy = np.atleast_1d(dx).astype(float), np.atleast_1d(dy).astype(float)
-    return forces.kinematics(dx, dy, dx * dx + dy * dy, np.full(dx.shape, radsum),
+    return kinematics(dx, dy, dx * dx + dy * dy, np.full(dx.shape, radsum),
                              np.full(dx.shape, vr[0]), np.full(dx.shape, vr[1]),
                              np.full(dx.shape, wsum), np.full(dx.shape, meff))
 
 
 def test_hooke_normal_force_and_sign_conventions():
     k = _kin(0.01, 0.0, (-0.1, 0.0), 0.0)          # i right of j, approaching
-    ccel, fs1, fs2 = forces.hooke(k, 3200.0, 100.0, 0.0, 0.0)
+    ccel, fs1, fs2 = _hooke(k, 3200.0, 100.0, 0.0, 0.0)
     fn = float((ccel * k.r)[0])
     assert fn == pytest.approx(3200 * 1e-4 + 5e-4 * 100.0 * 0.1)   # spring + dashpot, push
     assert fs1[0] == 0.0 and fs2[0] == 0.0
@@ -93,7 +108,7 @@ def test_hooke_normal_force_and_sign_conventions():
 def test_tangential_force_opposes_slip_and_is_capped():
     # i above j (n = +y), relative surface slip along +x: friction on i along -x.
     k = _kin(0.0, 0.01, (0.3, 0.0), 0.0)
-    ccel, fs1, fs2 = forces.hooke(k, 3200.0, 0.0, 1e6, 0.28)
+    ccel, fs1, fs2 = _hooke(k, 3200.0, 0.0, 1e6, 0.28)
     assert fs1[0] < 0 and fs2[0] == pytest.approx(0.0, abs=1e-15)
     assert abs(fs1[0]) == pytest.approx(0.28 * 3200 * 1e-4)       # Coulomb cap
     # spin of i (counter-clockwise, contact point at its bottom moves +x) adds to the slip:
@@ -106,8 +121,8 @@ def test_ciamarra_damps_only_on_approach_and_never_attracts():
     approach = _kin(0.0099, 0.0, (-0.5, 0.0), 0.0, radsum=0.01)
     recede = _kin(0.0099, 0.0, (0.5, 0.0), 0.0, radsum=0.01)
     for k, damped in ((approach, True), (recede, False)):
-        cc, _, _ = forces.ciamarra(k, 3200.0, 1e4, 0.0, 0.0)
-        ch, _, _ = forces.hooke(k, 3200.0, 1e4, 0.0, 0.0)
+        cc, _, _ = _ciamarra(k, 3200.0, 1e4, 0.0, 0.0)
+        ch, _, _ = _hooke(k, 3200.0, 1e4, 0.0, 0.0)
         spring = 3200.0 * 1e-4
         assert (cc * k.r)[0] >= 0.0
         if damped:
@@ -121,18 +136,18 @@ def test_ciamarra_damps_only_on_approach_and_never_attracts():
 def test_cundall_strack_history_projection_and_rescale():
     k = _kin(0.0, 0.01, (0.05, 0.0), 0.0)
     # a history with a normal component is projected onto the tangent plane
-    _, _, _, s1, s2 = forces.cundall_strack(k, np.array([1e-5]), np.array([3e-6]), 3200.0,
+    _, _, _, s1, s2 = _cundall_strack(k, np.array([1e-5]), np.array([3e-6]), 3200.0,
                                             900.0, 0.0, 0.0, 10.0, 1e-5, True)
     assert s2[0] == pytest.approx(0.0, abs=1e-20)
     assert s1[0] == pytest.approx(1e-5 + 0.05 * 1e-5)
     # a long spring beyond Coulomb: force rescaled to mu |F_n|, history shortened to match
-    _, f1, f2, s1, _ = forces.cundall_strack(k, np.array([1e-3]), np.array([0.0]), 3200.0,
+    _, f1, f2, s1, _ = _cundall_strack(k, np.array([1e-3]), np.array([0.0]), 3200.0,
                                              900.0, 0.0, 0.0, 0.28, 1e-5, True)
     cap = 0.28 * 3200 * 1e-4
     assert math.hypot(f1[0], f2[0]) == pytest.approx(cap)
     assert 900.0 * s1[0] == pytest.approx(cap)
     # no history yet (shrmag == 0) and damping beyond Coulomb: LAMMPS gives no force at all
-    _, f1, _, _, _ = forces.cundall_strack(k, np.array([0.0]), np.array([0.0]), 3200.0, 900.0,
+    _, f1, _, _, _ = _cundall_strack(k, np.array([0.0]), np.array([0.0]), 3200.0, 900.0,
                                            0.0, 1e6, 0.28, 1e-5, False)
     assert f1[0] == 0.0
 
@@ -144,7 +159,7 @@ def test_pair_forces_obey_newton_and_conserve_momentum():
     s = System(x=x, v=rng.normal(0, 0.1, (n, 2)), omega=rng.normal(0, 10, n),
                radius=rng.uniform(0.003, 0.005, n), mass=rng.uniform(1e-4, 1e-3, n),
                role=[FREE] * n, box=(-1, 1, -1, 1))
-    for law in (HOOKE, HISTORY, ContactLaw("lennard-jones", epsilon=1e-5, sigma=0.006,
+    for law in (HOOKE, HISTORY, make_law("lennard-jones", epsilon=1e-5, sigma=0.006,
                                            cutoff=0.015)):
         model, state = integrate.make_model(s, law, 1e-6)
         integrate.setup(state, model)

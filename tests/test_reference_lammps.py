@@ -104,19 +104,11 @@ def annulus100(contact, steps=2000):
 def fixed_dt(data, fraction=50):
     """dt = t_c / 50 (LJ: T / 50 of the oscillation about the potential minimum) for the
     lightest pair, set explicitly so these tests do not depend on the "auto" rule."""
-    import math
-    from lammpsgran.laws import common as C
     from lammpsgran.plan import make_plan, smallest_m_eff
     plan = make_plan(load_scene(data))
     m, law = smallest_m_eff(plan.system), plan.law
-    if law.is_granular:
-        tc = C.contact_time(law, m)
-        if law.model == "ciamarra":
-            tc = min(tc, C.contact_time(like_for_like(law), m))
-        dt = tc / fraction
-    else:
-        r_min = 2 ** (1 / 6) * law.sigma
-        dt = 2 * math.pi / math.sqrt(C.lj_stiffness(r_min, law.epsilon, law.sigma) / m) / fraction
+    # a law LAMMPS runs as a mapping honours the shorter of its two contacts
+    dt = min(law.time_unit(m), like_for_like(law).time_unit(m)) / fraction
     data["run"]["dt"] = dt
     return data
 

@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from lammpsgran.laws import common as C
+from lammpsgran.laws.lennard_jones import lj_force, lj_stiffness
 from lammpsgran.studies import stability as S
 from lammpsgran.analysis.base import NotComputedError
 from lammpsgran.plan import make_plan
@@ -50,16 +50,16 @@ def test_seed_linearisation_and_its_slips():
     eps, s, m = 1e-4, 0.008, 1.8095573684677208e-4
     c = 48 * eps * s**6 / m
     for d in (0.9 * s, 2 ** (1 / 6) * s, 1.1 * s):
-        assert c * abs(S.seed_phi_prime(d, s)) == pytest.approx(C.lj_stiffness(d, eps, s) / m,
+        assert c * abs(S.seed_phi_prime(d, s)) == pytest.approx(lj_stiffness(d, eps, s) / m,
                                                                 rel=1e-12)
-        assert c * S.correct_phi(d, s) == pytest.approx(C.lj_force(d, eps, s) / m, rel=1e-12)
-        assert c * S.seed_phi(d, s) != pytest.approx(C.lj_force(d, eps, s) / m, rel=1e-3)
+        assert c * S.correct_phi(d, s) == pytest.approx(lj_force(d, eps, s) / m, rel=1e-12)
+        assert c * S.seed_phi(d, s) != pytest.approx(lj_force(d, eps, s) / m, rel=1e-3)
         const = S.correct_phi(d, s) - d * S.seed_phi_prime(d, s)
         assert const == pytest.approx(14 * s**6 / d**13 - 4 / d**7, rel=1e-12)
         assert const != pytest.approx(14 * s**6 / d**14 - 4 / d**7, rel=1e-3)
     r_min = 2 ** (1 / 6) * s
-    assert C.lj_stiffness(r_min, eps, s) == pytest.approx(72 * eps / r_min**2)
-    assert C.lj_stiffness(r_min, eps, s) == pytest.approx(57.146 * eps / s**2, rel=1e-5)
+    assert lj_stiffness(r_min, eps, s) == pytest.approx(72 * eps / r_min**2)
+    assert lj_stiffness(r_min, eps, s) == pytest.approx(57.146 * eps / s**2, rel=1e-5)
     b = bound("lj-pair")
     assert b.seed_dt == pytest.approx(1 / b.w) and b.dt == pytest.approx(2 / b.w)
     assert b.w == pytest.approx(math.sqrt(57.14643787 * eps / (s * s * m)), rel=1e-9)

@@ -57,8 +57,9 @@ import math
 import numpy as np
 
 from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive
+from lammpsgran.laws import GRANULAR_MODELS as MODELS
+from lammpsgran.laws import make_law
 
-MODELS = ("hooke", "cundall-strack", "ciamarra")
 COUNTERS = ("diametral", "inertial")
 PLANES = ("stress", "strain")
 G_ACC = 9.81           # m/s^2, for the default typical load (one disk's weight)
@@ -145,41 +146,6 @@ def disk_approach(load_per_thickness, radius, youngs_modulus, poisson_ratio, *,
     return float(-2 * ur[0])          # centre displacement is zero in the solver's gauge
 
 
-# ----------------------------------------------------------------------------- restitution
-def restitution_hooke(gamma_n, omega0) -> float:
-    """``e = exp(-gamma_n t_c / 2)`` of the linear damped spring (damping on both phases);
-    1/s, 1/s -> dimensionless.  Overdamped (``gamma_n >= 2 omega0``): no rebound, 0."""
-    g = 0.5 * gamma_n
-    if g >= omega0:
-        return 0.0
-    return math.exp(-g * math.pi / math.sqrt(omega0 ** 2 - g * g))
-
-
-def ciamarra_rebound(gamma_n, omega0) -> tuple[float, float]:
-    """(restitution, contact time [s]) of a spring damped only while the overlap grows."""
-    g = 0.5 * gamma_n
-    if g < omega0 * (1 - 1e-9):
-        wd = math.sqrt(omega0 ** 2 - g * g)
-        t1 = math.atan2(wd, g) / wd
-        e = math.exp(-g * t1)
-    elif g <= omega0 * (1 + 1e-9):
-        t1, e = 1.0 / g, math.exp(-1.0)
-    else:
-        s = math.sqrt(g * g - omega0 ** 2)
-        t1 = math.log((g + s) ** 2 / omega0 ** 2) / (2 * s)   # g - s = w0^2 / (g + s)
-        e = omega0 * (math.exp((s - g) * t1) - math.exp(-(s + g) * t1)) / (2 * s)
-    return e, t1 + math.pi / (2 * omega0)
-
-
-def _gamma_for(model, e, omega0):
-    if model in ("hooke", "cundall-strack"):
-        le = abs(math.log(e))
-        return 2 * omega0 * le / math.sqrt(math.pi ** 2 + le * le)
-    from scipy.optimize import brentq
-    f = lambda x: ciamarra_rebound(x * omega0, omega0)[0] - e  # noqa: E731
-    return omega0 * brentq(f, 0.0, 1e9, xtol=1e-14, rtol=1e-13, maxiter=500)
-
-
 def hooke_from_material(youngs_modulus, poisson_ratio, restitution, radius, thickness, density,
                         *, model="hooke", load=None, counter="diametral") -> dict:
     """Hooke-family contact constants from material constants instead of empirical ones.
@@ -209,15 +175,11 @@ def hooke_from_material(youngs_modulus, poisson_ratio, restitution, radius, thic
     b = hertz_half_width(P0, R, E, nu)
     kn_tan = math.pi * E * t / (4 * (math.log(4 * R / b) - 1))
     kn_hertz = F0 / hertz_line_approach(P0, R, E, nu)
-    w0 = math.sqrt(kn / m_eff)
-    if e >= 1.0:
-        gamma_n = 0.0
-    else:
-        gamma_n = _gamma_for(model, e, w0)
-    if model == "ciamarra":
-        tc = ciamarra_rebound(gamma_n, w0)[1]
-    else:
-        tc = math.pi / math.sqrt(w0 ** 2 - 0.25 * gamma_n ** 2)
+    # the law's own solvers (lammpsgran.laws.collision): the restitution fixes gamma_n
+    law = make_law(model, kn=kn)
+    gamma_n = 0.0 if e >= 1.0 else law.damping_for_restitution(e, m_eff)
+    law = law.replace(gamma_n=gamma_n)
+    tc = law.contact_time(m_eff)
     kt = 2 * (1 - nu) / (2 - nu) * kn
     derivation = (
         f"kn = F0 / delta(F0) = {kn:.4g} N/m: secant of the disk-solution approach "
@@ -226,10 +188,7 @@ def hooke_from_material(youngs_modulus, poisson_ratio, restitution, radius, thic
         f"Hertz half-width b = {b:.4g} m (b/R = {b / R:.3g}), overlap {delta:.4g} m; "
         f"2D Hertz (Johnson 5.6) gives {kn_hertz:.4g} N/m, tangent stiffness {kn_tan:.4g} N/m. "
         f"m_eff = m/2 = {m_eff:.4g} kg (m = rho pi R^2 t). "
-        + ("gamma_n from e = exp(-gamma_n t_c/2), t_c = pi/sqrt(kn/m_eff - gamma_n^2/4)"
-           if model != "ciamarra" else
-           "gamma_n from e = exp(-gamma_n t1/2), t1 = atan2(2 w_d, gamma_n)/w_d (damped "
-           "approach, elastic rebound; overdamped branch included), inverted numerically")
+        + f"gamma_n from {law.damping_rule}"
         + f"; kt = 2(1-nu)/(2-nu) kn (Mindlin ratio), gamma_t = gamma_n/2, dt = t_c/"
         f"{DT_PER_CONTACT}.  See lammpsgran/elastic/forcelaw.py.")
     return {"kn": kn, "kt": kt, "gamma_n": gamma_n, "gamma_t": 0.5 * gamma_n,

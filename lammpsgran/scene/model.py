@@ -17,7 +17,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
-from lammpsgran.laws.common import HOOKE_FAMILY, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
+from lammpsgran.laws import GRANULAR_MODELS as HOOKE_FAMILY
+from lammpsgran.laws import MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
 
 
 class SceneError(ValueError):

@@ -16,10 +16,8 @@ Sections:
 from __future__ import annotations
 
 import html
-import math
 from pathlib import Path
 
-from lammpsgran.laws import common as C
 
 
 STABILITY_DURATION = 0.1   # s, per stability case on the comparison page
@@ -69,26 +67,24 @@ def stability_figure(sweeps: dict, path: Path) -> Path:
 
 def analytic_rows(plan) -> list[tuple]:
     from lammpsgran.plan import conservative_dt, smallest_m_eff
-    from lammpsgran.timestep import stability_bound
+    from lammpsgran.timestep import law_bound
     law, m = plan.law, smallest_m_eff(plan.system)
     rows = [("stiffest pair m_eff", f"{m:.4g} kg")]
+    in_lammps = law.as_run_by("lammps")
     if law.is_granular:
-        exact = (C.ciamarra_collision if law.model == "ciamarra" else C.hooke_collision)(
-            law.kn, law.gamma_n, m)
+        exact = law.collision(m)
         rows += [("restitution e (exact law)", f"{exact[0]:.5f}"),
                  ("contact time t_c (exact law)", f"{exact[1]:.5g} s")]
-        if law.model == "ciamarra":
-            mapped = C.hooke_collision(law.kn, law.lammps_gamma_n, m)
-            rows += [("LAMMPS's gran/hooke mapping", f"gamma_n {law.lammps_gamma_n:.5g} 1/s: "
+        if in_lammps is not law:
+            mapped = in_lammps.collision(m)
+            rows += [("LAMMPS's gran/hooke mapping", f"gamma_n {in_lammps.gamma_n:.5g} 1/s: "
                       f"e = {mapped[0]:.5f}, t_c = {mapped[1]:.5g} s")]
-        g = law.lammps_gamma_n or law.gamma_n
-        w = math.sqrt(law.kn / m)
+        w = law.natural_frequency(m)
         rows += [("stability bound (velocity Verlet, damped)",
-                  f"{stability_bound(law.kn, g, m):.4g} s"),
+                  f"{law_bound(in_lammps, m):.4g} s"),
                  ("seed report's bound 1/w", f"{1 / w:.4g} s")]
     else:
-        r_min = 2 ** (1 / 6) * law.sigma
-        w = math.sqrt(C.lj_stiffness(r_min, law.epsilon, law.sigma) / m)
+        w = law.frequency(m)
         rows += [("small-oscillation frequency w about r_min", f"{w:.5g} rad/s"),
                  ("stability bound 2/w", f"{2 / w:.4g} s"), ("seed report's bound 1/w",
                                                           f"{1 / w:.4g} s")]

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.rundir import format as rd
-from lammpsgran.laws.common import ContactLaw
+from lammpsgran.laws import ContactLaw
 
 TOLERANCE = 1e-9   # of a diameter
 
@@ -158,10 +158,7 @@ def _scene_data(scene, overrides, steps, dump_every) -> dict:
 
 def like_for_like(law: ContactLaw) -> ContactLaw:
     """The law the NumPy engine runs to mirror the deck (ciamarra -> the deck's gran/hooke)."""
-    if law.model != "ciamarra":
-        return law
-    return ContactLaw("hooke", kn=law.kn, gamma_n=law.lammps_gamma_n, gamma_t=law.gamma_t,
-                      mu=law.mu)
+    return law.as_run_by("lammps")
 
 
 def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides=None,
@@ -203,7 +200,7 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     simulate(nudged, nplan.law, gravity=plan.gravity, dt=plan.dt, steps=plan.steps,
              dump_every=plan.dump_every, rundir=pdir, energy_limit=plan.energy_limit)
     exact = {}
-    if law.model == "ciamarra":
+    if nplan.law is not law:   # LAMMPS ran a mapping: the exact law runs too
         edir = out / "numpy-exact"
         simulate(plan.system, law, gravity=plan.gravity, dt=plan.dt, steps=plan.steps,
                  dump_every=plan.dump_every, rundir=edir, energy_limit=plan.energy_limit)

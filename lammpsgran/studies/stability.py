@@ -129,7 +129,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.timestep import verlet_bound  # noqa: F401  (the one copy of the bound)
-from lammpsgran.laws import common as C
+from lammpsgran.laws.lennard_jones import LennardJones
 from lammpsgran.rundir.format import iter_contacts, iter_frames, read_manifest, read_thermo
 from lammpsgran.scene.model import Scene, SceneError, load_scene
 from lammpsgran.analysis.base import Analysis
@@ -180,8 +180,7 @@ def seed_lj_bound(epsilon: float, sigma: float, m: float, d: float) -> float:
 def lj_frequency(epsilon: float, sigma: float, m_eff: float, d: float | None = None) -> float:
     """Small-oscillation frequency [rad/s] about ``d`` (default ``r_min = 2^(1/6) sigma``):
     ``w = sqrt(U''(d) / m_eff)``."""
-    d = 2.0 ** (1.0 / 6.0) * sigma if d is None else d
-    return math.sqrt(C.lj_stiffness(d, epsilon, sigma) / m_eff)
+    return LennardJones(epsilon=epsilon, sigma=sigma).frequency(m_eff, d)
 
 
 @dataclass
@@ -211,11 +210,9 @@ def bound_for(plan, engine: str = "lammps") -> Bound:
                      w=w, gamma=0.0, m_eff=m,
                      formula="2/w, w^2 = U''(r_min)/m_eff = 72 eps/(r_min^2 m_eff); "
                              "seed: 1/w")
-    w = C.natural_frequency(law.kn, m)
-    if law.model == "ciamarra":
-        gamma = law.lammps_gamma_n if engine == "lammps" else 0.0
-    else:
-        gamma = law.gamma_n
+    # the law as this engine integrates it: LAMMPS runs ciamarra as its gran/hooke mapping,
+    # the NumPy engine the exact law, whose undamped unloading binds (stability_mode)
+    w, gamma = law.as_run_by(engine).stability_mode(m)
     tang = None
     if law.mu > 0 and law.gamma_t > 0:
         tang = 2.0 / (3.0 * law.gamma_t)

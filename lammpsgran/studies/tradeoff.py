@@ -28,7 +28,6 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.laws import common as C
 from lammpsgran.scene.model import load_scene
 from lammpsgran.setup.system import FREE
 
@@ -73,11 +72,7 @@ def _is_collision(plan) -> bool:
 
 def _time_unit(plan) -> float:
     from lammpsgran.plan import smallest_m_eff
-    law, m = plan.law, smallest_m_eff(plan.system)
-    if law.is_granular:
-        return C.contact_time(law, m)
-    r_min = 2 ** (1 / 6) * law.sigma
-    return 2 * math.pi / math.sqrt(C.lj_stiffness(r_min, law.epsilon, law.sigma) / m)
+    return plan.law.time_unit(smallest_m_eff(plan.system))
 
 
 def _collision_window(plan) -> float:
@@ -136,8 +131,7 @@ def _collision_error(plan, rundir: Path) -> tuple[float, str]:
     e = -v_out / v_in
     steps_in = sum(1 for c in iter_contacts(rundir, keep_zero=True) if len(c.id1))
     tc = steps_in * plan.dt
-    e_th, tc_th = (C.ciamarra_collision if law.model == "ciamarra" else C.hooke_collision)(
-        law.kn, law.gamma_n, m)
+    e_th, tc_th = law.collision(m)
     err = max(abs(e - e_th) / e_th, abs(tc - tc_th) / tc_th)
     return err, "max(restitution, contact time) error"
 

@@ -28,67 +28,9 @@ def _f(x: float) -> str:
     return repr(float(x))
 
 
-def no_torque_reason(law) -> str:
-    """Why no contact can exert a torque under ``law`` ('' if one can, see
-    :attr:`ContactLaw.has_torque`)."""
-    if law.has_torque:
-        return ""
-    if not law.is_granular:
-        return "central forces only"
-    if law.mu == 0:
-        return "mu = 0"
-    return "gamma_t = 0 and no tangential spring"
-
-
 def choices(plan: Plan) -> list[dict]:
     """The cheaper forms the deck uses where the physics is the same, and why."""
-    law, out = plan.law, []
-    if law.model == "cundall-strack" and law.mu == 0:
-        out.append({"choice": "gran/hooke instead of gran/hooke/history",
-                    "key": "history", "reason": "mu = 0: the Coulomb cap is zero, so the "
-                    "tangential force vanishes with or without a slip history"})
-    why = no_torque_reason(law)
-    if law.is_granular and why:
-        out.append({"choice": "fix nve instead of fix nve/sphere disc", "key": "rotation",
-                    "reason": f"{why}: no torque, so spins stay constant"})
-    return out
-
-
-def pair_style(plan: Plan) -> tuple[str, str]:
-    """The ``pair_style`` arguments and a comment saying why."""
-    law = plan.law
-    if law.model == "cundall-strack" and law.mu == 0:
-        return (f"gran/hooke {_f(law.kn)} NULL {_f(law.gamma_n)} {_f(law.gamma_t)} 0.0 1",
-                "# Cundall-Strack with mu = 0: the Coulomb cap is zero, so the tangential force\n"
-                "# vanishes with or without history; gran/hooke is the same physics, cheaper.")
-    if law.model == "cundall-strack":
-        return (f"gran/hooke/history {_f(law.kn)} {_f(law.kt)} {_f(law.gamma_n)} "
-                f"{_f(law.gamma_t)} {_f(law.mu)} 1",
-                "# Cundall-Strack: spring-dashpot normal force, tangential spring on the slip\n"
-                "# history plus a dashpot, capped at mu |F_n| (gran/hooke/history).")
-    if law.model == "ciamarra":
-        m = plan.notes["ciamarra_mapping"]
-        return (f"gran/hooke {_f(law.kn)} NULL {_f(law.lammps_gamma_n)} {_f(law.gamma_t)} "
-                f"{_f(law.mu)} 1",
-                "# Ciamarra (seed eq. 11-12) damps the normal motion only while disks approach;\n"
-                "# LAMMPS has no such law, so gran/hooke runs with the normal damping that gives\n"
-                f"# the same restitution e = {m['restitution']:.6g} for m_eff = "
-                f"{m['reference_m_eff']:.6g} kg\n"
-                f"# (gamma_n {law.gamma_n:g} -> {law.lammps_gamma_n:.6g} 1/s). Shear: viscous, "
-                "capped by Coulomb, as in the seed.")
-    return (f"gran/hooke {_f(law.kn)} NULL {_f(law.gamma_n)} {_f(law.gamma_t)} {_f(law.mu)} 1",
-            "# Hooke spring-dashpot normal force; viscous tangential force capped at mu |F_n|;\n"
-            "# no history is kept (gran/hooke).")
-
-
-def law_summary(plan: Plan) -> str:
-    law = plan.law
-    if law.model == "lennard-jones":
-        return (f"lennard-jones eps = {law.epsilon:g} J, sigma = {law.sigma:g} m, "
-                f"cutoff = {law.cutoff:g} m")
-    return (f"{law.model} kn = {law.kn:g} N/m, gamma_n = {law.gamma_n:g} 1/s, "
-            f"gamma_t = {law.gamma_t:g} 1/s, mu = {law.mu:g}"
-            + (f", kt = {law.kt:g} N/m" if law.has_history else ""))
+    return plan.law.choices()
 
 
 def skin(plan: Plan) -> tuple[float, float]:
@@ -110,9 +52,7 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
         keep = s.role == FREE
         s = System(s.x[keep], s.v[keep], s.omega[keep], s.radius[keep], s.mass[keep],
                    s.role[keep], s.box)
-        style = (f"{'hooke/history' if law.model == 'cundall-strack' and law.mu else 'hooke'} "
-                 f"{_f(law.kn)} {_f(law.kt) if law.model == 'cundall-strack' and law.mu else 'NULL'} "
-                 f"{_f(law.lammps_gamma_n or law.gamma_n)} {_f(law.gamma_t)} {_f(law.mu)} 1")
+        style = law.lammps_wall_style(plan.notes)
         flat = {"style": style, "width": _f(scene.domain.width), "height": _f(scene.domain.height)}
     types, table = atom_types(s)
     granular = law.is_granular
@@ -137,11 +77,11 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
         w = s.wheel_omega
         wheel = {"wheel_omega": _f(w), "wheel_center": [_f(c) for c in s.wheel_center],
                  "wheel_axis": "1.0" if w > 0 else "-1.0", "wheel_period": _f(2 * math.pi / abs(w))}
-    ps, comment = pair_style(plan) if granular else ("", "")
+    ps, comment = law.lammps_pair(plan.notes) if granular else ("", "")
     radius_expr = "+".join(f"(type=={t['type']})*{_f(t['radius'])}" for t in table)
     return {
         "name": scene.name, "description": scene.description, "version": __version__,
-        "law_summary": law_summary(plan), "granular": granular,
+        "law_summary": law.summary(), "granular": granular,
         "n_free": int(np.sum(s.role == FREE)), "n_wall": int(np.sum(s.role == WALL)),
         "n_wheel": int(np.sum(s.role == WHEEL)),
         "box": dict(zip(("xlo", "xhi", "ylo", "yhi"), (_f(b) for b in s.box))),
@@ -160,7 +100,7 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
                      "gy": _f(gy)} if g else None),
         "energy_limit": f"{plan.energy_limit:.6e}",
         "radius_expr": radius_expr,
-        "rotation": not no_torque_reason(law), "no_torque_reason": no_torque_reason(law),
+        "rotation": law.has_torque, "no_torque_reason": law.no_torque_reason(),
         "flat_walls": flat,
         **wheel,
     }

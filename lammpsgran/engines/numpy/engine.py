@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.rundir import format as rd
-from lammpsgran.laws.common import ContactLaw
+from lammpsgran.laws import ContactLaw
 from lammpsgran.setup.system import System, atom_types
 from lammpsgran.engines.numpy import integrate
 from lammpsgran.engines.numpy.integrate import Model, State

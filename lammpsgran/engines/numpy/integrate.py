@@ -25,10 +25,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lammpsgran.laws.common import ContactLaw
+from lammpsgran.laws import ContactLaw
+from lammpsgran.laws.granular import kinematics
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 from lammpsgran.engines.numpy import cells
-from lammpsgran.engines.numpy import forces
 
 DISC_INERTIA = 0.5     # fix nve/sphere disc: I = 0.5 m r^2
 MY_2PI = 2.0 * math.pi
@@ -266,7 +266,7 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     ci, cj = pij.take(cm, axis=1, mode=CLIP)
     cc = cm + a if a else cm
     if not law.is_granular:
-        fpair, e = forces.lennard_jones(rsq, law.epsilon, law.sigma, energy)
+        fpair, e = law.central_force(rsq, energy)
         z = np.zeros(len(rsq))
         return [cc, ci, cj, dx, dy, rsq, fpair, z, z, dx * fpair, dy * fpair, None, e, None]
     radsum, meff = state.pair_rm[:, a:b].take(cm, axis=1, mode=CLIP)
@@ -275,17 +275,10 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     rw = state.rw
     wsum = rw.take(ci, mode=CLIP)
     wsum += rw.take(cj, mode=CLIP)
-    k = forces.kinematics(dx, dy, rsq, radsum, vr[0], vr[1], wsum, meff)
-    shear = None
-    if law.model == "hooke":
-        ccel, fs1, fs2 = forces.hooke(k, law.kn, law.gamma_n, law.gamma_t, law.mu)
-    elif law.model == "ciamarra":
-        ccel, fs1, fs2 = forces.ciamarra(k, law.kn, law.gamma_n, law.gamma_t, law.mu)
-    else:
-        ccel, fs1, fs2, s1, s2 = forces.cundall_strack(
-            k, _at(state.shear[0], cc), _at(state.shear[1], cc), law.kn, law.kt,
-            law.gamma_n, law.gamma_t, law.mu, model.dt, update_history)
-        shear = np.vstack([s1, s2])
+    k = kinematics(dx, dy, rsq, radsum, vr[0], vr[1], wsum, meff)
+    history = (_at(state.shear[0], cc), _at(state.shear[1], cc)) if law.has_history else None
+    ccel, fs1, fs2, new = law.pair_force(k, history, model.dt, update_history)
+    shear = None if new is None else np.vstack(new)
     m = len(rsq)
     fx, fy, tor = (np.empty((3, m)) if out is None else out)[:, :m]
     np.multiply(dx, ccel, out=fx)
@@ -298,22 +291,15 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     return [cc, ci, cj, dx, dy, rsq, ccel, fs1, fs2, fx, fy, tor, None, shear]
 
 
-def _check_law(law: ContactLaw) -> None:
-    if law.model not in ("hooke", "ciamarra", "cundall-strack", "lennard-jones"):
-        raise ValueError(f"contact.model: unknown law {law.model!r}; "
-                         f"expected one of hooke, ciamarra, cundall-strack, lennard-jones")
-
-
 def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
               energy: bool, fields) -> list:
     """Run the law block by block; return the requested PairTerms fields (concatenated over
     blocks).  Cundall-Strack history is stored block by block: each block owns its slice of
     the neighbour list, whose pairs that do not touch lose their history (LAMMPS unsets
     them)."""
-    _check_law(law)
     if law.is_granular:
         state.rw = model.radius * state.omega
-    store = law.model == "cundall-strack" and update_history
+    store = law.has_history and update_history
     # compute_forces wants only (i, j, fx, fy, tor): the blocks write fx, fy, tor straight
     # into one (3, P) buffer, so nothing but i and j is concatenated afterwards (at 100,000
     # disks the concatenation cost 6 ns per atom-step).
