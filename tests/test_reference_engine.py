@@ -222,7 +222,7 @@ def test_simulate_writes_the_run_directory(tmp_path):
                role=[FREE, WALL, WALL], box=(-0.05, 0.05, -0.02, 0.05))
     calls = []
     res = simulate(s, HOOKE, gravity=(0, -9.81), dt=1e-5, steps=3000, dump_every=500,
-                   rundir=tmp_path, progress=lambda a, b: calls.append((a, b)))
+                   rundir=tmp_path, progress=calls.append)
     assert res["status"] == "ok" and res["steps_done"] == 3000
     assert res["ns_per_atom_step"] > 0 and res["neighbor_rebuilds"] >= 1
     frames = list(rd.iter_frames(tmp_path))
@@ -236,7 +236,7 @@ def test_simulate_writes_the_run_directory(tmp_path):
     assert len(th["step"]) == 7
     assert th["ke_trans"][0] == pytest.approx(0.5 * 1e-3 * 0.09)
     assert th["pe"][0] == pytest.approx(1e-3 * 9.81 * 0.02)
-    assert calls[-1] == (3000, 3000)
+    assert calls[-1] == 3000   # the last completed step
 
 
 def test_simulate_stops_unstable_runs(tmp_path):

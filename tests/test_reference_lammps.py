@@ -29,9 +29,9 @@ import numpy as np
 import pytest
 
 from lammpsgran.rundir import format as rd
+from lammpsgran.engines.orchestrator import execute
+from lammpsgran.studies import crosscheck
 from lammpsgran.studies.crosscheck import divergence, like_for_like
-from lammpsgran.engines.orchestrator import prepare, run_plan
-from lammpsgran.engines.numpy import simulate
 from lammpsgran.scene.model import load_scene
 
 TOL = 1e-9                     # of a diameter (issue 3)
@@ -130,17 +130,10 @@ def run_both(data, tmp_path):
     """Run one scene in both engines (NumPy runs the deck's law: ciamarra -> its hooke)."""
     if data["run"].get("dt", "auto") == "auto":
         fixed_dt(data)
-    scene = load_scene(data)
-    plan, ldir, deck = prepare(scene, tmp_path / "lammps")
-    m_l = run_plan(plan, ldir, deck, engine="lammps", progress=False)
-    nplan = dataclasses.replace(plan, law=like_for_like(plan.law))
-    _, ndir, ndeck = prepare(scene, tmp_path / "numpy")
-    m_n = run_plan(nplan, ndir, ndeck, engine="numpy", progress=False)
-    assert m_l["status"] == "ok", m_l["message"]
-    assert m_n["status"] == "ok", m_n["message"]
-    free = plan.system.free
-    d = 2.0 * float(plan.system.radius[free].max())
-    return plan, ldir, ndir, d
+    both = crosscheck.run_both(load_scene(data), tmp_path)
+    assert both.lammps_manifest["status"] == "ok", both.lammps_manifest["message"]
+    assert both.numpy_manifest["status"] == "ok", both.numpy_manifest["message"]
+    return both.plan, both.lammps_dir, both.numpy_dir, both.diameter
 
 
 def check_agreement(plan, ldir, ndir, d, min_contacts=1):
@@ -238,8 +231,8 @@ def test_divergence_is_chaos_not_physics(tmp_path):
     sign = np.random.default_rng(0).choice([-np.inf, np.inf], size=(int(free.sum()), 2))
     nudged.x[free] = np.nextafter(nudged.x[free], sign)
     pdir = tmp_path / "perturbed"
-    simulate(nudged, plan.law, gravity=plan.gravity, dt=plan.dt, steps=plan.steps,
-             dump_every=plan.dump_every, rundir=pdir)
+    execute(dataclasses.replace(plan, law=like_for_like(plan.law), system=nudged), pdir,
+            engine="numpy")
     eng = divergence(ldir, ndir, d)
     base = divergence(ndir, pdir, d)
     a_eng, a_base = eng.agree_until(), base.agree_until()

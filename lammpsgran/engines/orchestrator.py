@@ -16,13 +16,13 @@ from pathlib import Path
 
 from lammpsgran import __version__
 from lammpsgran.engines.lammps.deck import choices, render
-from lammpsgran.engines.lammps.runner import LammpsError, UnstableRun, run_inprocess, run_subprocess
+from lammpsgran.engines.base import ENGINE_NAMES, engine_for
 from lammpsgran.plan import Plan, make_plan
 from lammpsgran.rundir.format import DECK, SCENE, write_manifest
 from lammpsgran.scene.model import Scene, load_scene
 from lammpsgran.setup.system import atom_types
 
-ENGINES = ("lammps", "numpy")
+ENGINES = ENGINE_NAMES
 
 
 class _Progress:
@@ -94,54 +94,55 @@ def auto_ranks(plan: Plan) -> tuple[int, dict]:
                          f"crossover of {crossover} atoms where 2 ranks start to pay off"}
 
 
-def run_plan(plan: Plan, out: Path, deck: str, *, engine: str = "lammps", nprocs=1,
-             progress: bool = True) -> dict:
-    if engine not in ENGINES:
-        raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINES)}")
+def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "lammps",
+             nprocs=1, progress: bool = True) -> dict:
+    """Run a prepared ``plan`` (``out`` holds its scene.toml and deck, see :func:`prepare`)
+    on ``engine`` ("lammps" or "numpy") with ``nprocs`` MPI ranks (or "auto"); writes and
+    returns the manifest."""
+    out = Path(out)
+    if engine not in ENGINE_NAMES:
+        raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINE_NAMES)}")
     rank_choice = None
     if nprocs == "auto":
         nprocs, rank_choice = auto_ranks(plan) if engine == "lammps" else (1, None)
-    manifest = base_manifest(plan, engine, nprocs)
+    runner = engine_for(engine, nprocs)
+    manifest = base_manifest(plan, runner.name, runner.nprocs)
     if rank_choice:
         manifest["choices"].append(rank_choice)
     write_manifest(out, manifest)
     bar = _Progress(plan.steps, f"{plan.scene.name} [{engine}]", progress)
     t0 = time.perf_counter()
-    status, message, timings = "ok", "", {}
     try:
-        if engine == "numpy":
-            from lammpsgran.engines.numpy.engine import simulate
-            timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
-                               steps=plan.steps, dump_every=plan.dump_every, rundir=out,
-                               progress=bar, energy_limit=plan.energy_limit)
-            status = timings.pop("status", "ok")
-            message = timings.pop("message", "")
-        elif nprocs > 1:
-            timings = run_subprocess(out / DECK, out, plan.steps, nprocs, progress=bar)
-        else:
-            timings = run_inprocess(deck, out, plan.steps, progress=bar)
-            manifest["versions"]["lammps"] = timings.pop("lammps_version")
-    except UnstableRun as exc:
-        status, message = "unstable", str(exc)
-        timings = {"steps_done": exc.step}
-    except LammpsError as exc:
-        status, message = "error", str(exc)
+        result = runner.run(plan, out, bar)
     finally:
         bar.close()
     wall = time.perf_counter() - t0
-    done = timings.get("steps_done") or (plan.steps if status == "ok" else None)
+    timings = dict(result.timings)
+    done = result.steps_done if result.steps_done is not None else (
+        plan.steps if result.status == "ok" else None)
     run_time = timings.get("run_time", wall)
-    manifest.update(status=status, message=message, wall_time=wall, timings=timings,
-                    steps_done=done)
-    if done and status == "ok":
+    manifest["versions"].update(result.versions)
+    manifest.update(status=result.status, message=result.message, wall_time=wall,
+                    timings=timings, steps_done=done)
+    if done and result.status == "ok":
         manifest["ns_per_atom_step"] = 1e9 * run_time / (done * plan.system.n)
-    if status == "unstable":
+    if result.status == "unstable":
         from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])
         manifest["suggested_dt"] = suggestion
         manifest["message"] += f"; try run.dt = {suggestion:.3g} s"
     write_manifest(out, manifest)
     return manifest
+
+
+def execute(plan: Plan, out, *, engine: str = "lammps", nprocs=1, progress: bool = False) -> dict:
+    """Write ``plan``'s scene.toml and deck into ``out`` and run it: the path for a plan a
+    study changed (``dataclasses.replace(plan, ...)``) rather than one made from a scene."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / SCENE).write_text(plan.scene.to_toml())
+    (out / DECK).write_text(render(plan))
+    return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 
 def run_scene(scene, out, *, engine="lammps", overrides=None, nprocs=1, progress=True) -> dict:

@@ -161,6 +161,36 @@ def like_for_like(law: ContactLaw) -> ContactLaw:
     return law.as_run_by("lammps")
 
 
+@dataclass
+class BothRuns:
+    """One scene run by both engines from the same System (NumPy running the deck's law)."""
+
+    plan: object
+    numpy_plan: object
+    lammps_dir: Path
+    numpy_dir: Path
+    lammps_manifest: dict
+    numpy_manifest: dict
+    diameter: float     # the largest free diameter [m], the unit of position differences
+
+
+def run_both(scene, out, *, progress: bool = False) -> BothRuns:
+    """Run a validated ``scene`` in LAMMPS (``out/lammps``) and in the NumPy engine
+    (``out/numpy``) from one Plan; the NumPy engine runs the law as LAMMPS does
+    (:func:`like_for_like`)."""
+    from lammpsgran.engines.orchestrator import prepare, run_plan
+    out = Path(out)
+    plan, ldir, deck = prepare(scene, out / "lammps")
+    m_l = run_plan(plan, ldir, deck, engine="lammps", progress=progress)
+    nplan = dataclasses.replace(plan, law=like_for_like(plan.law))
+    _, ndir, ndeck = prepare(scene, out / "numpy")
+    m_n = run_plan(nplan, ndir, ndeck, engine="numpy", progress=progress)
+    free = plan.system.free
+    diameter = 2.0 * float(plan.system.radius[free].max() if free.any()
+                           else plan.system.radius.max())
+    return BothRuns(plan, nplan, ldir, ndir, m_l, m_n, diameter)
+
+
 def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides=None,
             dump_every: int | None = None, progress: bool = False) -> CompareResult:
     """Run ``scene`` in both engines from the same System; write and return the comparison.
@@ -168,8 +198,7 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     ``out_dir`` gets ``lammps/``, ``numpy/``, ``numpy-perturbed/`` (and ``numpy-exact/`` for
     ciamarra) run directories, ``compare.json``, ``compare.csv`` and ``compare.png``.
     """
-    from lammpsgran.engines.orchestrator import prepare, run_plan
-    from lammpsgran.engines.numpy import simulate
+    from lammpsgran.engines.orchestrator import execute
     from lammpsgran.scene.model import load_scene
 
     out = Path(out_dir)
@@ -181,15 +210,11 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     if dump_every is not None:
         data["run"]["dump_every"] = int(dump_every)
     sc = load_scene(data)
-    plan, ldir, deck = prepare(sc, out / "lammps")
-    m_l = run_plan(plan, ldir, deck, engine="lammps", progress=progress)
-    law = plan.law
-    nplan = dataclasses.replace(plan, law=like_for_like(law))
-    _, ndir, ndeck = prepare(sc, out / "numpy")
-    m_n = run_plan(nplan, ndir, ndeck, engine="numpy", progress=progress)
+    both = run_both(sc, out, progress=progress)
+    plan, nplan, law = both.plan, both.numpy_plan, both.plan.law
+    ldir, ndir, m_l, m_n, diameter = (both.lammps_dir, both.numpy_dir, both.lammps_manifest,
+                                      both.numpy_manifest, both.diameter)
     free = plan.system.free
-    diameter = 2.0 * float(plan.system.radius[free].max() if free.any()
-                           else plan.system.radius.max())
     # The chaos baseline: the same engine, each free disk's coordinates moved by one ulp
     # (about 1e-16 relative), the size of the rounding differences between the engines.
     nudged = plan.system.copy()
@@ -197,13 +222,11 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     sign = rng.choice([-np.inf, np.inf], size=(int(free.sum()), 2))
     nudged.x[free] = np.nextafter(nudged.x[free], sign)
     pdir = out / "numpy-perturbed"
-    simulate(nudged, nplan.law, gravity=plan.gravity, dt=plan.dt, steps=plan.steps,
-             dump_every=plan.dump_every, rundir=pdir, energy_limit=plan.energy_limit)
+    execute(dataclasses.replace(nplan, system=nudged), pdir, engine="numpy")
     exact = {}
     if nplan.law is not law:   # LAMMPS ran a mapping: the exact law runs too
         edir = out / "numpy-exact"
-        simulate(plan.system, law, gravity=plan.gravity, dt=plan.dt, steps=plan.steps,
-                 dump_every=plan.dump_every, rundir=edir, energy_limit=plan.energy_limit)
+        execute(plan, edir, engine="numpy")
         ed = divergence(ldir, edir, diameter)
         exact = {"max_position_difference": float(ed.position.max(initial=0.0)),
                  "divergence": ed.to_dict(),

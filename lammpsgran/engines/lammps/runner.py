@@ -21,8 +21,9 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from lammpsgran.engines.lammps.mpi import child_env, import_lammps
+from lammpsgran.engines.base import Engine, RunResult
 from lammpsgran.engines.lammps.deck import split_run
+from lammpsgran.engines.lammps.mpi import child_env, import_lammps
 
 
 class LammpsError(RuntimeError):
@@ -155,3 +156,42 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
     if halted:
         raise UnstableRun(f"kinetic energy exploded or became NaN ({halted})", last)
     return {"run_time": wall, "setup_time": 0.0, "steps_done": last, "command": " ".join(cmd)}
+
+
+def _result(fn) -> RunResult:
+    """Run ``fn() -> timings`` and turn LAMMPS's outcomes into a :class:`RunResult`."""
+    try:
+        timings = fn()
+    except UnstableRun as exc:
+        return RunResult("unstable", str(exc), exc.step, {"steps_done": exc.step})
+    except LammpsError as exc:
+        return RunResult("error", str(exc))
+    versions = {"lammps": timings.pop("lammps_version")} if "lammps_version" in timings else {}
+    return RunResult("ok", "", timings.get("steps_done"), timings, versions)
+
+
+class LammpsInProcess(Engine):
+    """The deck through the ``lammps`` Python module in this process (one rank)."""
+
+    name = "lammps"
+    nprocs = 1
+
+    def run(self, plan, rundir: Path, progress=None) -> RunResult:
+        deck = (Path(rundir) / "in.lammps").read_text()
+        return _result(lambda: run_inprocess(deck, rundir, plan.steps, progress=progress))
+
+
+class LammpsMPI(Engine):
+    """``mpiexec -n N lmp -in in.lammps`` from the ``mpich`` and ``lammps`` wheels."""
+
+    name = "lammps"
+
+    def __init__(self, nprocs: int):
+        if nprocs < 1:
+            raise ValueError(f"--np = {nprocs}: must be a whole number >= 1")
+        self.nprocs = int(nprocs)
+
+    def run(self, plan, rundir: Path, progress=None) -> RunResult:
+        rundir = Path(rundir)
+        return _result(lambda: run_subprocess(rundir / "in.lammps", rundir, plan.steps,
+                                              self.nprocs, progress=progress))

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.rundir import format as rd
+from lammpsgran.engines.base import Engine, RunResult
 from lammpsgran.laws import ContactLaw
 from lammpsgran.setup.system import System, atom_types
 from lammpsgran.engines.numpy import integrate
@@ -176,7 +177,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
                     writer.frame(state)
                 if progress is not None and (state.step % progress_every == 0
                                              or state.step == steps):
-                    progress(state.step, steps)
+                    progress(state.step)
             if problem is not None:
                 status, message = "unstable", problem
     finally:
@@ -195,3 +196,21 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "neighbor_rebuilds": int(state.rebuilds),
         "skin": model.skin,
     }
+
+
+class NumpyEngine(Engine):
+    """The NumPy reference engine behind the :class:`~lammpsgran.engines.base.Engine`
+    interface: :func:`simulate` on the plan's System and law."""
+
+    name = "numpy"
+    nprocs = 1
+
+    def run(self, plan, rundir: Path, progress=None) -> RunResult:
+        import numpy
+        timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
+                           steps=plan.steps, dump_every=plan.dump_every, rundir=rundir,
+                           progress=progress, energy_limit=plan.energy_limit)
+        status = timings.pop("status", "ok")
+        message = timings.pop("message", "")
+        return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),
+                         timings, {"numpy_engine": numpy.__version__})
