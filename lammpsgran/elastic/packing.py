@@ -18,7 +18,6 @@ for a static packing under gravity.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from lammpsgran.elastic.disk import Load, solve_disk
 from lammpsgran.elastic.errors import ElasticInputError
+from lammpsgran.rundir.synthetic import write_rundir  # noqa: F401  (used by synthetic_packing)
 
 
 @dataclass
@@ -60,79 +60,52 @@ class PackingFrame:
         return pos
 
 
-def _frames(path: Path):
-    """Yield (step, box, header columns, rows (n, k) float) of a LAMMPS text dump."""
-    with open(path) as fh:
-        lines = fh.read().split("\n")
-    i, n = 0, len(lines)
-    while i < n:
-        if not lines[i].startswith("ITEM: TIMESTEP"):
-            i += 1
-            continue
-        step = int(lines[i + 1])
-        count = int(lines[i + 3])
-        box = [tuple(float(v) for v in lines[i + 5 + k].split()[:2]) for k in range(3)]
-        cols = lines[i + 8].split()[2:]
-        body = lines[i + 9: i + 9 + count]
-        rows = (np.loadtxt(body, ndmin=2) if count else np.zeros((0, len(cols))))
-        yield step, (box[0][0], box[0][1], box[1][0], box[1][1]), cols, rows
-        i += 9 + count
-
-
-def _thickness(rundir: Path) -> float:
-    import tomllib
-    p = rundir / "scene.toml"
-    if not p.exists():
-        raise ElasticInputError("RUNDIR", str(rundir), "a run directory with scene.toml")
-    with open(p, "rb") as fh:
-        scene = tomllib.load(fh)
-    try:
-        return float(scene["particles"]["thickness"])
-    except KeyError:
-        raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
-
-
 def read_frame(rundir, frame: int = -1) -> PackingFrame:
-    """Read frame ``frame`` (0-based, negative from the end) of ``traj.dump`` and the
-    ``contacts.dump`` frame at the same step.  Small and replaceable by ``lammpsgran.rundir``.
+    """Frame ``frame`` (0-based, negative from the end) of a run directory and its contacts at
+    the same step, through the one run-directory reader (:class:`lammpsgran.rundir.reader.Run`,
+    which keeps the complete frames of a dump cut short by a crash).
     """
+    from collections import deque
+
+    from lammpsgran.rundir.reader import Run
     rundir = Path(rundir)
-    for name in ("traj.dump", "contacts.dump"):
+    for name in ("traj.dump", "contacts.dump", "scene.toml", "manifest.json"):
         if not (rundir / name).exists():
             raise ElasticInputError("RUNDIR", str(rundir), f"a run directory with {name}")
-    thickness = _thickness(rundir)
-    traj = list(_frames(rundir / "traj.dump"))
-    if not traj:
-        raise ElasticInputError("RUNDIR", str(rundir), "a traj.dump with at least one frame")
-    if not -len(traj) <= frame < len(traj):
-        raise ElasticInputError("frame", frame, f"an index in [{-len(traj)}, {len(traj) - 1}]")
-    step, box, cols, rows = traj[frame]
-    c = {name: rows[:, k] for k, name in enumerate(cols)}
-    order = np.argsort(c["id"])
-    get = lambda k, d=0.0: c[k][order] if k in c else np.full(order.size, d)  # noqa: E731
-    out = PackingFrame(step, box, get("id").astype(int), np.c_[get("x"), get("y")],
-                       get("radius"), get("mass"), np.c_[get("vx"), get("vy")], get("omegaz"),
-                       thickness)
-    out.wall = np.zeros(order.size, bool)
+    run = Run(rundir)
     try:
-        types = json.loads((rundir / "manifest.json").read_text()).get("types", [])
-        walls = [t["type"] for t in types if t.get("role") in ("wall", "wheel")]
-        out.wall = np.isin(get("type").astype(int), walls)
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        pass                                   # no roles known: every disk is rendered
-    for cstep, _, ccols, crows in _frames(rundir / "contacts.dump"):
-        if cstep != step:
+        thickness = float(run.scene["particles"]["thickness"])
+    except KeyError:
+        raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
+    if frame >= 0:
+        picked, count = None, 0
+        for count, fr in enumerate(run.frames(), 1):
+            if count - 1 == frame:
+                picked = fr
+                break
+    else:
+        last = deque(run.frames(), maxlen=-frame)
+        count = len(last)
+        picked = last[0] if count == -frame else None
+    if picked is None:
+        total = sum(1 for _ in run.frames())
+        if not total:
+            raise ElasticInputError("RUNDIR", str(rundir), "a traj.dump with at least one frame")
+        raise ElasticInputError("frame", frame, f"an index in [{-total}, {total - 1}]")
+    fr = picked
+    out = PackingFrame(fr.step, fr.box, fr.id, fr.x, fr.radius, fr.mass, fr.v, fr.omega,
+                       thickness)
+    walls = [t for t, role in run.roles().items() if role in ("wall", "wheel")]
+    out.wall = np.isin(fr.type, walls)
+    for c in run.contacts():
+        if c.step != fr.step:
             continue
-        cc = {name: crows[:, k] for k, name in enumerate(ccols)}
-        m = crows.shape[0]
-        con = {k: cc.get(k, np.zeros(m)) for k in ("dist", "fn", "fnx", "fny", "ftx", "fty")}
-        con["id1"] = cc["id1"].astype(int)
-        con["id2"] = cc["id2"].astype(int)
-        touching = (con["fn"] != 0) | (con["ftx"] != 0) | (con["fty"] != 0)
-        out.contacts = {k: v[touching] for k, v in con.items()}
+        out.contacts = {"id1": c.id1, "id2": c.id2, "dist": c.dist, "fn": c.fn,
+                        "fnx": c.fn_vec[:, 0], "fny": c.fn_vec[:, 1],
+                        "ftx": c.ft_vec[:, 0], "fty": c.ft_vec[:, 1]}
         break
     else:
-        raise ElasticInputError("frame", frame, f"a step present in contacts.dump (step {step})")
+        raise ElasticInputError("frame", frame, f"a step present in contacts.dump (step {fr.step})")
     return out
 
 
@@ -174,40 +147,6 @@ def solve_packing(frame: PackingFrame, *, width=None, modes=None, youngs_modulus
 
 
 # ----------------------------------------------------------------------------- writing
-def write_rundir(path, x, radius, contacts, *, thickness, mass=None, step=0, dt=1e-5,
-                 types=None, roles=None):
-    """Write a minimal run directory (for tests and benchmarks): scene.toml, manifest.json,
-    one-frame traj.dump and contacts.dump.  contacts: (M, 8) array ``id1 id2 dist fn fnx fny
-    ftx fty`` with 1-based atom ids; types: (N,) atom types (default 1); roles: {type: role}
-    listed in the manifest (e.g. ``{1: "free", 2: "wall"}``)."""
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
-    x = np.asarray(x, dtype=float)
-    radius = np.asarray(radius, dtype=float)
-    n = radius.size
-    mass = np.full(n, 1e-3) if mass is None else np.asarray(mass, dtype=float)
-    lo, hi = (x - radius[:, None]).min(0), (x + radius[:, None]).max(0)
-    box = f"{lo[0]:.16e} {hi[0]:.16e}\n{lo[1]:.16e} {hi[1]:.16e}\n-5.0e-01 5.0e-01\n"
-    (path / "scene.toml").write_text(f"[particles]\nthickness = {thickness!r}\n")
-    manifest = {"engine": "synthetic", "dt": dt, "steps": step}
-    if roles:
-        manifest["types"] = [{"type": int(k), "role": v} for k, v in roles.items()]
-    (path / "manifest.json").write_text(json.dumps(manifest))
-    types = np.ones(n) if types is None else np.asarray(types, dtype=float)
-    rows = np.c_[np.arange(1, n + 1), types, x, np.zeros((n, 4)), np.zeros(n), radius,
-                 mass, np.zeros((n, 2))]
-    with open(path / "traj.dump", "w") as fh:
-        fh.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff pp\n"
-                 f"{box}ITEM: ATOMS id type x y z vx vy vz omegaz radius mass fx fy\n")
-        np.savetxt(fh, rows, fmt=["%d", "%d"] + ["%.16e"] * 11)
-    contacts = np.asarray(contacts, dtype=float).reshape(-1, 8)
-    with open(path / "contacts.dump", "w") as fh:
-        fh.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{contacts.shape[0]}\n"
-                 f"ITEM: BOX BOUNDS ff ff pp\n{box}ITEM: ENTRIES id1 id2 dist fn fnx fny ftx fty\n")
-        np.savetxt(fh, contacts, fmt=["%d", "%d"] + ["%.16e"] * 6)
-    return path
-
-
 def synthetic_packing(n: int = 2000, *, seed: int = 0, radius=(4e-3, 5e-3), force=0.05,
                       friction=0.3):
     """A dense random 2D packing of ``n`` bidisperse disks with contact forces (for benchmarks

@@ -21,46 +21,10 @@ import math
 import numpy as np
 
 from lammpsgran.scene.model import HEX_PACKING, Scene, SceneError
+from lammpsgran.setup.walls import box_wall, ring, simulation_box
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 
 MAX_OVERLAP = 0.01      # of the smallest diameter, after packing generation
-
-
-# ------------------------------------------------------------------------------ walls
-def _segment(p0, p1, step: float) -> np.ndarray:
-    """Points from p0 (included) to p1 (excluded), evenly spaced at most ``step`` apart."""
-    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
-    length = float(np.hypot(*(p1 - p0)))
-    n = max(1, math.ceil(length / step - 1e-9))
-    t = np.arange(n)[:, None] / n
-    return p0 + t * (p1 - p0)
-
-
-def box_wall(width: float, height: float, d_wall: float, ratio: float) -> np.ndarray:
-    """Centres (M, 2) [m] of the ghost disks around ``[0, width] x [0, height]``."""
-    r = 0.5 * d_wall
-    c = [(-r, -r), (width + r, -r), (width + r, height + r), (-r, height + r)]
-    step = ratio * d_wall
-    return np.vstack([_segment(c[k], c[(k + 1) % 4], step) for k in range(4)])
-
-
-def ring(radius: float, d_wall: float, ratio: float) -> np.ndarray:
-    """Centres (M, 2) [m] of ghost disks on a circle of ``radius`` about the origin."""
-    n = max(3, math.ceil(2 * math.pi * radius / (ratio * d_wall) - 1e-9))
-    a = 2 * math.pi * np.arange(n) / n
-    return radius * np.column_stack([np.cos(a), np.sin(a)])
-
-
-def simulation_box(scene: Scene) -> tuple[float, float, float, float]:
-    """The LAMMPS box: the walls plus a margin of two wall diameters (leaving it = lost)."""
-    dom, dw = scene.domain, scene.wall_diameter
-    if dom.shape == "open":
-        return (0.0, dom.width, 0.0, dom.height)
-    m = 3.0 * dw
-    if dom.shape == "annulus":
-        R = dom.outer_radius + m
-        return (-R, R, -R, R)
-    return (-m, dom.width + m, -m, dom.height + m)
 
 
 # --------------------------------------------------------------------------- packing

@@ -227,21 +227,6 @@ def _roles(manifest: dict) -> dict[int, str]:
     return {int(t["type"]): t["role"] for t in manifest.get("types", [])}
 
 
-def _escape_region(scene: Scene):
-    """A function ``(x (N, 2)) -> bool (N,)``: centre beyond the wall-disk centre line."""
-    dom, rw = scene.domain, 0.5 * scene.wall_diameter
-    if dom.shape == "box":
-        return lambda x: ((x[:, 0] < -rw) | (x[:, 0] > dom.width + rw)
-                          | (x[:, 1] < -rw) | (x[:, 1] > dom.height + rw))
-    if dom.shape == "annulus":
-        def out(x):
-            rho = np.hypot(x[:, 0], x[:, 1])
-            return (rho < dom.inner_radius - rw) | (rho > dom.outer_radius + rw)
-        return out
-    return lambda x: ((x[:, 0] < 0) | (x[:, 0] >= dom.width)
-                      | (x[:, 1] < 0) | (x[:, 1] >= dom.height))
-
-
 def escapes(rundir) -> dict:
     """Free disks that left the domain, frame by frame, from any run directory.
 
@@ -256,7 +241,8 @@ def escapes(rundir) -> dict:
     scene = load_scene(rundir / "scene.toml")
     roles = _roles(manifest)
     n_free = int(manifest.get("n_free", 0))
-    outside = _escape_region(scene)
+    from lammpsgran.setup.walls import beyond_walls
+    outside = beyond_walls(scene)
     steps, count = [], []
     for fr in iter_frames(rundir):
         free = np.array([roles.get(int(t)) == "free" for t in fr.type], dtype=bool)
