@@ -1,19 +1,23 @@
 # Two commands set everything up on a fresh machine:
 #   make demo   creates .venv, installs lammpsgran, runs the embedded couette scene with a report
 #   make test   the same set-up, then the whole test suite (real LAMMPS, no mocks)
+# Installs come from constraints.txt (a lock of tested versions): a new machine gets the same
+# bits. `make test-latest` proves the newest versions pyproject.toml allows pass too.
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
+LOCK    := constraints.txt
+EXTRAS  := test
 
-.PHONY: demo test bench install clean
+.PHONY: demo test test-fast test-latest architecture bench install lock clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+$(STAMP): pyproject.toml setup.py $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -c $(LOCK) -e '.[$(EXTRAS)]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -24,12 +28,34 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 tests
 
+# the unit layer: no LAMMPS, nothing slow (under a minute)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -m "not lammps and not slow" tests
+
+# no import cycle, layers import downwards, only the laws know model names
+architecture: $(STAMP)
+	$(BIN)/python -m pytest -q tests/architecture
+
+# the newest versions the constraints in pyproject.toml allow, in a venv of its own, no lock
+test-latest:
+	rm -rf .venv-latest
+	$(PY) -m venv .venv-latest
+	.venv-latest/bin/python -m pip install --quiet --upgrade pip
+	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[$(EXTRAS)]'
+	.venv-latest/bin/python -m pytest -n 2 tests
+
+# re-resolve constraints.txt from the newest allowed versions (then run make test)
+lock:
+	rm -rf .venv-lock
+	$(PY) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e '.[$(EXTRAS)]'
+	{ sed -n '1,3p' $(LOCK); .venv-lock/bin/python -m pip freeze --exclude-editable \
+	  | grep -vi '^lammpsgran'; } > $(LOCK).new && mv $(LOCK).new $(LOCK)
+	rm -rf .venv-lock
+
 bench: $(STAMP)
-	$(BIN)/python bench/bench_lammps.py
-	$(BIN)/python bench/bench_choices.py
-	$(BIN)/python bench/bench_auto_dt.py
-	$(BIN)/python bench/bench_numpy_vs_lammps.py
-	$(BIN)/python bench/bench_photoelastic.py
+	for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) demo-out runs .pytest_cache
+	rm -rf $(VENV) .venv-latest .venv-lock demo-out runs .pytest_cache

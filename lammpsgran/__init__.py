@@ -11,7 +11,7 @@ Quick use::
 Heavy modules (lammps, MDAnalysis, matplotlib) load only when a function needs them.
 """
 
-__version__ = "0.1.0"
+from lammpsgran._version import __version__  # noqa: E402,F401
 
 from lammpsgran.scene.model import Scene, SceneError, load_scene  # noqa: E402
 

@@ -8,6 +8,19 @@ import pytest
 from lammpsgran.cli.main import main
 
 
+def pytest_configure(config):
+    """With ``-m "not lammps"`` (``make test-fast``) a test that starts LAMMPS without the
+    ``lammps`` marker fails loudly instead of slipping into the fast layer."""
+    expr = config.getoption("markexpr") or ""
+    if "not lammps" in expr:
+        from lammpsgran.engines.lammps import mpi
+
+        def refuse():
+            raise RuntimeError("this test runs LAMMPS: mark it @pytest.mark.lammps "
+                               "(module: pytestmark = pytest.mark.lammps)")
+        mpi.import_lammps = mpi.child_env = refuse
+
+
 @pytest.fixture
 def cli(capsys):
     """Run the command line in-process: returns (exit status, stdout, stderr)."""

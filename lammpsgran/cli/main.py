@@ -19,7 +19,7 @@ COMMANDS = ("demo", "scenes", "deck", "run", "report", "lmp", "compare", "stabil
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from lammpsgran import __version__
+    from lammpsgran._version import __version__
     p = argparse.ArgumentParser(prog="lammpsgran", description=(
         "2D granular simulations of elastic disks: scene -> LAMMPS deck -> run -> report."))
     p.add_argument("--version", action="version", version=f"lammpsgran {__version__}")

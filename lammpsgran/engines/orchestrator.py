@@ -14,9 +14,9 @@ import sys
 import time
 from pathlib import Path
 
-from lammpsgran import __version__
+from lammpsgran._version import __version__
 from lammpsgran.engines.lammps.deck import choices, render
-from lammpsgran.engines.base import ENGINE_NAMES, engine_for
+from lammpsgran.engines import ENGINE_NAMES, engine_for
 from lammpsgran.plan import Plan, make_plan
 from lammpsgran.rundir.format import DECK, SCENE, write_manifest
 from lammpsgran.scene.model import Scene, load_scene

@@ -184,7 +184,7 @@ def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] 
                  title: str | None = None) -> Path:
     """Write ``report.html`` (default: inside the first run directory) with its figures in a
     ``figures/`` folder beside it; returns the report's path."""
-    from lammpsgran import __version__
+    from lammpsgran._version import __version__
     runs = [Run(d) for d in rundirs]
     out = Path(out) if out else runs[0].path / "report.html"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -43,7 +43,7 @@ def skin(plan: Plan) -> tuple[float, float]:
 
 
 def context(plan: Plan, flat_walls: bool = False) -> dict:
-    from lammpsgran import __version__
+    from lammpsgran._version import __version__
     s, law, scene = plan.system, plan.law, plan.scene
     flat = None
     if flat_walls:

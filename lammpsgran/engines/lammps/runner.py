@@ -23,7 +23,7 @@ from pathlib import Path
 
 from lammpsgran.engines.base import Engine, RunResult
 from lammpsgran.engines.lammps.deck import split_run
-from lammpsgran.engines.lammps.mpi import child_env, import_lammps
+from lammpsgran.engines.lammps import mpi
 
 
 class LammpsError(RuntimeError):
@@ -65,7 +65,7 @@ def _classify(message: str, step: int | None) -> Exception:
 def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
     """Run ``deck`` in ``rundir``; returns timings.  Raises :class:`UnstableRun` or
     :class:`LammpsError`; every file LAMMPS wrote up to then stays."""
-    lammps = import_lammps()
+    lammps = mpi.import_lammps()
     head, tail = split_run(deck)
     rundir = Path(rundir).resolve()
     t0 = time.perf_counter()
@@ -135,7 +135,7 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
     if nprocs >= 1:
         cmd = [mpiexec_command(), "-n", str(nprocs)] + cmd
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=rundir, env=child_env(), stdout=subprocess.PIPE,
+    proc = subprocess.Popen(cmd, cwd=rundir, env=mpi.child_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1)
     last, errors, halted = 0, [], None
     assert proc.stdout is not None

@@ -34,6 +34,8 @@ from lammpsgran.studies import crosscheck
 from lammpsgran.studies.crosscheck import divergence, like_for_like
 from lammpsgran.scene.model import load_scene
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 TOL = 1e-9                     # of a diameter (issue 3)
 HOOKE = {"model": "hooke", "kn": 3200.0, "gamma_n": 1000.0, "gamma_t": 500.0, "mu": 0.28}
 HISTORY = {"model": "cundall-strack", "kn": 3200.0, "kt": 900.0, "gamma_n": 1000.0,

@@ -96,7 +96,7 @@ def test_hooke_restitution_and_contact_time(gamma_n, m2, wall):
     (1e4, 1.5e-4),    # seed constants, a couette-size disk: gamma/2 < w0 (underdamped)
     (3000.0, MASS),   # gamma/2 < w0
     (1e4, MASS),      # seed gamma on a heavier disk: gamma/2 = 5000 > w0 = 2921 (overdamped)
-    (4e4, MASS),      # strongly overdamped: still rebounds, slowly
+    pytest.param(4e4, MASS, marks=pytest.mark.slow),  # strongly overdamped: rebounds slowly
 ])
 def test_ciamarra_exact_restitution_and_contact_time(gamma_n, m1):
     """Loading-only damping: the disks always rebound, e = w0 delta_max / v0 (see
@@ -119,6 +119,7 @@ def test_ciamarra_exact_restitution_and_contact_time(gamma_n, m1):
         assert C.hooke_collision(KN, gamma_n, m_eff)[0] == 0.0
 
 
+@pytest.mark.slow
 def test_hooke_overdamped_sticks():
     """Damping on both phases, gamma/2 > w0: the overlap decays like exp(r+ t) without
     returning to zero, held by an attractive force (-m_eff r+^2 delta).  After ~30 decay

@@ -11,7 +11,7 @@ from lammpsgran.engines.lammps.deck import render
 from lammpsgran.plan import make_plan
 from lammpsgran.scene.model import builtin_names, load_scene
 
-GOLDEN = Path(__file__).resolve().parent.parent / "reference" / "decks"
+GOLDEN = Path(__file__).resolve().parents[3] / "reference" / "decks"
 
 
 def deck(name, *over):

@@ -12,7 +12,9 @@ import lammpsgran
 from lammpsgran.laws import collision as C
 from lammpsgran.rundir.format import iter_contacts, iter_frames
 
-from .conftest import free_mask
+from tests.conftest import free_mask
+
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
 
 
 def test_bounce_rebounds_to_restitution_height(tmp_path):

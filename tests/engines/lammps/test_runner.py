@@ -7,6 +7,8 @@ import pytest
 from lammpsgran.engines.lammps import mpi as _mpi
 from lammpsgran.engines.lammps.runner import LammpsError, run_inprocess
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 
 def test_libmpi_is_found_in_the_mpich_wheel_without_ld_library_path(monkeypatch):
     monkeypatch.delenv("LD_LIBRARY_PATH", raising=False)

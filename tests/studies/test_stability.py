@@ -16,6 +16,8 @@ from lammpsgran.analysis.base import NotComputedError
 from lammpsgran.plan import make_plan
 from lammpsgran.scene.model import load_scene
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 ENGINES = ["lammps", "numpy"]
 
 

@@ -1,6 +1,9 @@
 """The comparison view: one page with both engines, analytic numbers, stability and trade-off."""
 
 from __future__ import annotations
+import pytest
+
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
 
 
 def test_report_compare_writes_one_page_with_every_section(cli, tmp_path):

@@ -6,6 +6,9 @@ from __future__ import annotations
 import math
 
 from lammpsgran.studies.tradeoff import read_csv
+import pytest
+
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
 
 
 def test_tradeoff_cli_writes_csv_and_chart(cli, tmp_path):

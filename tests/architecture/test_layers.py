@@ -1,0 +1,128 @@
+"""The architecture as tests: no import cycle, layers import downwards only, and no module
+outside the laws package asks a law which model it is.
+
+The layers, top to bottom (a module may import its own layer and those below):
+
+    cli -> studies -> report -> analysis -> engines -> plan, timestep -> elastic -> setup
+        -> rundir, jinja -> laws, scene
+
+(elastic sits below plan: material constants become Hooke constants through its force law.)
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
+
+# rank of each top-level part of the package: imports may only go to an equal or lower rank
+RANK = {
+    "cli": 9, "studies": 8, "report": 7, "analysis": 6, "engines": 5, "plan": 4,
+    "timestep": 4, "elastic": 3, "setup": 2, "rundir": 1, "jinja": 1, "laws": 0, "scene": 0,
+    "data": 0, "_version": 0, "__init__": 10, "__main__": 10,
+}
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for f in PKG.rglob("*.py"):
+        rel = f.relative_to(PKG.parent).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = f
+    return mods
+
+
+def _imports(path: Path, here: str, is_pkg: bool, mods: dict) -> set[str]:
+    """Modules of the package that ``path`` imports, at module level or inside functions."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = here.split(".")
+                parts = parts if is_pkg else parts[:-1]
+                parts = parts[: len(parts) - (node.level - 1)]
+                base = ".".join(parts + ([base] if base else []))
+            # `from pkg import submodule` depends on the submodule, not on pkg's __init__
+            subs = [f"{base}.{a.name}" for a in node.names if f"{base}.{a.name}" in mods]
+            names = subs if len(subs) == len(node.names) else [base] + subs
+        for name in names:
+            while name and name not in mods:
+                name = name.rpartition(".")[0]
+            if name and name != here:
+                out.add(name)
+    return out
+
+
+def _graph():
+    mods = _modules()
+    return {m: _imports(p, m, p.name == "__init__.py", mods) for m, p in mods.items()}
+
+
+def _part(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def test_no_import_cycles():
+    """Lazy imports inside functions count too: a cycle through them is still a cycle of
+    concepts."""
+    graph = _graph()
+    cycles, state = [], {}
+
+    def visit(m, stack):
+        state[m] = 1
+        stack.append(m)
+        for d in sorted(graph.get(m, ())):
+            if state.get(d) == 1:
+                cycles.append(stack[stack.index(d):] + [d])
+            elif d not in state:
+                visit(d, stack)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [])
+    assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
+
+
+def test_layers_import_downwards_only():
+    bad = []
+    for m, deps in _graph().items():
+        if m == "lammpsgran":
+            continue
+        for d in deps:
+            assert d != "lammpsgran", (f"{m} imports the package root, the facade above every "
+                                       "layer; import the module that owns the name")
+            if RANK[_part(d)] > RANK[_part(m)]:
+                bad.append(f"{m} -> {d}")
+    assert not bad, "imports that go up a layer:\n" + "\n".join(sorted(bad))
+
+
+def test_every_part_of_the_package_has_a_layer():
+    unknown = sorted({_part(m) for m in _modules()} - set(RANK))
+    assert not unknown, f"add these to RANK with their layer: {unknown}"
+
+
+MODEL_COMPARISON = re.compile(r"""\bmodel\s*(==|!=|\bin\b|\bnot in\b)\s*[("']""")
+
+
+@pytest.mark.parametrize("path", sorted(p for p in PKG.rglob("*.py")
+                                         if "laws" not in p.relative_to(PKG).parts),
+                         ids=lambda p: str(p.relative_to(PKG)))
+def test_only_the_laws_know_model_names(path):
+    """``model == "hooke"`` outside lammpsgran/laws/ means a law's behaviour leaked out."""
+    hits = [f"{path.name}:{k}: {line.strip()}"
+            for k, line in enumerate(path.read_text().splitlines(), 1)
+            if MODEL_COMPARISON.search(line)]
+    assert not hits, "ask the law instead:\n" + "\n".join(hits)

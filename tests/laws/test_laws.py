@@ -1,0 +1,168 @@
+"""The contact laws as objects: each one's collision, inversions, engine forms and lines, and
+that adding a law needs no change outside its own file."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from lammpsgran.laws import GRANULAR_MODELS, MODELS, REGISTRY, make_law
+from lammpsgran.laws.base import _f, register
+from lammpsgran.laws.collision import ciamarra_collision, hooke_collision
+from lammpsgran.laws.hooke import Hooke
+
+M_EFF = 9.0e-5      # kg, about two couette disks
+KN = 3200.0
+
+
+def test_every_law_is_registered_and_round_trips():
+    assert MODELS == ("lennard-jones", "hooke", "ciamarra", "cundall-strack")
+    for name in MODELS:
+        law = make_law(name, kn=KN, gamma_n=100.0, epsilon=1e-6, sigma=0.008, cutoff=0.02)
+        assert law.model == name == law.name
+        back = make_law(**law.to_dict())
+        assert back == law and type(back) is type(law)
+    with pytest.raises(ValueError, match="contact.model = 'hertz'.*'hooke'"):
+        make_law("hertz")
+
+
+def _integrate(kn, gamma, m, *, loading_only=False, literal_seed=False, steps=200_000):
+    """RK4 of a head-on collision from contact at 1 m/s; returns (e, t_c).  ``literal_seed``:
+    the report's Heaviside read literally -- damping on while the disks separate, pushing them
+    apart (the sign the report's eq. 11 gives along n_ij)."""
+    w0 = math.sqrt(kn / m)
+    dt = 3 * math.pi / w0 / steps
+    x, v, t = 0.0, 1.0, 0.0
+
+    def acc(x, v):
+        if literal_seed:
+            damp = gamma * abs(v) if v < 0 else 0.0    # on while separating, speeds them apart
+        elif loading_only:
+            damp = gamma * v if v > 0 else 0.0
+        else:
+            damp = gamma * v
+        return -kn / m * x - damp
+
+    while True:
+        k1 = (v, acc(x, v))
+        k2 = (v + 0.5 * dt * k1[1], acc(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1]))
+        k3 = (v + 0.5 * dt * k2[1], acc(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1]))
+        k4 = (v + dt * k3[1], acc(x + dt * k3[0], v + dt * k3[1]))
+        xn = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        vn = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        if xn <= 0 and t > 0:
+            f = x / (x - xn)
+            return -(v + f * (vn - v)), t + f * dt
+        x, v, t = xn, vn, t + dt
+
+
+@pytest.mark.parametrize("name", GRANULAR_MODELS)
+@pytest.mark.parametrize("gamma", [0.0, 2000.0, 6000.0])
+def test_collision_matches_an_independent_integration(name, gamma):
+    law = make_law(name, kn=KN, gamma_n=gamma)
+    e, tc = law.collision(M_EFF)
+    e_num, tc_num = _integrate(KN, gamma, M_EFF, loading_only=law.loading_only)
+    assert e == pytest.approx(e_num, rel=1e-6, abs=1e-9)
+    assert tc == pytest.approx(tc_num, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", GRANULAR_MODELS)
+@pytest.mark.parametrize("e", [0.95, 0.5, 0.1])
+def test_damping_for_restitution_inverts_the_collision(name, e):
+    law = make_law(name, kn=KN)
+    gamma = law.damping_for_restitution(e, M_EFF)
+    assert law.replace(gamma_n=gamma).restitution(M_EFF) == pytest.approx(e, rel=1e-10)
+
+
+def test_ciamarra_as_we_read_it_dissipates_and_the_literal_seed_sign_would_not():
+    """Seed eq. 11 writes the damping as + m gamma |v.n| H(v.n) along n_ij: on while the disks
+    separate, pushing them apart.  Integrated, that returns more energy than came in (e > 1);
+    our reading (damping the approach only) dissipates and matches ciamarra_collision."""
+    e_lit, _ = _integrate(KN, 1e4, M_EFF, literal_seed=True)
+    assert e_lit > 1.0
+    e_ours, _ = _integrate(KN, 1e4, M_EFF, loading_only=True)
+    assert e_ours < 1.0
+    assert e_ours == pytest.approx(ciamarra_collision(KN, 1e4, M_EFF)[0], rel=1e-6)
+
+
+def test_ciamarra_runs_in_lammps_as_its_mapping_with_the_same_restitution():
+    law = make_law("ciamarra", kn=KN, gamma_n=1e4, gamma_t=8e3, mu=0.28)
+    with pytest.raises(ValueError, match="prepare"):
+        law.as_run_by("lammps")
+    notes = law.prepare(M_EFF)
+    mapped = law.as_run_by("lammps")
+    assert law.as_run_by("numpy") is law
+    assert type(mapped) is Hooke and mapped.gamma_n == law.lammps_gamma_n < law.gamma_n
+    assert mapped.restitution(M_EFF) == pytest.approx(law.restitution(M_EFF), rel=1e-12)
+    assert notes["ciamarra_mapping"]["restitution"] == pytest.approx(law.restitution(M_EFF))
+    # the mapped contact is longer: LAMMPS's dashpot also acts while the disks part
+    assert mapped.contact_time(M_EFF) > law.contact_time(M_EFF)
+    assert "gran/hooke" in law.lammps_pair(notes)[0]
+
+
+def test_heavy_damping_still_rebounds_without_cancellation():
+    """gamma/2 >> w0: the overdamped branch used to cancel r+ = -gamma/2 + s to zero."""
+    w0 = math.sqrt(KN / M_EFF)
+    for ratio in (2.0, 1e3, 1e8):
+        e, tc = ciamarra_collision(KN, 2 * ratio * w0, M_EFF)
+        assert 0 < e < 1 and math.isfinite(tc)
+    assert hooke_collision(KN, 4 * w0, M_EFF) == (0.0, math.inf)     # both phases: sticks
+
+
+def test_cundall_strack_without_friction_drops_the_history():
+    law = make_law("cundall-strack", kn=KN, kt=900.0, gamma_n=100.0, gamma_t=50.0, mu=0.0)
+    style, _ = law.lammps_pair({})
+    assert style.startswith("gran/hooke ") and "history" not in style
+    keys = [c["key"] for c in law.choices()]
+    assert keys == ["history", "rotation"]
+    assert law.replace(mu=0.3).lammps_pair({})[0].startswith("gran/hooke/history")
+    assert law.replace(mu=0.3).choices() == []
+
+
+def test_lennard_jones_frequency_is_the_curvature_at_the_minimum():
+    eps, sigma, m = 1e-6, 0.008, 1e-4
+    law = make_law("lennard-jones", epsilon=eps, sigma=sigma, cutoff=2.5 * sigma)
+    w, gamma = law.stability_mode(m)
+    assert gamma == 0.0
+    assert w**2 == pytest.approx(57.146 * eps / (sigma**2 * m), rel=1e-5)
+    assert law.time_unit(m) == pytest.approx(2 * math.pi / w)
+    fpair, energy = law.central_force(np.array([law.r_min**2]), energy=True)
+    assert abs(fpair[0]) < 1e-9 * eps / sigma**2 and energy[0] == pytest.approx(-eps)
+
+
+@pytest.mark.lammps
+def test_a_fifth_law_needs_only_its_own_class(tmp_path):
+    """A law added in one place (here: a dashpot-free Hooke spring with its own name) runs in
+    both engines, which agree, with no change anywhere else."""
+    from lammpsgran.engines.orchestrator import execute
+    from lammpsgran.plan import make_plan
+    from lammpsgran.rundir import iter_frames
+    from lammpsgran.scene import load_scene
+
+    @register
+    @dataclasses.dataclass
+    class Spring(Hooke):
+        name = "test-spring"
+
+        def lammps_pair(self, notes):
+            return f"gran/hooke {_f(self.kn)} NULL 0.0 0.0 0.0 0", "# undamped spring"
+
+        def pair_force(self, k, history=None, dt=0.0, update=False):
+            ccel, fs1, fs2, _ = Hooke(kn=self.kn).pair_force(k)
+            return ccel, 0 * fs1, 0 * fs2, None
+
+    try:
+        plan = make_plan(load_scene("two-disk", ["run.steps=600", "run.dump_every=600",
+                                                 "contact.model=hooke"]))
+        plan = dataclasses.replace(plan, law=Spring(kn=plan.law.kn))
+        runs = {eng: execute(plan, tmp_path / eng, engine=eng) for eng in ("lammps", "numpy")}
+        assert all(m["status"] == "ok" and m["law"]["model"] == "test-spring"
+                   for m in runs.values())
+        xl = list(iter_frames(tmp_path / "lammps"))[-1].x
+        xn = list(iter_frames(tmp_path / "numpy"))[-1].x
+        assert np.max(np.abs(xl - xn)) < 1e-12
+    finally:
+        REGISTRY.pop("test-spring")
