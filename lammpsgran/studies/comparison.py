@@ -4,18 +4,17 @@ stability sweep and the trade-off chart, as one HTML page (``lammpsgran report -
 Sections:
 
 1. the two engines' runs (snapshots, energy) from the same initial state, and their
-   frame-by-frame difference (:mod:`lammpsgran.compare`, with its chaos baseline);
+   frame-by-frame difference (:mod:`lammpsgran.studies.crosscheck`, with its chaos baseline);
 2. analytic numbers for the scene's law and stiffest pair: restitution and contact time
    (exact law, and LAMMPS's mapping for ciamarra), the linear stability bound (ours and the
    seed report's), what ``dt = "auto"`` picked and the error it keeps;
-3. the stability sweep on both engines (:mod:`lammpsgran.analysis.stability`);
-4. the trade-off chart for the scene's law on both engines (:mod:`lammpsgran.analysis.tradeoff`),
+3. the stability sweep on both engines (:mod:`lammpsgran.studies.stability`);
+4. the trade-off chart for the scene's law on both engines (:mod:`lammpsgran.studies.tradeoff`),
    whose errors are against the analytic law for a collision scene.
 """
 
 from __future__ import annotations
 
-import html
 from pathlib import Path
 
 
@@ -24,16 +23,17 @@ STABILITY_DURATION = 0.1   # s, per stability case on the comparison page
 COMPARE_STEPS = 5000       # engine-against-engine steps (chaos ends agreement long before)
 
 
-def _table(rows: list[tuple], header: tuple | None = None) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header) if header else ""
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
-                   for r in rows)
-    return f"<table>{'<tr>' + head + '</tr>' if head else ''}{body}</table>"
+def _table(rows: list[tuple], header: tuple | None = None) -> dict:
+    """A table block of the report template (templates/report.html.j2 escapes every cell)."""
+    return {"table": {"header": list(header or ()), "rows": [list(r) for r in rows]}}
 
 
-def _fig(src: str, caption: str) -> str:
-    return (f'<figure><img src="{html.escape(src)}" alt="{html.escape(caption)}">'
-            f'<figcaption class="note">{html.escape(caption)}</figcaption></figure>')
+def _fig(src: str, caption: str) -> dict:
+    return {"figure": {"src": src, "caption": caption}}
+
+
+def _heading(text: str) -> dict:
+    return {"heading": text}
 
 
 def stability_figure(sweeps: dict, path: Path) -> Path:
@@ -141,7 +141,7 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
     from lammpsgran.studies.crosscheck import plot
     plot(res, cmp_png)
     sections = [
-        "<h2>LAMMPS against NumPy</h2>",
+        _heading("LAMMPS against NumPy"),
         _table([("steps", res.steps), ("dt", f"{res.dt:.4g} s"),
                 ("law (LAMMPS / NumPy)", f"{res.law['model']} / {res.numpy_law['model']}"),
                 ("positions agree to 1e-9 diameter until step", res.agree_until),
@@ -155,15 +155,15 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
         _fig(f"figures/{cmp_png.name}", "Largest difference between the engines, frame by "
              "frame (with the chaos baseline: the NumPy engine against itself nudged by one "
              "rounding error)."),
-        "<h2>Analytic</h2>", _table(rows),
-        "<h2>Stability</h2>",
+        _heading("Analytic"), _table(rows),
+        _heading("Stability"),
         _table([(eng, f"{sw.measured_dt_max:.4g} s" if sw.measured_dt_max else "none stable",
                  f"{sw.bound.dt:.4g} s", f"{sw.bound.seed_dt:.4g} s")
                 for eng, sw in sweeps.items()],
                ("engine", "measured largest stable dt", "our bound", "seed's bound")),
         _fig(f"figures/{stab_png.name}", "Timestep sweep: each case's energy error, coloured by "
              "class; vertical lines: our bound and the seed report's."),
-        "<h2>Speed against accuracy</h2>",
+        _heading("Speed against accuracy"),
         _fig(f"figures/{trade_png.name}", "Error against cost for the scene's law on both "
              "engines (log-log); data in the CSV beside this page."),
     ]
