@@ -25,15 +25,20 @@ COMPARE_STEPS = 5000       # engine-against-engine steps (chaos ends agreement l
 
 def _table(rows: list[tuple], header: tuple | None = None) -> dict:
     """A table block of the report template (templates/report.html.j2 escapes every cell)."""
-    return {"table": {"header": list(header or ()), "rows": [list(r) for r in rows]}}
+    return _block(table={"header": list(header or ()), "rows": [list(r) for r in rows]})
 
 
 def _fig(src: str, caption: str) -> dict:
-    return {"figure": {"src": src, "caption": caption}}
+    return _block(figure={"src": src, "caption": caption})
 
 
 def _heading(text: str) -> dict:
-    return {"heading": text}
+    return _block(heading=text)
+
+
+def _block(heading=None, table=None, figure=None) -> dict:
+    """Every key the template reads, so StrictUndefined catches real omissions only."""
+    return {"heading": heading, "table": table, "figure": figure}
 
 
 def stability_figure(sweeps: dict, path: Path) -> Path:
