@@ -198,8 +198,15 @@ def test_np_auto_records_its_choice(cli, tmp_path):
     assert code == 0, err
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     ranks = [c for c in manifest["choices"] if c["key"] == "ranks"]
-    assert len(ranks) == 1 and manifest["nprocs"] in (1, 2)
-    assert "crossover" in ranks[0]["reason"]
+    # auto follows the measured crossover: 2 ranks from there on, 1 below (two-disk)
+    from lammpsgran.engines.orchestrator import measured_costs
+    crossover = measured_costs().get("np_auto_crossover_atoms", 2000)
+    assert len(ranks) == 1 and "crossover" in ranks[0]["reason"]
+    assert manifest["nprocs"] == (2 if manifest["n_atoms"] >= crossover else 1)
+    code, _, err = cli("run", "two-disk", "--np", "auto", "--quiet", "--out", tmp_path / "two",
+                       "--set", "run.steps=100")
+    small = json.loads((tmp_path / "two" / "manifest.json").read_text())
+    assert code == 0 and small["n_atoms"] < crossover and small["nprocs"] == 1
     code, _, err = cli("run", "box", "--np", "0", "--out", tmp_path / "x")
     assert code == 2 and "--np = 0" in err
 
