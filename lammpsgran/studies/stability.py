@@ -29,7 +29,7 @@ bound: the half-step velocity lags the true one.
 
 Lennard-Jones (``lj-pair``): one disk of mass ``m`` beside a pinned partner, small oscillation
 about ``r_min = 2^(1/6) sigma``.  ``w^2 = U''(r_min) / m`` with
-``U''(r) = (24 eps / r^2) (26 (s/r)^12 - 7 (s/r)^6)`` (:func:`lammpsgran.contact.lj_stiffness`);
+``U''(r) = (24 eps / r^2) (26 (s/r)^12 - 7 (s/r)^6)`` (:func:`lammpsgran.laws.lennard_jones.lj_stiffness`);
 at ``r_min`` the bracket is ``26/4 - 7/2 = 3``, so ``U''(r_min) = 72 eps / r_min^2
 = 72 eps / (2^(1/3) sigma^2) = 57.146 eps / sigma^2`` and ``w^2 = 57.146 eps / (sigma^2 m)``
 (one factor ``2^(1/3)`` only).  For the built-in scene (eps = 1e-4 J, sigma = 8 mm,
@@ -40,7 +40,7 @@ Hooke family: ``w^2 = kn / m_eff``, ``gamma = gamma_n`` (LAMMPS's damping force 
 ``m_eff gamma_n v_n``), ``m_eff`` the scene's stiffest contact
 (:func:`lammpsgran.plan.smallest_m_eff`: a frozen wall disk is infinitely massive, so a lone
 disk on the floor has ``m_eff = m``).  ``ciamarra`` in LAMMPS runs the mapped
-``gamma = law.lammps_gamma_n``; the NumPy engine runs the exact law, whose unloading is
+gamma of its mapping (``law.as_run_by("lammps")``); the NumPy engine runs the exact law, whose unloading is
 undamped, so its bound is the undamped ``2/w`` (conservative).  Tangential modes are slower
 (frozen partner, disk inertia ``m r^2/2``: ``w_t^2 = 3 kt / m = (6/7) kn/m``); the viscous
 tangential dashpot alone needs ``3 gamma_t h < 2`` but is capped by Coulomb's ``mu |F_n|``, so
@@ -129,7 +129,6 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.timestep import verlet_bound  # noqa: F401  (the one copy of the bound)
-from lammpsgran.laws.lennard_jones import LennardJones
 from lammpsgran.rundir.format import iter_contacts, iter_frames, read_manifest, read_thermo
 from lammpsgran.scene.model import Scene, SceneError, load_scene
 from lammpsgran.analysis.base import Analysis
@@ -177,12 +176,6 @@ def seed_lj_bound(epsilon: float, sigma: float, m: float, d: float) -> float:
     return 1.0 / abs(math.sqrt(abs(c * seed_phi_prime(d, sigma))))
 
 
-def lj_frequency(epsilon: float, sigma: float, m_eff: float, d: float | None = None) -> float:
-    """Small-oscillation frequency [rad/s] about ``d`` (default ``r_min = 2^(1/6) sigma``):
-    ``w = sqrt(U''(d) / m_eff)``."""
-    return LennardJones(epsilon=epsilon, sigma=sigma).frequency(m_eff, d)
-
-
 @dataclass
 class Bound:
     """The linear stability bound of one scene, SI units."""
@@ -204,8 +197,8 @@ def bound_for(plan, engine: str = "lammps") -> Bound:
     from lammpsgran.plan import smallest_m_eff
     law, m = plan.law, smallest_m_eff(plan.system)
     if not law.is_granular:
-        d = 2.0 ** (1.0 / 6.0) * law.sigma
-        w = lj_frequency(law.epsilon, law.sigma, m, d)
+        d = law.r_min
+        w = law.frequency(m)
         return Bound(dt=verlet_bound(w), seed_dt=seed_lj_bound(law.epsilon, law.sigma, m, d),
                      w=w, gamma=0.0, m_eff=m,
                      formula="2/w, w^2 = U''(r_min)/m_eff = 72 eps/(r_min^2 m_eff); "
