@@ -1,74 +1,74 @@
-"""Input validation for :mod:`lammpsgran.elastic`.
+"""Input validation for :mod:`lammpsgran.elastic`, with the scene schema's converters.
 
 Validation happens once, where values enter the package (``Load``, ``solve_disk``, the
 force-law helpers, the CLI handlers); every error names the parameter, the value and the
-allowed range, as ``scene.py`` does for scenes.
+allowed range.  The checks are :mod:`lammpsgran.scene.schema`'s converters (one definition of
+"a finite number > 0" for the whole package); :class:`ElasticInputError` is a
+:class:`~lammpsgran.scene.schema.SceneError`, so a bad material constant reached through a
+scene's ``contact.material`` is refused like any other bad input (exit status 2).
 """
 
 from __future__ import annotations
 
-import math
+from lammpsgran.scene import schema as S
 
 
-class ElasticInputError(ValueError):
+class ElasticInputError(S.SceneError):
     """An input to the elastic-disk code is out of its allowed range.
 
-    ``parameter``, ``value`` and ``allowed`` are kept as attributes so a CLI can print them.
+    ``parameter`` (also ``key``), ``value`` and ``allowed`` are kept as attributes so a CLI
+    can print them; ``detail`` adds context.
     """
 
     def __init__(self, parameter: str, value, allowed: str, detail: str = ""):
-        self.parameter, self.value, self.allowed = parameter, value, allowed
-        msg = f"{parameter} = {value!r} is invalid; allowed: {allowed}"
-        if detail:
-            msg += f" ({detail})"
-        super().__init__(msg)
+        self.parameter, self.detail = parameter, detail
+        super().__init__(parameter, value, allowed)
+
+    def _message(self) -> str:
+        msg = f"{self.parameter} = {S.safe_repr(self.value)} is invalid; allowed: {self.allowed}"
+        return msg + (f" ({self.detail})" if self.detail else "")
+
+    def __reduce__(self):
+        return (type(self), (self.parameter, self.value, self.allowed, self.detail))
+
+
+def _check(conv: S.Converter, name: str, value):
+    try:
+        return conv.convert(value)
+    except S.Invalid as exc:
+        # "in (0, 1] rad" reads as the range itself after "allowed:"
+        allowed = exc.phrase[3:] if exc.phrase.startswith("in ") else exc.phrase
+        raise ElasticInputError(name + exc.suffix, exc.value if exc.suffix else value,
+                                allowed) from None
+
+
+def _bound(x: float) -> float | int:
+    """Bounds as the elastic messages have always printed them: 1.0 -> 1, 0.5 -> 0.5."""
+    return int(x) if float(x).is_integer() and abs(x) < 1e15 else float(x)
 
 
 def real(name: str, value) -> float:
-    """A finite real number."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ElasticInputError(name, value, "a finite real number") from None
-    if not math.isfinite(v):
-        raise ElasticInputError(name, value, "a finite real number")
-    return v
+    """A finite real number (NumPy scalars and 0-d arrays too)."""
+    return _check(S.real(coerce=True), name, value)
 
 
 def positive(name: str, value, unit: str = "") -> float:
     """A finite number > 0."""
-    v = real(name, value)
-    if v <= 0.0:
-        raise ElasticInputError(name, value, f"> 0{' ' + unit if unit else ''}")
-    return v
+    return _check(S.positive_real(coerce=True).with_unit(unit), name, value)
 
 
 def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False,
              unit: str = "") -> float:
     """A finite number in [lo, hi] (either end optionally open)."""
-    v = real(name, value)
-    bad = (v < lo or (lo_open and v == lo)) or (v > hi or (hi_open and v == hi))
-    if bad:
-        lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-        raise ElasticInputError(name, value, f"{lb}{lo:g}, {hi:g}{rb}{' ' + unit if unit else ''}")
-    return v
+    conv = S.in_range(_bound(lo), _bound(hi), lo_open=lo_open, hi_open=hi_open, coerce=True)
+    return _check(conv.with_unit(unit), name, value)
 
 
 def positive_int(name: str, value, lo: int = 1, hi: int = 1 << 20) -> int:
-    """An integer in [lo, hi]."""
-    try:
-        iv = int(value)
-    except (TypeError, ValueError):
-        raise ElasticInputError(name, value, f"an integer in [{lo}, {hi}]") from None
-    if iv != value and not (isinstance(value, float) and value.is_integer()):
-        raise ElasticInputError(name, value, f"an integer in [{lo}, {hi}]")
-    if not lo <= iv <= hi:
-        raise ElasticInputError(name, value, f"an integer in [{lo}, {hi}]")
-    return iv
+    """An integer in [lo, hi] (``8.0`` counts as 8)."""
+    return _check(S.Integer(lo=lo, hi=hi, integral_floats=True), name, value)
 
 
 def one_of(name: str, value, options) -> str:
     """One of a fixed set of strings."""
-    if value not in options:
-        raise ElasticInputError(name, value, "one of " + ", ".join(repr(o) for o in options))
-    return value
+    return _check(S.one_of(*options), name, value)
