@@ -438,7 +438,10 @@ def load_scene(scene: str | Path | dict | Scene, overrides: list[str] | None = N
 def _python(value: Any) -> Any:
     """Plain TOML-like data from Python values: dataclasses (a Particle) become dicts."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {k: _python(v) for k, v in dataclasses.asdict(value).items()}
+        # fields left at their dataclass default count as not given, so that derived
+        # defaults (a Particle's diameter) are derived again
+        return {f.name: _python(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if f.default is dataclasses.MISSING or getattr(value, f.name) != f.default}
     if isinstance(value, (list, tuple)):
         return [_python(v) for v in value]
     if isinstance(value, dict):

@@ -7,10 +7,11 @@ Scene dataclasses, validates input, fills defaults and writes ``scene.toml`` bac
 table; :func:`markdown` renders it for the README (``tests/test_schema.py`` checks that the
 README holds exactly that rendering).  Regenerate the README block with::
 
-    python -m lammpsgran.scene.schema --write README.md
+    python -m lammpsgran.scene --write README.md
 
-Adding a key is one entry in :data:`FIELDS` (and, if the key depends on others, one
-:class:`Rule`); see :func:`markdown`'s output for how the table reads.
+Adding a key is one entry in :data:`FIELDS` (and, if it depends on other keys, one
+:class:`Rule`); the dataclass attribute, its default, its check, its error message, its
+``scene.toml`` line and its README row follow from the entry.
 
 Converters follow HOOMD-blue's ``typeconverter`` (``positive_real``, ``OnlyFrom``): each checks
 one value and raises :class:`SceneError` naming the key, the value and what is allowed.  Every
@@ -215,8 +216,8 @@ class Real(Converter):
         lo = self.floor if self.floor is not None else self.lo
         lb = "(" if (self.lo_open and self.floor is None) else "["
         rb = ")" if self.hi_open else "]"
-        return f"{lb}{fmt(lo) if lo is not None else '-inf'}, " \
-               f"{fmt(self.hi) if self.hi is not None else 'inf'}{rb}"
+        lo_text = "-inf" if lo is None else "0" if lo == 0 else fmt(lo)
+        return f"{lb}{lo_text}, {fmt(self.hi) if self.hi is not None else 'inf'}{rb}"
 
     def describe(self) -> str:
         return self.interval() if (self.lo is not None or self.hi is not None) else "finite"
@@ -618,7 +619,7 @@ class When:
     def doc(self) -> str:
         name = self.selector.rsplit(".", 1)[-1]
         if self.empty:
-            return f"without `{name}`"
+            return f"`{name}` is absent"
         return f"{name} = " + " / ".join(f"{v}" for v in self.values)
 
 
@@ -671,7 +672,7 @@ class Field:
 
 @dataclass(frozen=True)
 class Section:
-    """A table of the scene file.  ``kind``: ``"table"`` (a Scene attribute holding a
+    """A table of the scene file.  ``kind``: ``"top"`` (the Scene itself), ``"table"`` (a Scene attribute holding a
     dataclass), ``"dict"`` (a sub-table held as a dict) or ``"entries"`` (an array of tables,
     a list of dataclasses)."""
 
@@ -716,7 +717,8 @@ class Rule:
 
 
 SECTIONS: tuple[Section, ...] = (
-    Section("", "Scene", "A scene: the domain, its walls, the disks, the contact law and the run."),
+    Section("", "Scene", "A scene: the domain, its walls, the disks, the contact law and the "
+            "run.", kind="top"),
     Section("domain", "Domain",
             "``box``: interior ``[0, width] x [0, height]``; ``annulus``: centred at the origin "
             "between ``inner_radius`` and ``outer_radius``; ``open``: no walls, the simulation "
@@ -780,8 +782,8 @@ FIELDS: tuple[Field, ...] = (
           "wall-disk diameter", when=(_WALLED,),
           zero=Derived(_mean_diameter, "the mean particle diameter")),
     Field("walls", "inner_omega", real(MAX_WHEEL_OMEGA), 0.0, "rad/s",
-          "angular velocity of the inner ring of an annulus (counter-clockwise positive); "
-          "must be 0 for other shapes", when=(_WALLED,)),
+          "angular velocity of the inner ring of an annulus (counter-clockwise positive; 0 "
+          "for a box)", when=(_WALLED,)),
     # ---- [particles]
     Field("particles", "count", nonnegative_int(MAX_DISKS), 0, "",
           "number of disks placed at random (0: none, with a warning)"),
@@ -1132,17 +1134,20 @@ def markdown() -> str:
     """The schema as markdown: one table per section (key, type, default, unit, allowed,
     meaning) and the rules across keys, between the README markers."""
     out = [BEGIN, "<!-- generated from lammpsgran/scene/schema.py by "
-           "`python -m lammpsgran.scene.schema --write README.md`; do not edit by hand -->", ""]
+           "`python -m lammpsgran.scene --write README.md`; do not edit by hand -->", ""]
     for sec in SECTIONS:
-        title = ("Top level" if not sec.name else
+        title = ("top level" if not sec.name else
                  f"`[[{sec.name}]]`" if sec.kind == "entries" else f"`[{sec.name}]`")
         out += [f"#### {title}", "", "| key | type | default | unit | allowed | meaning |",
                 "|---|---|---|---|---|---|"]
         for f in fields_of(sec.name):
             meaning = f.doc
-            conds = [w.doc for w in f.when]
-            if conds:
-                meaning += f" (only with {', '.join(conds)})"
+            only = [w.doc for w in f.when if w.strict]
+            ignored = [w.doc for w in f.when if not w.strict]
+            if only:
+                meaning += f" (only with {', '.join(only)})"
+            if ignored:
+                meaning += f" (ignored unless {', '.join(ignored)})"
             out.append("| " + " | ".join(_cell(c) for c in (
                 f"`{f.name}`", f.check.type_name, _default_text(f), f.unit or "-",
                 f.check.describe(), meaning)) + " |")
@@ -1150,10 +1155,9 @@ def markdown() -> str:
     out += ["#### Rules across keys", ""]
     out += [f"- {g.doc}" for g in EXCLUSIVE]
     out += [f"- `[{r.section}]` {r.doc}" for r in RULES]
-    out += ["- A key that does not apply (e.g. `kn` for lennard-jones, `width` for an annulus) "
-            "is an error where marked \"only with\"; walls keys of an open domain and kn, kt, "
-            "gamma_n beside a `material` table are checked, then ignored. `scene.toml` leaves "
-            "them out.", "", END]
+    out += ["- A key marked \"only with\" is an error elsewhere (e.g. `kn` for lennard-jones, "
+            "`width` for an annulus); one marked \"ignored unless\" is checked, then ignored. "
+            "`scene.toml`, the resolved scene of a run, leaves out both.", "", END]
     return "\n".join(out) + "\n"
 
 
@@ -1181,7 +1185,7 @@ def write_readme(path) -> bool:
 
 def main(argv: Iterable[str] | None = None) -> int:
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m lammpsgran.scene.schema",
+    ap = argparse.ArgumentParser(prog="python -m lammpsgran.scene",
                                  description="The scene schema as markdown for the README.")
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--markdown", action="store_true", help="print the README block")
@@ -1199,6 +1203,3 @@ def main(argv: Iterable[str] | None = None) -> int:
     print(f"{args.check}: schema block {'up to date' if ok else 'stale: run --write'}")
     return 0 if ok else 1
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,0 +1,6 @@
+"""``python -m lammpsgran.scene --markdown | --write README.md | --check README.md``: the
+scene schema as the README's markdown block (:func:`lammpsgran.scene.schema.markdown`)."""
+
+from lammpsgran.scene.schema import main
+
+raise SystemExit(main())
