@@ -176,6 +176,8 @@ def _default(f: S.Field, key: str, scene) -> Any:
         raise SceneError(key, None, "is required" + more)
     if isinstance(f.default, S.Derived):
         return f.default.fn(scene)
+    if isinstance(f.check, S.Table) and not f.check.optional:   # a table of defaults
+        return _convert(f, key, copy.deepcopy(f.default), scene)
     return copy.deepcopy(f.default)
 
 
@@ -380,13 +382,16 @@ def _replay_data(scene: Scene) -> dict:
     follow a change), or its resolved dict if it was built or changed by hand since."""
     src = scene.__dict__.get("_source")
     if src is not None:
-        data = copy.deepcopy(src)
         try:
             if scene_from_dict(copy.deepcopy(src)) == scene:
-                return data
-        except SceneError:
+                return copy.deepcopy(src)
+        except Exception:   # noqa: BLE001 - edited by hand into anything: use what it holds
             pass
-    return scene.to_dict()
+    try:
+        return _dump_scene(scene)
+    except (AttributeError, TypeError, KeyError, IndexError, ValueError, RecursionError) as exc:
+        raise SceneError("SCENE", type(scene).__name__, "is a Scene edited into something that "
+                         f"is not a scene ({type(exc).__name__}: {exc})") from None
 
 
 def scene_data(scene: str | Path | dict | Scene) -> dict:

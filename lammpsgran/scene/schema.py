@@ -69,7 +69,9 @@ class SceneError(ValueError):
         super().__init__(self._message())
 
     def _message(self) -> str:
-        return f"{self.key} = {safe_repr(self.value)}: {self.allowed}"
+        key = self.key if isinstance(self.key, str) and self.key.isprintable() and self.key \
+            else safe_repr(self.key)    # a fuzzed key with a line break stays one line
+        return f"{key} = {safe_repr(self.value)}: {self.allowed}"
 
     def __reduce__(self):   # picklable across processes (dask, multiprocessing)
         return (type(self), (self.key, self.value, self.allowed))
@@ -361,7 +363,7 @@ class Keyword(Converter):
         return f'`"{self.word}"`'
 
     def convert(self, value: Any) -> str:
-        if value != self.word or not isinstance(value, str):
+        if not isinstance(value, str) or value != self.word:
             raise Invalid(self.phrase)
         return value
 
