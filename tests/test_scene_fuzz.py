@@ -22,7 +22,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lammpsgran.scene import Scene, SceneError, builtin_names, load_scene, scene_data, scene_warnings
+from lammpsgran.scene import (Scene, SceneError, builtin_names, load_scene, scene_data,
+                              scene_warnings)
 from lammpsgran.scene import schema as S
 
 COUNTS: Counter = Counter()
@@ -68,7 +69,8 @@ values = st.recursive(scalars, lambda c: st.lists(c, max_size=5)
 KNOWN_KEYS = [f.key for f in S.FIELDS if "." in f.key and not f.key.startswith("particles.list")
               and not f.key.startswith("contact.material")] + [
     "contact.material.youngs_modulus", "contact.material.restitution", "name", "description"]
-keys = st.one_of(st.sampled_from(KNOWN_KEYS), st.sampled_from([s.name for s in S.SECTIONS if s.name]),
+keys = st.one_of(st.sampled_from(KNOWN_KEYS),
+                 st.sampled_from([s.name for s in S.SECTIONS if s.name]),
                  st.builds(lambda a, b: f"{a}.{b}", st.sampled_from(["run", "domain", "x"]), texts),
                  texts)
 

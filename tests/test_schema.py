@@ -208,7 +208,8 @@ ISSUE_9 = [  # the commands of issue 9, defect 5: each is now a SceneError namin
 ]
 
 
-@pytest.mark.parametrize("scene,over,key", ISSUE_9, ids=[c[2] + ":" + c[1][0][:30] for c in ISSUE_9])
+@pytest.mark.parametrize("scene,over,key", ISSUE_9,
+                         ids=[c[2] + ":" + c[1][0][:30] for c in ISSUE_9])
 def test_extreme_and_overflowing_values_are_scene_errors(scene, over, key):
     with pytest.raises(SceneError) as exc:
         load_scene(scene, over)
@@ -228,7 +229,8 @@ def test_messages_name_key_value_and_range():
     assert 'must be > 0 (from 1e-12 to 1.0 s) or "auto"' in str(exc.value)
     with pytest.raises(SceneError) as exc:
         load_scene("lj-gas", ["contact.mu=0.1"])
-    assert exc.value.allowed == "not used by model = 'lennard-jones' (it takes epsilon, sigma, cutoff)"
+    assert exc.value.allowed == ("not used by model = 'lennard-jones' (it takes epsilon, sigma, "
+                                 "cutoff)")
 
 
 def test_dt_given_bounds_the_steps_and_check_run_length_bounds_auto():

@@ -29,7 +29,8 @@ import reprlib
 from dataclasses import dataclass, field, replace as _dc_replace
 from typing import Any, Callable, Iterable
 
-from lammpsgran.laws.common import HOOKE_FAMILY, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
+from lammpsgran.laws.common import (HOOKE_FAMILY, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN,
+                                    SEED_MU)
 
 
 # ============================================================================ the error
@@ -674,9 +675,9 @@ class Field:
 
 @dataclass(frozen=True)
 class Section:
-    """A table of the scene file.  ``kind``: ``"top"`` (the Scene itself), ``"table"`` (a Scene attribute holding a
-    dataclass), ``"dict"`` (a sub-table held as a dict) or ``"entries"`` (an array of tables,
-    a list of dataclasses)."""
+    """A table of the scene file.  ``kind``: ``"top"`` (the Scene itself), ``"table"`` (a
+    Scene attribute holding a dataclass), ``"dict"`` (a sub-table held as a dict) or
+    ``"entries"`` (an array of tables, a list of dataclasses)."""
 
     name: str
     cls_name: str
