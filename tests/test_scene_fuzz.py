@@ -27,7 +27,7 @@ from lammpsgran.scene import (Scene, SceneError, builtin_names, load_scene, scen
 from lammpsgran.scene import schema as S
 
 COUNTS: Counter = Counter()
-T0 = time.perf_counter()
+STARTED: list[float] = []      # when the first fuzz case ran (not when pytest collected)
 # per test; >= 1000 scenes and >= 1000 --set strings in total.  LAMMPSGRAN_FUZZ_CASES=20000
 # hunts deeper (minutes).
 SCALE = int(os.environ.get("LAMMPSGRAN_FUZZ_CASES", 1000)) / 1000
@@ -140,6 +140,8 @@ def _apply_all(data, muts):
 # ------------------------------------------------------------------ the invariant
 def check(scene, overrides=None) -> str:
     """Load; a SceneError is fine, a Scene must round-trip; anything else fails the test."""
+    if not STARTED:
+        STARTED.append(time.perf_counter())
     try:
         s = load_scene(scene, overrides)
     except SceneError as exc:
@@ -212,7 +214,7 @@ def test_fuzz_counts():
     """Runs last in this module: the totals the issue asks for, and the time they took."""
     if COUNTS["scenes"] == 0:
         pytest.skip("run with the whole module: the counts come from the fuzz tests above")
-    elapsed = time.perf_counter() - T0
+    elapsed = time.perf_counter() - STARTED[0]
     print(f"\nscene-loader fuzz: {COUNTS['scenes']} scenes and {COUNTS['--set strings']} --set "
           f"strings in {elapsed:.1f} s; outcomes {dict(sorted(COUNTS.items()))}")
     assert COUNTS["scenes"] >= 1000 and COUNTS["--set strings"] >= 1000
