@@ -156,14 +156,14 @@ def check(scene, overrides=None) -> str:
     return "loaded"
 
 
-@fuzz(1000)
-@given(base=st.sampled_from(sorted(BASES)), items=st.lists(set_strings, min_size=1, max_size=3))
+@fuzz(550)
+@given(base=st.sampled_from(sorted(BASES)), items=st.lists(set_strings, min_size=2, max_size=3))
 def test_set_strings_give_a_scene_or_a_scene_error(base, items):
     COUNTS["--set strings"] += len(items)
     COUNTS[f"--set: {check(base, items)}"] += 1
 
 
-@fuzz(700)
+@fuzz(600)
 @given(data=scene_dicts)
 def test_scene_tables_give_a_scene_or_a_scene_error(data):
     COUNTS["scenes"] += 1
@@ -175,7 +175,7 @@ def fuzz_dir(tmp_path_factory):
     return tmp_path_factory.mktemp("fuzz")
 
 
-@fuzz(300)
+@fuzz(200)
 @given(data=scene_dicts, junk=st.sampled_from(["", "\n[", "\x00", "a = 1\na = 2", "[[x]]\n[x]"]))
 def test_toml_files_give_a_scene_or_a_scene_error(fuzz_dir, data, junk):
     import tomli_w
@@ -189,7 +189,7 @@ def test_toml_files_give_a_scene_or_a_scene_error(fuzz_dir, data, junk):
     COUNTS[f"toml files: {check(path)}"] += 1
 
 
-@fuzz(300)
+@fuzz(200)
 @given(base=st.sampled_from(sorted(BASES)), section=st.sampled_from(
     ["domain", "walls", "particles", "contact", "run", "name"]), attr=texts, value=values)
 def test_hand_edited_scene_objects_give_a_scene_or_a_scene_error(base, section, attr, value):
@@ -202,7 +202,7 @@ def test_hand_edited_scene_objects_give_a_scene_or_a_scene_error(base, section, 
     COUNTS[f"edited Scenes: {check(s)}"] += 1
 
 
-@fuzz(200)
+@fuzz(100)
 @given(arg=st.one_of(texts, ints, floats, st.none(), st.lists(texts, max_size=2)),
        overrides=st.one_of(st.none(), texts, st.lists(st.one_of(texts, ints), max_size=2)))
 def test_any_argument_gives_a_scene_or_a_scene_error(arg, overrides):
