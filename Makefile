@@ -26,11 +26,11 @@ demo: $(STAMP)
 	$(BIN)/lammpsgran demo --out demo-out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 tests
+	$(BIN)/python -m pytest -n 2 --dist loadgroup tests
 
 # the unit layer: no LAMMPS, nothing slow (under a minute)
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -m "not lammps and not slow" tests
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -m "not lammps and not slow" tests
 
 # no import cycle, layers import downwards, only the laws know model names
 architecture: $(STAMP)
@@ -42,7 +42,7 @@ test-latest:
 	$(PY) -m venv .venv-latest
 	.venv-latest/bin/python -m pip install --quiet --upgrade pip
 	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[$(EXTRAS)]'
-	.venv-latest/bin/python -m pytest -n 2 tests
+	.venv-latest/bin/python -m pytest -n 2 --dist loadgroup tests
 
 # re-resolve constraints.txt from the newest allowed versions (then run make test)
 lock:

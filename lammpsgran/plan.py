@@ -14,6 +14,7 @@ import numpy as np
 from lammpsgran.laws import ContactLaw, law_class, make_law
 from lammpsgran.setup.packing import build_system
 from lammpsgran.scene.model import Scene
+from lammpsgran.scene.schema import check_run_length
 from lammpsgran.setup.system import FREE, WHEEL, System
 
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
@@ -128,7 +129,7 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     else:
         dt = float(scene.run.dt)
         notes["dt_rule"] = "given"
-    steps = scene.run.steps or max(1, round(scene.run.duration / dt))
+    steps = check_run_length(scene, dt)   # duration / dt within one LAMMPS run
     dump_every = scene.run.dump_every or max(1, steps // 100)
     limit = ENERGY_LIMIT_FACTOR * energy_scale(system, law, scene.gravity)
     return Plan(scene=scene, system=system, law=law, dt=dt, steps=steps, dump_every=dump_every,
