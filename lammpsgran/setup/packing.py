@@ -17,14 +17,12 @@ rotating wheel's disks are moved, not frozen, and keep their own mass (``m_eff =
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
 from lammpsgran.scene.model import HEX_PACKING, Scene, SceneError
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
-
-MAX_OVERLAP = 0.01      # of the smallest diameter, after packing generation
-
 
 # ------------------------------------------------------------------------------ walls
 def _segment(p0, p1, step: float) -> np.ndarray:
@@ -64,30 +62,88 @@ def simulation_box(scene: Scene) -> tuple[float, float, float, float]:
 
 
 # --------------------------------------------------------------------------- packing
+# How a packing is made, and why it scales.  Disk centres start at uniformly random points
+# (an amorphous start: a lattice start is faster but leaves a crystal, and the jamming and
+# shear-band physics of a Couette cell needs a disordered packing); then the harmonic overlap
+# energy  E = sum_pairs max(0, r_i + r_j - d_ij)^2 / 2  is minimised by FIRE (Bitzek et al.,
+# PRL 97, 170201, 2006) with the disks confined to the domain.  Every step costs O(N): pairs
+# come from a Verlet list (reach r_i + r_j + skin) built over a linked-cell grid and rebuilt
+# only when a disk has moved half the skin, forces are gathered with bincount, and nothing
+# is ever N x N.  The number of FIRE steps depends on how close the packing fraction is to
+# jamming, not on N (measured: ~250 at 0.80, ~500 at 0.82, bidisperse 0.0074/0.0089 m;
+# bench/bench_scale.py), so the whole packing is O(N).  The FIRE constants were tuned on
+# those scenes: a maximum step of 0.5 (in units where a unit overlap pushes with unit force
+# on a unit mass) needs 2.5x fewer steps than 1.0.
+ALGORITHM = "random-fire-cells/1"   # part of the cache key: change it when packings change
+MAX_OVERLAP = 0.01      # of the smallest diameter, after packing generation
+TARGET_OVERLAP = 0.5 * MAX_OVERLAP   # what relaxation aims for (the limit is then kept)
+PROGRESS_MIN_DISKS = 5000            # a progress bar on stderr from this many disks on
+MAX_STEPS = 20000                    # FIRE steps per attempt, whatever N
+STALL_WINDOW = 500                   # steps over which the largest overlap must fall by
+STALL_FACTOR = 0.9                   # ... at least 10%, or the attempt has jammed
+SKIN = 0.8                           # Verlet skin, in units of the smallest radius (0.4 and
+                                     # 1.2 were measured 1.4x and 1.05x slower)
+# Peak memory of generate_packing per disk (tracemalloc, 20k-100k disks: ~0.9 kB; packing
+# fraction 0.82 bidisperse), with a margin of 2 for allocator slack and denser candidates.
+BYTES_PER_DISK = 2000
+BYTES_FIXED = 50e6
+_FIRE = {"dt0": 0.1, "dt_max": 0.5, "n_min": 2, "f_inc": 1.1, "f_dec": 0.5, "alpha0": 0.1,
+         "f_alpha": 0.99}
+_HALF_STENCIL = ((1, -1), (1, 0), (1, 1), (0, 1))
+
+
+def _count_key(scene: Scene) -> tuple[str, object]:
+    p = scene.particles
+    if p.packing_fraction:
+        return "particles.packing_fraction", p.packing_fraction
+    return "particles.count", p.count
+
+
+def packing_size(scene: Scene) -> int:
+    """Number of free disks the scene's ``count`` or ``packing_fraction`` asks for."""
+    p = scene.particles
+    if p.packing_fraction:
+        mean_area = sum(f * math.pi * (0.5 * d) ** 2 for f, d in zip(p.fractions, p.diameters))
+        return int(round(p.packing_fraction * scene.domain.area / mean_area))
+    return int(p.count)
+
+
+def memory_estimate(n: int) -> float:
+    """Peak bytes :func:`generate_packing` needs for ``n`` disks (measured, with a margin)."""
+    return BYTES_FIXED + BYTES_PER_DISK * float(n)
+
+
+def available_memory() -> float | None:
+    """``MemAvailable`` of ``/proc/meminfo`` [bytes], or None where there is none."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def check_memory(scene: Scene, n: int) -> None:
+    """Refuse, before allocating anything, a packing that would not fit in memory."""
+    need, have = memory_estimate(n), available_memory()
+    if have is not None and need > have:
+        key, val = _count_key(scene)
+        raise SceneError(key, val, f"asks for {n:,} disks; packing them needs about "
+                         f"{need / 1e9:.1f} GB and this machine has {have / 1e9:.1f} GB "
+                         "available (/proc/meminfo MemAvailable); ask for fewer disks or "
+                         "generate the packing on a larger machine")
+
+
 def _species_radii(scene: Scene, rng: np.random.Generator) -> np.ndarray:
     p = scene.particles
-    areas = [math.pi * (0.5 * d) ** 2 for d in p.diameters]
-    if p.packing_fraction:
-        n = round(p.packing_fraction * scene.domain.area / sum(f * a for f, a in
-                                                              zip(p.fractions, areas)))
-    else:
-        n = p.count
+    n = packing_size(scene)
     counts = [int(round(n * f)) for f in p.fractions]
     counts[int(np.argmax(p.fractions))] += n - sum(counts)
     radii = np.concatenate([np.full(c, 0.5 * d) for c, d in zip(counts, p.diameters)])
     rng.shuffle(radii)
     return radii
-
-
-def _confine(x: np.ndarray, r: np.ndarray, scene: Scene) -> np.ndarray:
-    dom = scene.domain
-    if dom.shape == "annulus":
-        rho = np.hypot(x[:, 0], x[:, 1])
-        rho = np.where(rho == 0, 1e-30, rho)
-        target = np.clip(rho, dom.inner_radius + r, dom.outer_radius - r)
-        return x * (target / rho)[:, None]
-    return np.column_stack([np.clip(x[:, 0], r, dom.width - r),
-                            np.clip(x[:, 1], r, dom.height - r)])
 
 
 def _random_points(n: int, r: np.ndarray, scene: Scene, rng) -> np.ndarray:
@@ -100,167 +156,269 @@ def _random_points(n: int, r: np.ndarray, scene: Scene, rng) -> np.ndarray:
     return np.column_stack([rng.uniform(r, dom.width - r), rng.uniform(r, dom.height - r)])
 
 
-def _inside(pts: np.ndarray, margin: float, scene: Scene) -> np.ndarray:
-    dom = scene.domain
-    if dom.shape == "annulus":
-        rho = np.hypot(pts[:, 0], pts[:, 1])
-        return (rho >= dom.inner_radius + margin) & (rho <= dom.outer_radius - margin)
-    return ((pts[:, 0] >= margin) & (pts[:, 0] <= dom.width - margin)
-            & (pts[:, 1] >= margin) & (pts[:, 1] <= dom.height - margin))
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    """Sum of a * b without BLAS: a threaded BLAS dot on a machine shared with other work
+    was measured 10-50x slower than this (thread contention), for no gain at this size."""
+    return float(np.einsum("ij,ij->", a, b))
 
 
-def _lattice_points(n: int, r: np.ndarray, scene: Scene, rng) -> np.ndarray:
-    """``n`` sites of the coarsest triangular lattice that still fits ``n`` disks in a box.
+class _Relaxation:
+    """FIRE over the overlap energy of disks confined to the domain, in units of the
+    smallest radius ``unit`` (so the FIRE constants are dimensionless).  Positions are
+    component-major ``(2, N)`` arrays.  ``work`` counts what the cost is made of: steps,
+    list rebuilds, candidate pairs looked at, pair terms evaluated."""
 
-    Dense random packings jam before 0.82 once walls cost them density; a triangular lattice
-    with random vacancies and random species is a start from which relaxation reaches it."""
-    dom = scene.domain
-    lo, hi, lo_y, hi_y = 0.0, dom.width, 0.0, dom.height
-
-    def sites(a):
-        rows = np.arange(lo_y, hi_y + a, a * math.sqrt(3) / 2)
-        cols = np.arange(lo, hi + a, a)
-        gx, gy = np.meshgrid(cols, rows)
-        gx = gx + (np.arange(len(rows))[:, None] % 2) * 0.5 * a
-        pts = np.column_stack([gx.ravel(), gy.ravel()])
-        return pts[_inside(pts, 0.5 * a, scene)]
-
-    a_lo, a_hi = 0.5 * 2 * r.min(), 2 * 2 * r.max()
-    for _ in range(40):
-        mid = 0.5 * (a_lo + a_hi)
-        if len(sites(mid)) >= n:
-            a_lo = mid
+    def __init__(self, scene: Scene, radii: np.ndarray, work: dict):
+        self.unit = float(radii.min())
+        self.R = radii / self.unit
+        self.n = len(radii)
+        dom = scene.domain
+        self.annulus = dom.shape == "annulus"
+        u = self.unit
+        if self.annulus:
+            self.r_in, self.r_out = dom.inner_radius / u, dom.outer_radius / u
+            self.lo = np.array([-self.r_out, -self.r_out])
+            self.span = np.array([2 * self.r_out, 2 * self.r_out])
         else:
-            a_hi = mid
-    pts = sites(a_lo)
-    pick = rng.choice(len(pts), size=n, replace=False)
-    return pts[pick] + rng.normal(scale=0.02 * a_lo, size=(n, 2))
+            self.width, self.height = dom.width / u, dom.height / u
+            self.lo = np.zeros(2)
+            self.span = np.array([self.width, self.height])
+        self.work = work
+        for k in ("steps", "rebuilds", "candidates", "pair_terms"):
+            work.setdefault(k, 0)
 
+    # ------------------------------------------------------------------ neighbours
+    def pairs(self, X: np.ndarray, skin: float):
+        """Pairs (i, j, r_i + r_j) with ``d_ij < r_i + r_j + skin``, each once: O(N)."""
+        n, R = self.n, self.R
+        cs = 2.0 * float(R.max()) + skin
+        max_cells = 4 * n + 16   # a huge domain with few disks: widen the cells instead
+        while (int(self.span[0] / cs) + 1) * (int(self.span[1] / cs) + 1) > max_cells:
+            cs *= 1.5
+        nx, ny = int(self.span[0] / cs) + 1, int(self.span[1] / cs) + 1
+        cx = np.clip(((X[0] - self.lo[0]) / cs).astype(np.intp), 0, nx - 1)
+        cy = np.clip(((X[1] - self.lo[1]) / cs).astype(np.intp), 0, ny - 1)
+        cell = cx * ny + cy
+        order = np.argsort(cell, kind="stable")
+        counts = np.bincount(cell, minlength=nx * ny)
+        start = np.cumsum(counts) - counts
+        scell, scx, scy = cell[order], cx[order], cy[order]
+        pos = np.arange(n)
+        firsts, nums = [pos + 1], [start[scell] + counts[scell] - pos - 1]   # own cell
+        for dx, dy in _HALF_STENCIL:
+            ncx, ncy = scx + dx, scy + dy
+            ok = (ncx >= 0) & (ncx < nx) & (ncy >= 0) & (ncy < ny)
+            nc = np.where(ok, ncx * ny + ncy, 0)
+            firsts.append(start[nc])
+            nums.append(np.where(ok, counts[nc], 0))
+        first, num = np.concatenate(firsts), np.concatenate(nums)
+        total = int(num.sum())
+        owner = np.repeat(np.arange(len(num)), num)
+        b = order[np.repeat(first, num) + (np.arange(total) - np.repeat(np.cumsum(num) - num,
+                                                                          num))]
+        a = order[np.tile(pos, len(firsts))[owner]]
+        self.work["candidates"] += total
+        sr = R[a] + R[b]
+        dx = X[0, a] - X[0, b]
+        dy = X[1, a] - X[1, b]
+        keep = dx * dx + dy * dy < (sr + skin) ** 2
+        self.work["rebuilds"] += 1
+        return a[keep], b[keep], sr[keep]
 
-def _relax(x, r, scene, tol: float, iters: int) -> tuple[np.ndarray, float]:
-    """Push overlapping disks apart (Jacobi sweeps of half the overlap each) inside the domain."""
-    from scipy.spatial import cKDTree
-    n = len(x)
-    worst = 0.0
-    for it in range(iters):
-        if it % 10 == 0:   # pairs within reach; rebuilt often enough as disks move < r/10 each
-            pairs = cKDTree(x).query_pairs(2.2 * r.max(), output_type="ndarray")
-            i, j = pairs[:, 0], pairs[:, 1]
+    def worst_overlap(self, X: np.ndarray) -> float:
+        """Largest overlap [units] over all pairs, from a fresh list (the final check)."""
+        i, j, sr = self.pairs(X, 0.0)
         if len(i) == 0:
-            return x, 0.0
-        dx = x[i] - x[j]
-        d = np.hypot(dx[:, 0], dx[:, 1])
-        ov = r[i] + r[j] - d
-        worst = float(ov.max(initial=0.0))
-        if worst < tol:
-            return x, worst
-        hit = ov > 0
-        nvec = dx[hit] / np.maximum(d[hit], 1e-30)[:, None]
-        push = 0.5 * 1.02 * ov[hit][:, None] * nvec
-        move = np.zeros_like(x)
-        for k in range(2):
-            move[:, k] += np.bincount(i[hit], push[:, k], minlength=n)
-            move[:, k] -= np.bincount(j[hit], push[:, k], minlength=n)
-        x = _confine(x + move, r, scene)
-    return x, worst
+            return 0.0
+        d = np.hypot(X[0, i] - X[0, j], X[1, i] - X[1, j])
+        return float(np.max(sr - d, initial=0.0))
+
+    # --------------------------------------------------------------- confinement
+    def confine(self, X: np.ndarray, V: np.ndarray | None) -> None:
+        """Project disks back inside the domain; a disk held by a wall loses the velocity
+        component into it (the projection is exact, so no disk ever overlaps a ghost wall:
+        those sit outside the domain, tangent to it)."""
+        R = self.R
+        if self.annulus:
+            rho2 = X[0] * X[0] + X[1] * X[1]
+            lo, hi = self.r_in + R, self.r_out - R
+            hit = np.flatnonzero((rho2 < lo * lo) | (rho2 > hi * hi))
+            if len(hit) == 0:
+                return
+            rho = np.maximum(np.sqrt(rho2[hit]), 1e-30)
+            target = np.clip(rho, lo[hit], hi[hit])
+            ux, uy = X[0, hit] / rho, X[1, hit] / rho
+            X[0, hit] = ux * target
+            X[1, hit] = uy * target
+            if V is not None:
+                vr = V[0, hit] * ux + V[1, hit] * uy
+                V[0, hit] -= vr * ux
+                V[1, hit] -= vr * uy
+            return
+        for k, length in ((0, self.width), (1, self.height)):
+            c = np.clip(X[k], R, length - R)
+            if V is not None:
+                V[k][c != X[k]] = 0.0
+            X[k] = c
+
+    # ----------------------------------------------------------------------- FIRE
+    def fire(self, X: np.ndarray, tol: float, bar=None) -> tuple[np.ndarray, float]:
+        """Minimise until the largest overlap is below ``tol`` [units], or until it stalls
+        (the caller judges the result).  Returns (X, largest overlap [units])."""
+        n, w, c = self.n, self.work, _FIRE
+        V = np.zeros_like(X)
+        F = np.empty_like(X)
+        dt, alpha, n_pos = c["dt0"], c["alpha0"], 0
+        ref = X.copy()
+        i, j, sr = self.pairs(X, SKIN)
+        worst, history = math.inf, []
+        for step in range(MAX_STEPS):
+            moved = (X[0] - ref[0]) ** 2 + (X[1] - ref[1]) ** 2
+            if float(moved.max()) > (0.5 * SKIN) ** 2:
+                ref = X.copy()
+                i, j, sr = self.pairs(X, SKIN)
+            w["steps"] += 1
+            w["pair_terms"] += len(i)
+            dx = X[0, i] - X[0, j]
+            dy = X[1, i] - X[1, j]
+            d = np.sqrt(dx * dx + dy * dy)
+            ov = sr - d
+            k = np.flatnonzero(ov > 0)
+            worst = float(ov[k].max()) if len(k) else 0.0
+            if bar is not None:
+                bar(worst)
+            if worst < tol:
+                break
+            history.append(worst)
+            if len(history) > STALL_WINDOW:
+                if worst > STALL_FACTOR * history[-STALL_WINDOW - 1]:
+                    break   # no longer improving: below the limit it will do, else jammed
+            g = ov[k] / np.maximum(d[k], 1e-30)
+            ik, jk = i[k], j[k]
+            for axis, comp in ((0, dx), (1, dy)):
+                fk = g * comp[k]
+                F[axis] = np.bincount(ik, fk, n) - np.bincount(jk, fk, n)
+            power = _dot(F, V)
+            if power > 0:
+                n_pos += 1
+                if n_pos > c["n_min"]:
+                    dt, alpha = min(dt * c["f_inc"], c["dt_max"]), alpha * c["f_alpha"]
+            else:   # going uphill: stop, and restart with a shorter step
+                V[:] = 0.0
+                n_pos, dt, alpha = 0, dt * c["f_dec"], c["alpha0"]
+            V += dt * F
+            # FIRE's mixing: steer the velocity towards the force, keeping its magnitude
+            vnorm, fnorm = math.sqrt(_dot(V, V)), math.sqrt(_dot(F, F))
+            if fnorm > 0:
+                V *= 1.0 - alpha
+                V += (alpha * vnorm / fnorm) * F
+            X += dt * V
+            self.confine(X, V)
+        return X, worst
 
 
-def _fire(x, r, scene, tol: float, iters: int) -> tuple[np.ndarray, float]:
-    """FIRE minimisation (Bitzek et al., PRL 97, 170201, 2006) of the harmonic overlap energy
-    ``sum ov^2 / 2`` inside the domain; finishes what overlap pushing leaves near jamming.
-    Lengths are in units of the smallest radius so the FIRE constants are dimensionless."""
-    from scipy.spatial import cKDTree
-    n, unit = len(x), float(r.min())
-    X, R = x / unit, r / unit
-    dt, dt_max, alpha, n_pos = 0.1, 1.0, 0.1, 0
-    v = np.zeros_like(X)
-    worst = math.inf
-    for it in range(iters):
-        if it % 10 == 0:
-            pairs = cKDTree(X).query_pairs(2.2 * R.max(), output_type="ndarray")
-            i, j = pairs[:, 0], pairs[:, 1]
-        if len(i) == 0:
-            return X * unit, 0.0
-        dx = X[i] - X[j]
-        d = np.hypot(dx[:, 0], dx[:, 1])
-        ov = np.maximum(R[i] + R[j] - d, 0.0)
-        worst = float(ov.max(initial=0.0)) * unit
-        if worst < tol:
-            break
-        fp = (ov / np.maximum(d, 1e-30))[:, None] * dx
-        f = np.empty_like(X)
-        for k in range(2):
-            f[:, k] = np.bincount(i, fp[:, k], minlength=n) - np.bincount(j, fp[:, k], minlength=n)
-        if float(np.sum(f * v)) > 0:
-            v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / max(np.linalg.norm(f), 1e-300)
-            n_pos += 1
-            if n_pos > 5:
-                dt, alpha = min(dt * 1.1, dt_max), alpha * 0.99
+class _Bar:
+    """Packing progress on stderr: the largest overlap's way down to the target, on a log
+    scale (the relaxation's steps are not known in advance)."""
+
+    def __init__(self, n: int, target: float):
+        from tqdm import tqdm
+        self.tqdm = tqdm(total=100, desc=f"packing {n:,} disks", unit="%", file=sys.stderr,
+                         dynamic_ncols=True, mininterval=0.5, leave=False)
+        self.target, self.first, self.done = target, None, 0
+
+    def __call__(self, worst: float) -> None:
+        if self.first is None:
+            self.first = max(worst, self.target * 1.0001)
+        if worst <= self.target:
+            frac = 1.0
         else:
-            v[:] = 0.0
-            dt, alpha, n_pos = dt * 0.5, 0.1, 0
-        v = v + dt * f
-        want = X + dt * v
-        X = _confine(want * unit, r, scene) / unit
-        v[~np.isclose(X, want, rtol=0, atol=1e-12)] = 0.0   # stopped by a wall
-    return X * unit, worst
+            frac = math.log(self.first / worst) / math.log(self.first / self.target)
+        pct = int(100 * min(max(frac, 0.0), 1.0))
+        if pct > self.done:
+            self.tqdm.update(pct - self.done)
+            self.done = pct
+
+    def close(self) -> None:
+        self.tqdm.close()
 
 
-def generate_packing(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+def generate_packing(scene: Scene, *, progress: bool | None = None, work: dict | None = None,
+                     cache: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Disk centres (N, 2) and radii (N,) [m] at the scene's count or packing fraction.
 
-    Random positions at a low density, then radii grown in stages to full size while overlaps
-    are relaxed away (a soft Lubachevsky-Stillinger compression).  Raises :class:`SceneError`
-    naming ``particles.packing_fraction`` when the largest overlap left exceeds 1% of the
-    smallest diameter.
+    Random points, then FIRE on the overlap energy inside the domain (see the comment above
+    ``ALGORITHM``): O(N) time and memory.  The same seed gives the same packing.  Results
+    are cached by the packing-relevant fields of the scene (:mod:`lammpsgran.setup.cache`;
+    ``LAMMPSGRAN_CACHE=off`` disables it).  ``progress``: a bar on stderr (None: from
+    ``PROGRESS_MIN_DISKS`` disks on).  ``work``: a dict that receives the work counters.
+
+    Raises :class:`SceneError` naming ``particles.count`` or ``particles.packing_fraction``
+    when the memory estimate exceeds the available memory, and when the largest overlap left
+    exceeds 1% of the smallest diameter (out of reach).
     """
+    from lammpsgran.setup import cache as packing_cache
+    work = {} if work is None else work
+    n = packing_size(scene)
+    if n == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    hit = packing_cache.load(scene) if cache else None
+    if hit is not None:
+        work["cached"] = True
+        return hit
+    work["cached"] = False
+    check_memory(scene, n)
+    show = n >= PROGRESS_MIN_DISKS if progress is None else progress
     best = None
     for attempt in range(3):   # near jamming a few random starts fail; the seed picks them all
         rng = np.random.default_rng([scene.particles.seed, attempt])
         try:
-            return _pack_once(scene, rng)
+            x, radii = _pack_once(scene, rng, work, show)
+            break
         except SceneError as exc:
             best = exc
             if getattr(exc, "overlap_ratio", 0.0) > 3 * MAX_OVERLAP:
-                break   # hopelessly jammed: another start will not rescue it
-    raise best
+                raise   # hopelessly jammed: another start will not rescue it
+    else:
+        raise best
+    work["attempts"] = attempt + 1
+    if cache:
+        packing_cache.store(scene, x, radii)
+    return x, radii
 
 
-def _pack_once(scene: Scene, rng) -> tuple[np.ndarray, np.ndarray]:
+def _pack_once(scene: Scene, rng, work: dict, show: bool) -> tuple[np.ndarray, np.ndarray]:
     radii = _species_radii(scene, rng)
     n = len(radii)
-    if n == 0:
-        return np.zeros((0, 2)), radii
     phi = float(np.sum(math.pi * radii**2) / scene.domain.area)
-    key = "particles.packing_fraction" if scene.particles.packing_fraction else "particles.count"
-    val = scene.particles.packing_fraction or scene.particles.count
+    key, val = _count_key(scene)
     if phi > HEX_PACKING:
         raise SceneError(key, val, f"covers {phi:.3f} of the domain; no packing exceeds 0.9069")
-    tol = 0.5 * MAX_OVERLAP * 2 * radii.min()
-    if phi > 0.7 and scene.domain.shape != "annulus":
-        # a triangular lattice with vacancies matches straight walls
-        x = _confine(_lattice_points(n, radii, scene, rng), radii, scene)
-    else:
-        # random start, radii grown in stages (curved walls defeat a lattice)
-        x = _random_points(n, radii, scene, rng)
-        stages = 30 if phi > 0.7 else 12
-        for k in range(1, stages + 1):
-            scale = math.sqrt(min(1.0, (0.35 + (phi - 0.35) * k / stages) / phi)) \
-                if phi > 0.35 else 1.0
-            x, _ = _relax(x, radii * scale, scene, tol * scale, 100)
-            if phi > 0.7:
-                x, _ = _fire(x, radii * scale, scene, tol * scale, 1500)
-    x, worst = _relax(x, radii, scene, tol, 3000)
-    if worst >= tol:
-        x, worst = _fire(x, radii, scene, tol, 20000)
-    if worst > MAX_OVERLAP * 2 * radii.min():
+    relax = _Relaxation(scene, radii, work)
+    X = np.ascontiguousarray(_random_points(n, radii, scene, rng).T) / relax.unit
+    # number the disks along strips of cells: neighbours then sit close in memory, which
+    # makes every gather over pairs cache-friendly (the ids of the packing follow too)
+    strip = np.floor((X[1] - relax.lo[1]) / (4.0 * relax.R.max())).astype(np.intp)
+    order = np.lexsort((X[0], strip))
+    X, radii = np.ascontiguousarray(X[:, order]), radii[order]
+    relax = _Relaxation(scene, radii, work)
+    relax.confine(X, None)
+    d_min = 2.0   # the smallest diameter, in units of the smallest radius
+    bar = _Bar(n, TARGET_OVERLAP * d_min) if show else None
+    try:
+        X, _ = relax.fire(X, TARGET_OVERLAP * d_min, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    worst = relax.worst_overlap(X) / d_min
+    work["largest_overlap"] = worst
+    if worst > MAX_OVERLAP:
         exc = SceneError(key, val, f"out of reach here: after relaxation the largest overlap is "
-                         f"{worst / (2 * radii.min()):.1%} of the smallest diameter (limit "
-                         f"{MAX_OVERLAP:.0%}); lower it (random packings jam near 0.82-0.84, "
-                         "less near walls)")
-        exc.overlap_ratio = worst / (2 * radii.min())
+                         f"{worst:.1%} of the smallest diameter (limit {MAX_OVERLAP:.0%}); lower "
+                         "it (random packings jam near 0.82-0.84, less near walls)")
+        exc.overlap_ratio = worst
         raise exc
-    return x, radii
+    return np.ascontiguousarray(X.T) * relax.unit, radii
 
 
 def initial_velocities(n: int, speed: float, rng) -> np.ndarray:
