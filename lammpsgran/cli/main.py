@@ -49,14 +49,28 @@ def cmd_scenes(args) -> int:
 
 
 def cmd_deck(args) -> int:
-    from lammpsgran.engines.lammps.deck import render
+    """The deck reads its atoms from ``atoms.data``: with ``-o DIR/in.lammps`` both files are
+    written (``atoms.data`` beside the deck); on standard output the deck alone, with a note
+    on stderr; ``--inline`` puts one ``create_atoms`` per disk in the deck instead."""
+    from lammpsgran.engines.lammps.deck import DATA_FILE, render, write_atoms_data
     from lammpsgran.plan import make_plan
     from lammpsgran.scene.model import load_scene
-    text = render(make_plan(load_scene(args.scene, args.set)))
+    plan = make_plan(load_scene(args.scene, args.set))
+    text = render(plan, inline_atoms=args.inline)
     if args.output:
-        Path(args.output).write_text(text)
+        out = Path(args.output)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+        if not args.inline:
+            data = write_atoms_data(plan, out.with_name(DATA_FILE))
+            print(f"wrote {out} and {data} (the deck reads it: keep them together)",
+                  file=sys.stderr)
     else:
         sys.stdout.write(text)
+        if not args.inline:
+            _err(f"note: this deck reads {DATA_FILE} from its working directory; "
+                 f"`lammpsgran deck {args.scene} -o DIR/in.lammps` writes both files, "
+                 "--inline makes a self-contained deck (one create_atoms per disk)")
     return EXIT_OK
 
 
@@ -149,7 +163,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = sub.add_parser("deck", help="render the LAMMPS deck only")
     scene_args(q)
-    q.add_argument("-o", "--output", help="file (default: standard output)")
+    q.add_argument("-o", "--output", help="deck file; atoms.data is written beside it "
+                   "(default: the deck alone on standard output)")
+    q.add_argument("--inline", action="store_true", help="a self-contained deck: one "
+                   "create_atoms command per disk instead of read_data atoms.data")
     q.set_defaults(func=cmd_deck)
 
     q = sub.add_parser("run", help="run a scene into a run directory")

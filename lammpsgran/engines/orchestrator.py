@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from lammpsgran import __version__
-from lammpsgran.engines.lammps.deck import choices, render
+from lammpsgran.engines.lammps.deck import DATA_FILE, choices, render, write_atoms_data
 from lammpsgran.engines.lammps.runner import LammpsError, UnstableRun, run_inprocess, run_subprocess
 from lammpsgran.plan import Plan, make_plan
 from lammpsgran.rundir.format import DECK, SCENE, write_manifest
@@ -73,6 +73,7 @@ def prepare(scene, out, overrides=None, engine: str = "lammps") -> tuple[Plan, P
     (out / SCENE).write_text(sc.to_toml())
     deck = render(plan)
     (out / DECK).write_text(deck)
+    write_atoms_data(plan, out / DATA_FILE)   # the deck's read_data: atoms and velocities
     return plan, out, deck
 
 

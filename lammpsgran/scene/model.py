@@ -207,10 +207,75 @@ class Contact:
     material: dict = field(default_factory=dict)
 
 
+# ------------------------------------------------------------- run.dump (issue 13)
+# What traj.dump and contacts.dump hold, one block: the columns, the digits, compression.
+DUMP_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "radius", "mass",
+                "fx", "fy")
+DUMP_REQUIRED = ("id", "type", "x", "y", "z")     # MDAnalysis's LAMMPSDUMP reader needs x y z
+DUMP_PAIRED = (("vx", "vy"), ("fx", "fy"))         # half a vector is no use to an analysis
+DUMP_COMPRESS = ("none", "gzip")
+FULL_PRECISION = 17                                # significant digits: %.16e, a double exactly
+_DUMP = ("columns", "precision", "compress")
+
+
+@dataclass
+class Dump:
+    """``[run.dump]``: ``columns`` of traj.dump (a subset of :data:`DUMP_COLUMNS`, always
+    with id type x y z, written in that canonical order; ``radius`` and ``mass`` are per
+    atom type, so a reader restores them from the manifest when they are left out);
+    ``precision``: significant digits of every float in both dumps, 4 to 17 (17, the
+    default, is %.16e: a double exactly, as the engine-equivalence tests need); ``compress``:
+    "none" or "gzip" (traj.dump.gz and contacts.dump.gz, LAMMPS's COMPRESS package)."""
+
+    columns: list = field(default_factory=lambda: list(DUMP_COLUMNS))
+    precision: int = FULL_PRECISION
+    compress: str = "none"
+
+    @property
+    def float_format(self) -> str:
+        return f"%.{self.precision - 1}e"
+
+    @property
+    def suffix(self) -> str:
+        return ".gz" if self.compress == "gzip" else ""
+
+
+def _build_dump(s: "Scene", d: dict) -> None:
+    out = s.run.dump
+    cols = d.get("columns", out.columns)
+    if isinstance(cols, str) and cols == "all":
+        cols = list(DUMP_COLUMNS)
+    if not isinstance(cols, (list, tuple)) or not all(isinstance(c, str) for c in cols):
+        raise SceneError("run.dump.columns", cols, "must be a list of column names from "
+                         + " ".join(DUMP_COLUMNS) + ' (or "all")')
+    for c in cols:
+        if c not in DUMP_COLUMNS:
+            raise SceneError("run.dump.columns", cols, f"unknown column {c!r}; allowed: "
+                             + " ".join(DUMP_COLUMNS))
+    missing = [c for c in DUMP_REQUIRED if c not in cols]
+    if missing:
+        raise SceneError("run.dump.columns", cols, "must include " + " ".join(DUMP_REQUIRED)
+                         + " (missing " + " ".join(missing) + ")")
+    for a, b in DUMP_PAIRED:
+        if (a in cols) != (b in cols):
+            raise SceneError("run.dump.columns", cols, f"give {a} and {b} together")
+    out.columns = [c for c in DUMP_COLUMNS if c in cols]
+    prec = d.get("precision", out.precision)
+    if isinstance(prec, str) and prec == "full":
+        prec = FULL_PRECISION
+    if isinstance(prec, bool) or not isinstance(prec, int) or not 4 <= prec <= FULL_PRECISION:
+        raise SceneError("run.dump.precision", prec, "must be a whole number of significant "
+                         f"digits from 4 to {FULL_PRECISION} (17 = full double precision)")
+    out.precision = prec
+    out.compress = one_of(*DUMP_COMPRESS)("run.dump.compress", d.get("compress", out.compress))
+# ----------------------------------------------------------- end of run.dump block
+
+
 @dataclass
 class Run:
     """``dt`` [s] or ``"auto"``; ``steps`` or ``duration`` [s]; ``dump_every`` steps (0: about
-    100 frames); ``gravity`` [m/s^2]; ``accuracy``: the error ``dt = "auto"`` must meet."""
+    100 frames); ``gravity`` [m/s^2]; ``accuracy``: the error ``dt = "auto"`` must meet;
+    ``dump``: what the dumps hold (:class:`Dump`)."""
 
     dt: Any = "auto"
     steps: int = 0
@@ -218,6 +283,7 @@ class Run:
     dump_every: int = 0
     gravity: tuple = (0.0, 0.0)
     accuracy: float = 0.01
+    dump: Dump = field(default_factory=Dump)
 
 
 @dataclass
@@ -287,7 +353,7 @@ _PARTICLE = ("x", "y", "vx", "vy", "omega", "diameter", "fixed")
 _CONTACT = ("model", "kn", "kt", "gamma_n", "gamma_t", "mu", "epsilon", "sigma", "cutoff",
             "material")
 _MATERIAL = ("youngs_modulus", "poisson_ratio", "restitution")
-_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy")
+_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy", "dump")
 
 
 def scene_from_dict(data: dict) -> Scene:
@@ -469,6 +535,7 @@ def _build_run(s: Scene, d: dict) -> None:
     r.dump_every = nonnegative_int("run.dump_every", d.get("dump_every", 0))
     r.gravity = vector2("run.gravity", d.get("gravity", [0.0, 0.0]))
     r.accuracy = in_range(0, 1, lo_open=True)("run.accuracy", d.get("accuracy", r.accuracy))
+    _build_dump(s, _table("run.dump", d.get("dump", {}), _DUMP))
 
 
 def _check_fit(s: Scene) -> None:

@@ -21,6 +21,7 @@ from lammpsgran.plan import Plan
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
 
 RUN_MARKER = "# --- run ---"
+DATA_FILE = "atoms.data"   # beside the deck; read_data reads it from the working directory
 
 
 def _f(x: float) -> str:
@@ -100,11 +101,87 @@ def skin(plan: Plan) -> tuple[float, float]:
     return plan.law.cutoff, 0.1 * plan.law.cutoff
 
 
-def context(plan: Plan, flat_walls: bool = False) -> dict:
+def _atom_rows(s: System, types: np.ndarray, table: list[dict], granular: bool) -> list[str]:
+    """``Atoms`` lines of the data file: ``id type diameter density x y z`` (sphere) or
+    ``id type x y z`` (atomic), every number as the shortest text that parses back to the
+    same double (so LAMMPS starts from exactly the System's arrays)."""
+    xs = [_f(v) for v in s.x[:, 0]]
+    ys = [_f(v) for v in s.x[:, 1]]
+    if not granular:
+        return [f"{k + 1} {t} {x} {y} 0.0" for k, (t, x, y) in enumerate(zip(types.tolist(), xs, ys))]
+    # the density column only feeds read_data's mass = 4/3 pi r^3 rho, which the deck's
+    # per-type "set ... mass" then replaces with the areal mass (DESIGN.md, LAMMPS notes)
+    size = {t["type"]: f"{_f(2 * t['radius'])} {_f(t['mass'] / (4 / 3 * math.pi * t['radius'] ** 3))}"
+            for t in table}
+    return [f"{k + 1} {t} {size[t]} {x} {y} 0.0"
+            for k, (t, x, y) in enumerate(zip(types.tolist(), xs, ys))]
+
+
+def _velocity_rows(s: System, granular: bool) -> list[str]:
+    """``Velocities`` lines (``id vx vy vz [wx wy wz]``), or [] when every atom rests."""
+    om = s.omega if granular else np.zeros(s.n)
+    if not (np.any(s.v) or np.any(om)):
+        return []
+    vx = [_f(v) for v in s.v[:, 0]]
+    vy = [_f(v) for v in s.v[:, 1]]
+    if not granular:
+        return [f"{k + 1} {a} {b} 0.0" for k, (a, b) in enumerate(zip(vx, vy))]
+    ws = [_f(w) for w in om]
+    return [f"{k + 1} {a} {b} 0.0 0.0 0.0 {w}" for k, (a, b, w) in enumerate(zip(vx, vy, ws))]
+
+
+def atoms_data(plan: Plan) -> str:
+    """The LAMMPS data file ``atoms.data`` the deck reads (``read_data``): box, atom types,
+    one ``Atoms`` line per disk in the order of the System (atom id = index + 1), and the
+    initial velocities (wheel disks too: step 0's forces already see the turning wheel, as
+    the NumPy engine does).  Diameters and masses are set per type by the deck itself."""
+    s, granular = plan.system, plan.law.is_granular
+    types, table = atom_types(s)
+    xlo, xhi, ylo, yhi = (_f(b) for b in s.box)
+    head = [f"lammpsgran atoms: {plan.scene.name} ({s.n} atoms; read by in.lammps beside it)",
+            "", f"{s.n} atoms", f"{len(table)} atom types", "",
+            f"{xlo} {xhi} xlo xhi", f"{ylo} {yhi} ylo yhi", "-0.5 0.5 zlo zhi", "",
+            f"Atoms # {'sphere' if granular else 'atomic'}", ""]
+    parts = ["\n".join(head), "\n".join(_atom_rows(s, types, table, granular))]
+    vel = _velocity_rows(s, granular)
+    if vel:
+        parts += ["\n\nVelocities\n", "\n".join(vel)]
+    return "\n".join(parts) + "\n"
+
+
+def write_atoms_data(plan: Plan, path) -> "Path":
+    """Write :func:`atoms_data` to ``path`` (normally ``atoms.data`` beside the deck)."""
+    from pathlib import Path
+    path = Path(path)
+    path.write_text(atoms_data(plan))
+    return path
+
+
+def dump_context(plan: Plan) -> dict:
+    """The dump lines' values from ``run.dump`` (columns, digits, compression)."""
+    from lammpsgran.rundir.format import CONTACTS, TRAJ
+    d, granular = plan.scene.run.dump, plan.law.is_granular
+    lammps_name = {"omegaz": "omegaz" if granular else "v_omegaz",
+                   "radius": "radius" if granular else "v_radius"}
+    cols = [lammps_name.get(c, c) for c in d.columns]
+    colnames = "".join(f" colname {c} {c[2:]}" for c in cols if c.startswith("v_"))
+    return {"dump_columns": " ".join(cols), "dump_colnames": colnames,
+            "dump_float": d.float_format, "dump_gz": "/gz" if d.compress == "gzip" else "",
+            "traj_file": TRAJ + d.suffix, "contacts_file": CONTACTS + d.suffix,
+            "dump_full_precision": d.float_format == "%.16e",
+            "dump_needs_omega": not granular and "omegaz" in d.columns,
+            "dump_needs_radius": not granular and "radius" in d.columns}
+
+
+def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) -> dict:
+    """Template values.  ``inline_atoms``: one ``create_atoms`` command per disk in the deck
+    itself (a self-contained deck; slow to set up beyond ~10^4 disks) instead of
+    ``read_data atoms.data``."""
     from lammpsgran import __version__
     s, law, scene = plan.system, plan.law, plan.scene
     flat = None
     if flat_walls:
+        inline_atoms = True   # its System drops the wall disks: no atoms.data describes it
         if not (law.is_granular and scene.domain.shape == "box"):
             raise ValueError("flat walls replace the ghost disks of a box with a granular law")
         keep = s.role == FREE
@@ -116,9 +193,10 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
         flat = {"style": style, "width": _f(scene.domain.width), "height": _f(scene.domain.height)}
     types, table = atom_types(s)
     granular = law.is_granular
-    atoms = [{"type": int(t), "x": _f(x), "y": _f(y)} for t, (x, y) in zip(types, s.x)]
-    velocities = []
-    for k in range(s.n):
+    atoms, velocities = [], []
+    for t, (x, y) in zip(types if inline_atoms else [], s.x):
+        atoms.append({"type": int(t), "x": _f(x), "y": _f(y)})
+    for k in range(s.n if inline_atoms else 0):
         if s.role[k] == WALL:
             continue   # frozen walls rest
         # wheel disks too: fix move sets them from step 1 on, but step 0's forces (the run's
@@ -148,7 +226,9 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
         "types": [{"type": t["type"], "diameter": _f(2 * t["radius"]), "mass": _f(t["mass"])}
                   for t in table],
         "thickness": _f(scene.particles.thickness),
-        "atoms": atoms, "velocities": velocities,
+        "atoms": atoms, "velocities": velocities, "inline_atoms": inline_atoms,
+        "data_file": DATA_FILE, "n_atoms": s.n,
+        **dump_context(plan),
         "free_types": by_role[FREE], "wall_types": by_role[WALL], "wheel_types": by_role[WHEEL],
         "ghost_types": by_role[WALL] + by_role[WHEEL],
         "pair_style": ps, "pair_comment": comment,
@@ -166,11 +246,12 @@ def context(plan: Plan, flat_walls: bool = False) -> dict:
     }
 
 
-def render(plan: Plan, flat_walls: bool = False) -> str:
-    """The complete deck for ``plan``.  ``flat_walls``: a measurement variant of a box scene
-    with ``fix wall/gran`` planes instead of ghost disks (LAMMPS only; different physics)."""
+def render(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) -> str:
+    """The complete deck for ``plan``; it reads ``atoms.data`` (:func:`atoms_data`) unless
+    ``inline_atoms``.  ``flat_walls``: a measurement variant of a box scene with ``fix
+    wall/gran`` planes instead of ghost disks (LAMMPS only; different physics)."""
     from lammpsgran.jinja import render as render_template
-    return render_template("disks.lammps.j2", **context(plan, flat_walls))
+    return render_template("disks.lammps.j2", **context(plan, flat_walls, inline_atoms))
 
 
 def split_run(deck: str) -> tuple[str, str]:

@@ -61,6 +61,33 @@ def _classify(message: str, step: int | None) -> Exception:
     return LammpsError(message.strip())
 
 
+_LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms", re.M)
+
+
+def loop_timing(log: Path) -> dict:
+    """LAMMPS's own ``Loop time of T on P procs for S steps`` from ``log.lammps`` (the last
+    run), or {} if the log has none (a run that stopped early)."""
+    try:
+        text = Path(log).read_text(errors="replace")
+    except OSError:
+        return {}
+    found = _LOOP.findall(text)
+    if not found:
+        return {}
+    t, procs, steps, atoms = found[-1]
+    return {"loop_time": float(t), "loop_procs": int(procs), "loop_steps": int(steps)}
+
+
+def _split_timings(out: dict, wall: float, log: Path) -> dict:
+    """Add LAMMPS's loop time and ``setup_time`` = the rest of the LAMMPS wall time (start,
+    read_data, the run's setup: first neighbour lists and forces, and finishing)."""
+    out.update(loop_timing(log))
+    out["lammps_wall_time"] = wall
+    if "loop_time" in out:
+        out["setup_time"] = max(0.0, wall - out["loop_time"])
+    return out
+
+
 def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
     """Run ``deck`` in ``rundir``; returns timings.  Raises :class:`UnstableRun` or
     :class:`LammpsError`; every file LAMMPS wrote up to then stays."""
@@ -100,7 +127,7 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
                                   "(fix halt stopped the run)", done)
     finally:
         lmp.close()
-    return out
+    return _split_timings(out, time.perf_counter() - t0, rundir / "log.lammps")
 
 
 def lmp_command() -> list[str]:
@@ -154,4 +181,5 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
         raise _classify(" ".join(errors) or f"lmp exited with status {rc}", last)
     if halted:
         raise UnstableRun(f"kinetic energy exploded or became NaN ({halted})", last)
-    return {"run_time": wall, "setup_time": 0.0, "steps_done": last, "command": " ".join(cmd)}
+    return _split_timings({"run_time": wall, "setup_time": 0.0, "steps_done": last,
+                           "command": " ".join(cmd)}, wall, Path(rundir) / "log.lammps")
