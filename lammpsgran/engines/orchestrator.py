@@ -12,13 +12,14 @@ import json
 import platform
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 from lammpsgran import __version__
 from lammpsgran.engines.lammps.deck import DATA_FILE, choices, render, write_atoms_data
 from lammpsgran.engines.lammps.runner import LammpsError, UnstableRun, run_inprocess, run_subprocess
 from lammpsgran.plan import Plan, make_plan
-from lammpsgran.rundir.format import DECK, SCENE, write_manifest
+from lammpsgran.rundir.format import DECK, SCENE, dump_summary, write_manifest
 from lammpsgran.scene.model import Scene, load_scene
 from lammpsgran.setup.system import atom_types
 
@@ -114,7 +115,8 @@ def run_plan(plan: Plan, out: Path, deck: str, *, engine: str = "lammps", nprocs
             from lammpsgran.engines.numpy.engine import simulate
             timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                                steps=plan.steps, dump_every=plan.dump_every, rundir=out,
-                               progress=bar, energy_limit=plan.energy_limit)
+                               progress=bar, energy_limit=plan.energy_limit,
+                               dump=plan.scene.run.dump)
             status = timings.pop("status", "ok")
             message = timings.pop("message", "")
         elif nprocs > 1:
@@ -136,6 +138,8 @@ def run_plan(plan: Plan, out: Path, deck: str, *, engine: str = "lammps", nprocs
                     steps_done=done)
     if done and status == "ok":
         manifest["ns_per_atom_step"] = 1e9 * run_time / (done * plan.system.n)
+    manifest["dump"] = {**asdict(plan.scene.run.dump), **dump_summary(
+        out, plan.system.n, (done or 0) // plan.dump_every + 1)}
     if status == "unstable":
         from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])

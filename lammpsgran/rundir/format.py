@@ -5,9 +5,16 @@
     scene.toml      the fully resolved scene (every default filled in)
     in.lammps       the deck (the NumPy engine writes the deck it mirrors)
     manifest.json   engine, versions, seed, dt, steps, wall time, status, timings
+    atoms.data      the LAMMPS data file the deck reads (read_data): box, atoms, velocities
     traj.dump       LAMMPS text dump: id type x y z vx vy vz omegaz radius mass fx fy
     contacts.dump   LAMMPS dump local: id1 id2 dist fn fnx fny ftx fty
     thermo.csv      step,time,ke_trans,ke_rot,pe
+
+``[run.dump]`` (:class:`lammpsgran.scene.model.Dump`) may drop columns of ``traj.dump``
+(always id type x y z), write fewer digits, and gzip both dumps (``traj.dump.gz``,
+``contacts.dump.gz``); the readers here take any of these.  A column left out is ``None`` in
+the :class:`Frame`, except ``radius`` and ``mass``, which are per atom type and restored from
+the manifest's ``types`` table.
 
 ``contacts.dump`` rows: ``fn`` [N] is the signed normal force (positive repulsive), ``(fnx,
 fny)`` the normal force *on* ``id1``, ``(ftx, fty)`` the tangential force on ``id1``.  LAMMPS
@@ -34,12 +41,14 @@ ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "radius
 CONTACT_COLUMNS = ("id1", "id2", "dist", "fn", "fnx", "fny", "ftx", "fty")
 THERMO_COLUMNS = ("step", "time", "ke_trans", "ke_rot", "pe")
 FLOAT_FMT = "%.16e"   # full double precision: engines are compared to 1e-9 of a diameter
+DATA = "atoms.data"
 
 
 # ------------------------------------------------------------------------------ frames
 @dataclass
 class Frame:
-    """One trajectory frame, rows sorted by atom id.  Arrays are (N,) or (N, 2), SI units."""
+    """One trajectory frame, rows sorted by atom id.  Arrays are (N,) or (N, 2), SI units;
+    ``v``, ``omega`` and ``f`` are None when ``run.dump.columns`` left them out."""
 
     step: int
     box: tuple[float, float, float, float]
@@ -73,13 +82,17 @@ class ContactFrame:
 
     def per_atom_force(self, ids: np.ndarray) -> np.ndarray:
         """Sum of contact-force magnitudes on each atom of ``ids`` (N,) [N]."""
-        index = {int(a): k for k, a in enumerate(ids)}
+        ids = np.asarray(ids)
         out = np.zeros(len(ids))
+        if len(ids) == 0 or len(self.id1) == 0:
+            return out
+        order = np.argsort(ids, kind="stable")
+        sorted_ids = ids[order]
         mag = self.magnitude
         for col in (self.id1, self.id2):
-            k = np.array([index.get(int(a), -1) for a in col], dtype=int)
-            ok = k >= 0
-            np.add.at(out, k[ok], mag[ok])
+            k = np.clip(np.searchsorted(sorted_ids, col), 0, len(ids) - 1)
+            ok = sorted_ids[k] == col
+            out += np.bincount(order[k[ok]], mag[ok], len(ids))
         return out
 
 
@@ -89,21 +102,39 @@ def _box_lines(box) -> str:
             f"-5.0000000000000000e-01 5.0000000000000000e-01\n")
 
 
-class DumpWriter:
-    """Writes ``traj.dump`` and ``contacts.dump`` exactly as the LAMMPS deck's dumps do."""
+def _open_write(path: Path, compress: str):
+    if compress == "gzip":
+        import gzip
+        # level 6, zlib's default (LAMMPS's custom/gz too): 9 is ~3x slower for ~3% less
+        return gzip.open(str(path) + ".gz", "wt", compresslevel=6)
+    return open(path, "w")
 
-    def __init__(self, rundir: Path):
-        self.traj = open(Path(rundir) / TRAJ, "w")
-        self.contacts = open(Path(rundir) / CONTACTS, "w")
+
+class DumpWriter:
+    """Writes ``traj.dump`` and ``contacts.dump`` exactly as the LAMMPS deck's dumps do,
+    with the columns, digits and compression of ``dump`` (a scene's ``run.dump``; None: all
+    columns, full precision, uncompressed)."""
+
+    def __init__(self, rundir: Path, dump=None):
+        columns = list(getattr(dump, "columns", ATOM_COLUMNS))
+        self.columns = [c for c in ATOM_COLUMNS if c in columns]
+        self.float_fmt = getattr(dump, "float_format", FLOAT_FMT)
+        compress = getattr(dump, "compress", "none")
+        self.traj = _open_write(Path(rundir) / TRAJ, compress)
+        self.contacts = _open_write(Path(rundir) / CONTACTS, compress)
 
     def frame(self, step: int, box, ids, types, x, v, omega, radius, mass, f) -> None:
         n = len(ids)
         zeros = np.zeros(n)
-        cols = np.column_stack([x[:, 0], x[:, 1], zeros, v[:, 0], v[:, 1], zeros, omega,
-                                radius, mass, f[:, 0], f[:, 1]])
+        source = {"x": x[:, 0], "y": x[:, 1], "z": zeros, "vx": v[:, 0], "vy": v[:, 1],
+                  "vz": zeros, "omegaz": omega, "radius": radius, "mass": mass,
+                  "fx": f[:, 0], "fy": f[:, 1]}
+        floats = [c for c in self.columns if c not in ("id", "type")]
+        cols = np.column_stack([source[c] for c in floats]) if floats else np.zeros((n, 0))
         self.traj.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\n{_box_lines(box)}"
-                        f"ITEM: ATOMS {' '.join(ATOM_COLUMNS)}\n")
-        lines = [f"{int(a)} {int(t)} " + " ".join(FLOAT_FMT % c for c in row)
+                        f"ITEM: ATOMS {' '.join(self.columns)}\n")
+        fmt = self.float_fmt
+        lines = [f"{int(a)} {int(t)} " + " ".join(fmt % c for c in row)
                  for a, t, row in zip(ids, types, cols)]
         if lines:
             self.traj.write("\n".join(lines) + "\n")
@@ -114,7 +145,8 @@ class DumpWriter:
                             f"{_box_lines(box)}ITEM: ENTRIES {' '.join(CONTACT_COLUMNS)}\n")
         cols = np.column_stack([dist, fn, fn_vec[:, 0], fn_vec[:, 1], ft_vec[:, 0],
                                 ft_vec[:, 1]]) if m else np.zeros((0, 6))
-        lines = [f"{int(a)} {int(b)} " + " ".join(FLOAT_FMT % c for c in row)
+        fmt = self.float_fmt
+        lines = [f"{int(a)} {int(b)} " + " ".join(fmt % c for c in row)
                  for a, b, row in zip(id1, id2, cols)]
         if lines:
             self.contacts.write("\n".join(lines) + "\n")
@@ -143,59 +175,142 @@ class ThermoWriter:
 
 
 # ----------------------------------------------------------------------------- readers
-def _read_items(path: Path, kind: str) -> Iterator[tuple[int, tuple, list[str], list[str]]]:
-    """Yield (step, box, column names, rows) for each frame of a LAMMPS text dump."""
-    with open(path) as fh:
-        while True:
-            line = fh.readline()
-            if not line:
-                return
-            if not line.startswith("ITEM: TIMESTEP"):
-                continue
-            try:
-                step = int(fh.readline())
-                fh.readline()
-                n = int(fh.readline())
-                fh.readline()
-                xb = fh.readline().split()
-                yb = fh.readline().split()
-                fh.readline()
-                header = fh.readline().split()[2:]
-                rows = [fh.readline() for _ in range(n)]
-            except ValueError:
-                return  # a frame cut short by a crash: keep the complete ones
-            if len(rows) < n or (n and not rows[-1].endswith("\n")):
-                return
-            yield step, (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1])), header, rows
+def dump_file(rundir, name: str) -> Path:
+    """``rundir/name``, or its gzipped ``name.gz`` when only that exists."""
+    path = Path(rundir) / name
+    gz = path.with_name(path.name + ".gz")
+    return gz if gz.exists() and not path.exists() else path
 
 
-def _table(header, rows) -> dict[str, np.ndarray]:
+def _open_read(path: Path):
+    if path.suffix == ".gz":
+        import gzip
+        return gzip.open(path, "rb")
+    return open(path, "rb")
+
+
+def _read_items(path: Path, kind: str, frames=None
+                ) -> Iterator[tuple[int, tuple, list[str], bytes | None]]:
+    """Yield (step, box, column names, rows) for each frame of a LAMMPS text dump, plain or
+    gzipped, one frame in memory at a time.  ``rows`` is the frame's body as bytes, or None
+    for a frame whose index is not in ``frames`` (skipped without parsing).  A frame cut
+    short (a crash mid-write, a truncated gzip stream) ends the iteration."""
+    from itertools import islice
+    index = -1
+    try:
+        with _open_read(Path(path)) as fh:
+            while True:
+                line = fh.readline()
+                if not line:
+                    return
+                if not line.startswith(b"ITEM: TIMESTEP"):
+                    continue
+                try:
+                    step = int(fh.readline())
+                    fh.readline()
+                    n = int(fh.readline())
+                    fh.readline()
+                    xb = fh.readline().split()
+                    yb = fh.readline().split()
+                    fh.readline()
+                    header = [h.decode() for h in fh.readline().split()[2:]]
+                except ValueError:
+                    return  # a frame cut short by a crash: keep the complete ones
+                index += 1
+                box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
+                if frames is not None and index not in frames:
+                    got = sum(1 for _ in islice(fh, n))
+                    if got < n:
+                        return
+                    yield step, box, header, None
+                    continue
+                rows = list(islice(fh, n))
+                if len(rows) < n or (n and not rows[-1].endswith(b"\n")):
+                    return
+                yield step, box, header, b"".join(rows)
+    except (EOFError, OSError) as exc:   # a gzip stream cut short: keep the complete frames
+        if isinstance(exc, FileNotFoundError):
+            raise
+        return
+
+
+def _table(header, rows: bytes | None) -> dict[str, np.ndarray]:
     if not rows:
         return {h: np.zeros(0) for h in header}
-    data = np.loadtxt(rows, ndmin=2)
+    import io
+    try:
+        import pandas as pd
+    except ImportError:   # pandas is optional: NumPy's reader gives the same numbers
+        data = np.loadtxt(io.BytesIO(rows), ndmin=2, usecols=range(len(header)))
+    else:
+        # pandas' C reader: 1.2-1.5x faster than np.loadtxt on 10^5-row frames (measured
+        # here), and it parses %.16e text to the same doubles
+        data = pd.read_csv(io.BytesIO(rows), sep=" ", header=None, engine="c",
+                           dtype=np.float64).to_numpy()
+    if data.shape[1] != len(header):   # a trailing blank from LAMMPS's line format
+        data = data[:, :len(header)]
     return {h: data[:, k] for k, h in enumerate(header)}
 
 
-def iter_frames(rundir) -> Iterator[Frame]:
-    """Trajectory frames of a run directory (``traj.dump``), rows sorted by id."""
-    for step, box, header, rows in _read_items(Path(rundir) / TRAJ, "ATOMS"):
+def _type_table(rundir) -> dict[str, dict[int, float]]:
+    """Per-type radius and mass from the manifest (for dumps that leave those columns out)."""
+    try:
+        types = read_manifest(rundir).get("types", [])
+    except (FileNotFoundError, ValueError):
+        return {}
+    return {"radius": {int(t["type"]): float(t["radius"]) for t in types},
+            "mass": {int(t["type"]): float(t["mass"]) for t in types}}
+
+
+def _per_type(types: np.ndarray, table: dict[int, float]) -> np.ndarray | None:
+    if not table:
+        return None
+    keys = np.array(sorted(table))
+    vals = np.array([table[k] for k in keys])
+    k = np.clip(np.searchsorted(keys, types), 0, len(keys) - 1)
+    if not np.all(keys[k] == types):
+        return None
+    return vals[k]
+
+
+def iter_frames(rundir, frames=None) -> Iterator[Frame]:
+    """Trajectory frames of a run directory (``traj.dump`` or ``traj.dump.gz``), rows sorted
+    by id, one frame in memory at a time.  ``frames``: a set of 0-based frame indices to
+    parse; the others are skipped unparsed (and not yielded)."""
+    per_type = None
+    for step, box, header, rows in _read_items(dump_file(rundir, TRAJ), "ATOMS", frames):
+        if rows is None:
+            continue
         t = _table(header, rows)
         order = np.argsort(t["id"], kind="stable")
         g = {k: v[order] for k, v in t.items()}
-        zeros = np.zeros(len(order))
-        yield Frame(step=step, box=box, id=g["id"].astype(int), type=g["type"].astype(int),
-                    x=np.column_stack([g["x"], g["y"]]), v=np.column_stack([g["vx"], g["vy"]]),
-                    omega=g.get("omegaz", zeros), radius=g["radius"], mass=g["mass"],
-                    f=np.column_stack([g["fx"], g["fy"]]))
+        types = g["type"].astype(int)
+        if ("radius" not in g or "mass" not in g) and per_type is None:
+            per_type = _type_table(rundir)
+        radius = g["radius"] if "radius" in g else _per_type(types, per_type.get("radius", {}))
+        mass = g["mass"] if "mass" in g else _per_type(types, per_type.get("mass", {}))
+        yield Frame(step=step, box=box, id=g["id"].astype(int), type=types,
+                    x=np.column_stack([g["x"], g["y"]]),
+                    v=np.column_stack([g["vx"], g["vy"]]) if "vx" in g else None,
+                    omega=g.get("omegaz"), radius=radius, mass=mass,
+                    f=np.column_stack([g["fx"], g["fy"]]) if "fx" in g else None)
 
 
-def iter_contacts(rundir, keep_zero: bool = False) -> Iterator[ContactFrame]:
-    """Contact frames (``contacts.dump``); pairs that do not touch are dropped.
+def count_frames(rundir, name: str = TRAJ) -> int:
+    """Complete frames in a dump (reads it through once without parsing the rows)."""
+    return sum(1 for _ in _read_items(dump_file(rundir, name), "", frames=()))
+
+
+def iter_contacts(rundir, keep_zero: bool = False, frames=None) -> Iterator[ContactFrame]:
+    """Contact frames (``contacts.dump`` or ``contacts.dump.gz``); pairs that do not touch
+    are dropped.  ``frames``: 0-based frame indices to parse (the others are skipped).
 
     Rows are put in a canonical order (``id1 < id2``, sorted) so that frames from the two
     engines, or from different MPI decompositions, can be compared row by row.
     """
-    for step, box, header, rows in _read_items(Path(rundir) / CONTACTS, "ENTRIES"):
+    for step, box, header, rows in _read_items(dump_file(rundir, CONTACTS), "ENTRIES", frames):
+        if rows is None:
+            continue
         t = _table(header, rows)
         m = len(t["id1"])
         z = np.zeros(m)
@@ -213,6 +328,18 @@ def iter_contacts(rundir, keep_zero: bool = False) -> Iterator[ContactFrame]:
         sel = np.flatnonzero(keep)[order]
         yield ContactFrame(step=step, id1=id1[sel], id2=id2[sel], dist=t["dist"][sel],
                            fn=fn[sel], fn_vec=fn_vec[sel], ft_vec=ft_vec[sel])
+
+
+def dump_summary(rundir, n_atoms: int, frames: int) -> dict:
+    """Sizes of the dumps and bytes per atom-frame (the manifest's ``dump`` entry)."""
+    out = {"frames": frames, "files": {}}
+    for name, key in ((TRAJ, "traj"), (CONTACTS, "contacts")):
+        path = dump_file(rundir, name)
+        if path.exists():
+            size = path.stat().st_size
+            out["files"][path.name] = size
+            out[f"{key}_bytes_per_atom_frame"] = size / max(1, n_atoms * frames)
+    return out
 
 
 def read_thermo(rundir) -> dict[str, np.ndarray]:

@@ -66,11 +66,15 @@ class Run:
         return {int(t["type"]): t["role"] for t in self.manifest.get("types", [])}
 
     def universe(self):
-        """An MDAnalysis ``Universe`` of ``traj.dump`` in the scene's frame, real masses."""
+        """An MDAnalysis ``Universe`` of ``traj.dump`` in the scene's frame, real masses.
+
+        A gzipped dump (``run.dump.compress = "gzip"``: ``traj.dump.gz``) is read as it is:
+        MDAnalysis opens ``.gz`` files itself.  Radii and masses come from the dump, or from
+        the manifest's per-type table when ``run.dump.columns`` left them out."""
         import MDAnalysis as mda
         from MDAnalysis.transformations import translate
 
-        path = self.path / R.TRAJ
+        path = R.dump_file(self.path, R.TRAJ)
         first = next(R.iter_frames(self.path), None)
         if first is None:
             raise FileNotFoundError(f"{path} holds no complete frame")

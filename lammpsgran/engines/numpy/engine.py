@@ -96,8 +96,8 @@ def energies(state: State, model: Model) -> tuple[float, float, float]:
 
 
 class _Writer:
-    def __init__(self, rundir: Path, system: System, model: Model):
-        self.dump = rd.DumpWriter(rundir)
+    def __init__(self, rundir: Path, system: System, model: Model, dump=None):
+        self.dump = rd.DumpWriter(rundir, dump)   # run.dump: columns, digits, gzip
         self.thermo = rd.ThermoWriter(rundir)
         types, _ = atom_types(system)
         self.inv = np.argsort(model.perm)        # System index -> internal index
@@ -141,8 +141,10 @@ def _problem(state: State, model: Model, energy_limit: float) -> str | None:
 
 def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, steps: int,
              dump_every: int, rundir: Path, progress=None, energy_limit: float = math.inf,
-             skin: float | None = None) -> dict:
+             skin: float | None = None, dump=None) -> dict:
     """Integrate a copy of ``system`` for ``steps`` steps and write the run directory.
+    ``dump``: the scene's ``run.dump`` (columns, digits, compression; None: the default
+    full dumps), written as the deck's dumps would be.
 
     Returns ``{"status": "ok"|"unstable", "message", "steps_done", "wall_time" [s],
     "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
@@ -152,7 +154,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     system = system.copy()
     dump_every = max(1, int(dump_every))
     model, state = integrate.make_model(system, law, dt, gravity, skin)
-    writer = _Writer(rundir, system, model)
+    writer = _Writer(rundir, system, model, dump)
     check_every = max(1, min(dump_every, 100))
     progress_every = 200
     status, message = "ok", ""
