@@ -18,10 +18,32 @@ def deck(name, *over):
     return render(make_plan(load_scene(name, list(over))))
 
 
+def _golden():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("regenerate", GOLDEN / "regenerate.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 @pytest.mark.parametrize("name", builtin_names())
-def test_deck_matches_golden(name):
-    """A change to any deck is deliberate: rerun reference/decks/regenerate.py and commit."""
-    assert deck(name) == (GOLDEN / f"{name}.lammps").read_text()
+def test_deck_and_data_match_golden(name, monkeypatch):
+    """A change to any deck is deliberate: rerun reference/decks/regenerate.py and commit.
+    Compared structurally, numbers to a relative 1e-6 (regenerate.REL_TOL): the packing's
+    last digits depend on the installed NumPy, the deck's words and lines do not."""
+    monkeypatch.setenv("LAMMPSGRAN_CACHE", "off")   # a fresh packing, not a cached one
+    gold = _golden()
+    text, data = gold.render_all(name)
+    assert gold.compare(text, (GOLDEN / f"{name}.lammps").read_text()) == []
+    assert gold.compare(data, (GOLDEN / f"{name}.data").read_text()) == []
+
+
+def test_golden_comparison_catches_real_differences():
+    gold = _golden()
+    assert gold.compare("a 1.0 b\n", "a 1.0000001 b\n") == []
+    assert gold.compare("a 1.0 b\n", "a 1.001 b\n") != []
+    assert gold.compare("a 1.0 b\n", "a 1.0 c\n") != []
+    assert gold.compare("a\nb\n", "a\n") != []
 
 
 def commands(text):
@@ -95,4 +117,34 @@ def test_flat_wall_variant_replaces_ghost_disks():
     d = render(plan, flat_walls=True)
     assert "wall/gran hooke/history" in d and "xplane 0.0 0.2" in d and "freeze" not in d
     n_free = int(plan.system.free.sum())
-    assert d.count("create_atoms") == n_free
+    assert d.count("create_atoms") == n_free     # self-contained: no atoms.data describes it
+
+
+def test_atoms_come_from_one_read_data_command():
+    """O(1) setup commands: the default deck reads atoms.data, --inline writes one
+    create_atoms per disk; both carry the same atoms and velocities."""
+    from lammpsgran.engines.lammps.deck import atoms_data
+    plan = make_plan(load_scene("box"))
+    d = render(plan)
+    assert "read_data       atoms.data" in d
+    assert "create_atoms" not in commands(d) and "set             atom" not in d
+    inline = render(plan, inline_atoms=True)
+    assert inline.count("create_atoms    ") == plan.system.n and "read_data" not in inline
+    data = atoms_data(plan).splitlines()
+    assert f"{plan.system.n} atoms" in data and "Atoms # sphere" in data
+    atoms = data[data.index("Atoms # sphere") + 2:data.index("Velocities") - 1]
+    assert len(atoms) == plan.system.n
+    first = atoms[0].split()
+    assert float(first[4]) == plan.system.x[0, 0] and float(first[5]) == plan.system.x[0, 1]
+    vel = data[data.index("Velocities") + 2:]
+    assert len(vel) == plan.system.n and float(vel[0].split()[1]) == plan.system.v[0, 0]
+
+
+def test_dump_lines_follow_run_dump():
+    d = deck("couette", "run.dump.compress=gzip", "run.dump.precision=8",
+             'run.dump.columns=["id","type","x","y","z","vx","vy","omegaz"]')
+    assert "dump            traj all custom/gz 30 traj.dump.gz id type x y z vx vy omegaz\n" in d \
+        or re.search(r"dump\s+traj all custom/gz \d+ traj\.dump\.gz id type x y z vx vy omegaz$", d, re.M)
+    assert "format float %.7e" in d and "local/gz" in d and "contacts.dump.gz" in d
+    lj = deck("lj-gas", 'run.dump.columns=["id","type","x","y","z","radius"]')
+    assert "v_radius" in lj and "v_omegaz" not in lj and "variable        omegaz" not in lj

@@ -133,15 +133,13 @@ def test_annulus_inner_ring_moves_at_omega_r(tmp_path):
 
 
 def test_plain_lmp_runs_the_deck_unchanged_and_matches(cli, tmp_path):
-    """`lammpsgran deck couette > in.lammps` runs as it stands with the wheel's plain `lmp`,
-    and gives the same trajectory, bit for bit, as the in-process run (the progress hook adds
-    zero force)."""
+    """`lammpsgran deck couette -o DIR/in.lammps` (the deck and its atoms.data) runs as it
+    stands with the wheel's plain `lmp`, and gives the same trajectory, bit for bit, as the
+    in-process run (the progress hook adds zero force)."""
     from lammpsgran.engines.lammps.runner import run_subprocess
     plain = tmp_path / "plain"
-    plain.mkdir()
-    code, deck, _ = cli("deck", "couette", "--set", "run.duration=0.01")
-    assert code == 0
-    (plain / "in.lammps").write_text(deck)
+    code, _, err = cli("deck", "couette", "--set", "run.duration=0.01", "-o", plain / "in.lammps")
+    assert code == 0 and (plain / "atoms.data").exists() and "atoms.data" in err
     run_subprocess(plain / "in.lammps", plain, steps=0, nprocs=0)
     ours = tmp_path / "ours"
     m = lammpsgran.run("couette", ours, overrides=["run.duration=0.01"], progress=False)

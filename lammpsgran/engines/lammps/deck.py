@@ -145,7 +145,7 @@ def atoms_data(plan: Plan) -> str:
     parts = ["\n".join(head), "\n".join(_atom_rows(s, types, table, granular))]
     vel = _velocity_rows(s, granular)
     if vel:
-        parts += ["\n\nVelocities\n", "\n".join(vel)]
+        parts += ["", "Velocities", "", "\n".join(vel)]
     return "\n".join(parts) + "\n"
 
 
