@@ -19,6 +19,10 @@ def _plt():
     return plt
 
 
+BARS_MAX_DISKS = 5000    # rotation bars only where a disk is big enough on the page to show one
+PROFILE_FRAMES = 25      # frames of the second half averaged into the velocity profile (at most)
+
+
 def rotation_angles(frames, dt_frame: float) -> list[np.ndarray]:
     """Each disk's rotation angle [rad] at each frame: the trapezoidal integral of omega
     over the dumped frames (LAMMPS keeps no angle for disks; exact while omega varies
@@ -31,53 +35,101 @@ def rotation_angles(frames, dt_frame: float) -> list[np.ndarray]:
     return out
 
 
-def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
-    """Disks coloured by contact-force magnitude, a bar showing each disk's rotation."""
-    plt = _plt()
-    from matplotlib.collections import LineCollection, PatchCollection
-    from matplotlib.patches import Circle
+def frame_count(run: Run) -> int:
+    """Frames in the run's dump: from the manifest of a finished run (steps done / dump
+    interval + 1), else counted by reading the dump through once without parsing it."""
+    m = run.manifest
+    done, every = m.get("steps_done"), m.get("dump_every")
+    if m.get("status") in ("ok", "unstable") and done is not None and every:
+        return int(done) // int(every) + 1
+    from lammpsgran.rundir.format import count_frames
+    return count_frames(run.path)
 
-    frames = list(run.frames())
-    contacts = {c.step: c for c in run.contacts()}
+
+def _picks(n_frames: int, n: int) -> list[int]:
+    return sorted(set(np.linspace(0, max(n_frames - 1, 0), n).round().astype(int).tolist()))
+
+
+def _disks(ax, x: np.ndarray, radius: np.ndarray, colors: np.ndarray, edges: bool) -> None:
+    """All disks as one EllipseCollection (sizes in data units): one draw call, where one
+    Circle patch per disk costs ~50 us each to build and draw (10^5 disks: 5 s a panel)."""
+    from matplotlib.collections import EllipseCollection
+    d = 2.0 * radius
+    ax.add_collection(EllipseCollection(d, d, np.zeros(len(d)), units="xy", offsets=x,
+                                        offset_transform=ax.transData, facecolors=colors,
+                                        edgecolors="k" if edges else "none",
+                                        linewidths=0.2 if edges else 0.0))
+
+
+def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
+    """Disks coloured by contact-force magnitude, a bar showing each disk's rotation.
+
+    Streams the dumps: frames are read one at a time and only the ``n`` shown are kept (with
+    up to ``BARS_MAX_DISKS`` disks every frame is read, to integrate the spins for the
+    rotation bars; above that a disk is a pixel or two on the page, no bar is drawn and the
+    frames in between are skipped unparsed)."""
+    plt = _plt()
+    from matplotlib.collections import LineCollection
+    from lammpsgran.rundir.format import iter_contacts, iter_frames
+
+    n_frames = frame_count(run)
+    picks = _picks(n_frames, n)
     dt_frame = run.dt * run.manifest.get("dump_every", 1)
-    angles = rotation_angles(frames, dt_frame)
-    picks = sorted(set(np.linspace(0, len(frames) - 1, n).round().astype(int)))
     roles = run.roles()
-    forces = [contacts[frames[k].step].per_atom_force(frames[k].id)
-              if frames[k].step in contacts else np.zeros(len(frames[k].id)) for k in picks]
+    free_types = np.array(sorted(t for t, r in roles.items() if r == "free"))
+    n_atoms = int(run.manifest.get("n_atoms", 0))
+    bars = n_atoms <= BARS_MAX_DISKS
+    wanted = None if bars else set(picks)
+    shown, theta, prev = {}, None, None
+    for k, fr in enumerate(iter_frames(run.path, frames=wanted)):
+        idx = k if bars else sorted(wanted)[k]
+        if bars and fr.omega is not None:
+            theta = np.zeros(len(fr.id)) if theta is None else \
+                theta + 0.5 * (prev + fr.omega) * dt_frame
+            prev = fr.omega
+        if idx in picks:
+            shown[idx] = {"step": fr.step, "x": fr.x, "radius": fr.radius, "id": fr.id,
+                          "free": np.isin(fr.type, free_types),
+                          "theta": None if theta is None else theta.copy(),
+                          "force": np.zeros(len(fr.id))}
+    if not shown:
+        raise FileNotFoundError(f"{run.path}: no complete frame in the trajectory dump")
+    picks = sorted(shown)
+    for k, c in zip(picks, iter_contacts(run.path, frames=set(picks))):
+        shown[k]["force"] = c.per_atom_force(shown[k]["id"])
     # colour scale: the 99th percentile of the frames after the first (the first can hold the
     # release of the generated packing's small overlaps and would wash out the rest)
-    later = [f[f > 0] for f in (forces[1:] or forces)]
-    allf = np.concatenate(later) if later else np.zeros(0)
+    later = [shown[k]["force"] for k in (picks[1:] or picks)]
+    allf = np.concatenate([f[f > 0] for f in later]) if later else np.zeros(0)
     fmax = float(np.percentile(allf, 99)) if allf.size else 1.0
+    fmax = fmax if fmax > 0 else 1.0
     fig, axes = plt.subplots(1, len(picks), figsize=(4.2 * len(picks), 4.4), squeeze=False)
     cmap = plt.get_cmap("jet")
-    for ax, k, f in zip(axes[0], picks, forces):
-        fr = frames[k]
-        is_free = np.array([roles.get(int(t)) == "free" for t in fr.type])
-        circles = [Circle(p, r) for p, r in zip(fr.x, fr.radius)]
-        colors = [cmap(min(fi / fmax, 1.0)) if free else (0.55, 0.55, 0.55, 1.0)
-                  for fi, free in zip(f, is_free)]
-        ax.add_collection(PatchCollection(circles, facecolors=colors, edgecolors="k",
-                                          linewidths=0.2))
-        th = angles[k]
-        ends = fr.x + fr.radius[:, None] * np.column_stack([np.cos(th), np.sin(th)])
-        segs = np.stack([fr.x, ends], axis=1)[is_free]
-        ax.add_collection(LineCollection(segs, colors="k", linewidths=0.6))
-        xlo, xhi, ylo, yhi = fr.box
-        pad = 2 * float(fr.radius.max())
-        ax.set_xlim(fr.x[:, 0].min() - pad, fr.x[:, 0].max() + pad)
-        ax.set_ylim(fr.x[:, 1].min() - pad, fr.x[:, 1].max() + pad)
+    for ax, k in zip(axes[0], picks):
+        s = shown[k]
+        colors = cmap(np.minimum(s["force"] / fmax, 1.0))
+        colors[~s["free"]] = (0.55, 0.55, 0.55, 1.0)
+        _disks(ax, s["x"], s["radius"], colors, edges=bars)
+        if bars and s["theta"] is not None:
+            th = s["theta"]
+            ends = s["x"] + s["radius"][:, None] * np.column_stack([np.cos(th), np.sin(th)])
+            segs = np.stack([s["x"], ends], axis=1)[s["free"]]
+            ax.add_collection(LineCollection(segs, colors="k", linewidths=0.6))
+        pad = 2 * float(s["radius"].max())
+        ax.set_xlim(s["x"][:, 0].min() - pad, s["x"][:, 0].max() + pad)
+        ax.set_ylim(s["x"][:, 1].min() - pad, s["x"][:, 1].max() + pad)
         ax.set_aspect("equal")
-        ax.set_title(f"t = {fr.step * run.dt:.4g} s", fontsize=10)
+        ax.set_title(f"t = {s['step'] * run.dt:.4g} s", fontsize=10)
         ax.set_xticks([])
         ax.set_yticks([])
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, fmax))
     fig.colorbar(sm, ax=axes[0].tolist(), shrink=0.8, label="contact force on disk |F| [N]")
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path, dpi=110 if bars else 160, bbox_inches="tight")
     plt.close(fig)
-    return "Snapshots: disks coloured by the sum of their contact-force magnitudes (walls grey); " \
-           "the bar in each disk shows its rotation since t = 0 (seed figures 1-4)."
+    bar_text = ("the bar in each disk shows its rotation since t = 0 (seed figures 1-4)."
+                if bars else f"({n_atoms:,} atoms: no rotation bars at this size).")
+    return ("Snapshots: disks coloured by the sum of their contact-force magnitudes (walls "
+            "grey); " + bar_text)
 
 
 def energy_figure(run: Run, path: Path) -> str:
@@ -97,12 +149,51 @@ def energy_figure(run: Run, path: Path) -> str:
             "springs of the Hooke-family laws store energy that LAMMPS does not tally.")
 
 
+def streamed_profile(run: Run, bins: int = 12, start: float = 0.5,
+                     max_frames: int = PROFILE_FRAMES) -> tuple[np.ndarray, np.ndarray, int]:
+    """(distance from the wheel [mean diameters], v_theta / (omega R_in), frames used): the
+    quantity of :class:`lammpsgran.analysis.AzimuthalProfile`, over at most ``max_frames``
+    frames evenly spread over the part of the run from ``start`` on, read one at a time
+    (AzimuthalProfile holds every frame in memory: ~1 GB for 10^5 disks and 100 frames)."""
+    from lammpsgran.rundir.format import iter_frames
+    sc = run.scene
+    r_in, r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
+    omega = sc["walls"]["inner_omega"]
+    free_types = np.array(sorted(t for t, r in run.roles().items() if r == "free"))
+    n_frames = frame_count(run)
+    k0 = int(start * (n_frames - 1))
+    use = set(np.linspace(k0, n_frames - 1, min(max_frames, n_frames - k0)).round()
+              .astype(int).tolist())
+    edges = np.linspace(r_in, r_out, bins + 1)
+    sums, counts, used, d_mean = np.zeros(bins), np.zeros(bins), 0, None
+    for fr in iter_frames(run.path, frames=use):
+        free = np.isin(fr.type, free_types)
+        x, v = fr.x[free], fr.v[free]
+        if d_mean is None:
+            d_mean = float(np.mean(fr.radius)) * 2
+        r = np.hypot(x[:, 0], x[:, 1])
+        vt = (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) / np.maximum(r, 1e-30)
+        k = np.clip(np.searchsorted(edges, r) - 1, 0, bins - 1)
+        sums += np.bincount(k, vt, bins)
+        counts += np.bincount(k, None, bins)
+        used += 1
+    centers = 0.5 * (edges[1:] + edges[:-1])
+    v_theta = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+    wheel = omega * r_in
+    return (centers - r_in) / (d_mean or 1.0), (v_theta / wheel if wheel else v_theta), used
+
+
 def profile_figure(run: Run, path: Path) -> str:
-    from lammpsgran.analysis import AzimuthalProfile
     plt = _plt()
-    p = AzimuthalProfile().compute(run)
     fig, ax = plt.subplots(figsize=(6, 3.6))
-    ax.plot(p.distance_d, p.normalised, "o-")
+    if "vx" not in run.manifest.get("dump", {}).get("columns", ["vx"]):
+        ax.text(0.5, 0.5, "no velocities in the dump (run.dump.columns)", ha="center",
+                transform=ax.transAxes)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        return "No azimuthal velocity profile: run.dump.columns left out vx and vy."
+    dist, norm, used = streamed_profile(run)
+    ax.plot(dist, norm, "o-")
     ax.set_xlabel("distance from the wheel [mean diameters]")
     ax.set_ylabel(r"$v_\theta / (\Omega R_{in})$")
     ax.axhline(0, color="k", lw=0.5)
@@ -110,8 +201,8 @@ def profile_figure(run: Run, path: Path) -> str:
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return ("Azimuthal velocity of the disks against distance from the rotating wheel, "
-            "averaged over the second half of the run (Howell & Behringer's shear band decays "
-            "within a few diameters).")
+            f"averaged over {used} frames of the second half of the run (Howell & Behringer's "
+            "shear band decays within a few diameters).")
 
 
 def _costs() -> dict:
@@ -163,7 +254,8 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
     fig_dir.mkdir(parents=True, exist_ok=True)
     tag = run.path.name
     figs = []
-    has_frames = (run.path / "traj.dump").exists() and next(run.frames(), None) is not None
+    from lammpsgran.rundir.format import TRAJ, dump_file
+    has_frames = dump_file(run.path, TRAJ).exists() and next(run.frames(), None) is not None
     if has_frames:
         p = fig_dir / f"{tag}-snapshots.png"
         figs.append({"src": str(rel / p.name), "caption": snapshot_figure(run, p)})
