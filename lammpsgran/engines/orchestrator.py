@@ -67,8 +67,13 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
 
 def prepare(scene, out, overrides=None, engine: str = "lammps") -> tuple[Plan, Path, str]:
     """Validate, resolve and write scene.toml and in.lammps into ``out``."""
+    from lammpsgran.setup.cache import STATS
     sc = scene if isinstance(scene, Scene) and not overrides else load_scene(scene, overrides)
+    hits, t0 = STATS["hits"], time.perf_counter()
     plan = make_plan(sc, engine)
+    # what resolving the scene cost (the packing, mostly) and whether the cache served it
+    plan.notes["plan_time"] = time.perf_counter() - t0
+    plan.notes["packing_cached"] = STATS["hits"] > hits
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / SCENE).write_text(sc.to_toml())
