@@ -13,6 +13,7 @@ import numpy as np
 
 from lammpsgran.laws import ContactLaw, law_class, make_law
 from lammpsgran.setup.packing import build_system
+from lammpsgran.rundir.format import DumpSpec
 from lammpsgran.scene.model import Scene
 from lammpsgran.scene.schema import check_run_length
 from lammpsgran.setup.system import FREE, WHEEL, System
@@ -32,6 +33,7 @@ class Plan:
     gravity: tuple[float, float]
     energy_limit: float
     notes: dict = field(default_factory=dict)
+    dump: DumpSpec = field(default_factory=DumpSpec)   # what the dumps hold (run.dump)
 
     @property
     def duration(self) -> float:
@@ -133,4 +135,5 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     dump_every = scene.run.dump_every or max(1, steps // 100)
     limit = ENERGY_LIMIT_FACTOR * energy_scale(system, law, scene.gravity)
     return Plan(scene=scene, system=system, law=law, dt=dt, steps=steps, dump_every=dump_every,
-                gravity=tuple(scene.gravity), energy_limit=limit, notes=notes)
+                gravity=tuple(scene.gravity), energy_limit=limit, notes=notes,
+                dump=DumpSpec.of(scene.run.dump))

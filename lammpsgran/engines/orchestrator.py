@@ -12,13 +12,14 @@ import json
 import platform
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 from lammpsgran._version import __version__
-from lammpsgran.engines.lammps.deck import choices, render
+from lammpsgran.engines.lammps.deck import DATA_FILE, choices, render, write_atoms_data
 from lammpsgran.engines import ENGINE_NAMES, engine_for
 from lammpsgran.plan import Plan, make_plan
-from lammpsgran.rundir.format import DECK, SCENE, write_manifest
+from lammpsgran.rundir.format import DECK, SCENE, dump_summary, write_manifest
 from lammpsgran.scene.model import Scene, load_scene
 from lammpsgran.setup.system import atom_types
 
@@ -66,14 +67,26 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
 
 def prepare(scene, out, overrides=None, engine: str = "lammps") -> tuple[Plan, Path, str]:
     """Validate, resolve and write scene.toml and in.lammps into ``out``."""
+    from lammpsgran.setup.cache import STATS
     sc = scene if isinstance(scene, Scene) and not overrides else load_scene(scene, overrides)
+    hits, t0 = STATS["hits"], time.perf_counter()
     plan = make_plan(sc, engine)
+    # what resolving the scene cost (the packing, mostly) and whether the cache served it
+    plan.notes["plan_time"] = time.perf_counter() - t0
+    plan.notes["packing_cached"] = STATS["hits"] > hits
     out = Path(out)
+    return plan, out, write_inputs(plan, out)
+
+
+def write_inputs(plan: Plan, out: Path) -> str:
+    """The run directory's inputs: scene.toml, in.lammps and the atoms.data it reads (atoms
+    and initial velocities); returns the deck."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / SCENE).write_text(sc.to_toml())
+    (out / SCENE).write_text(plan.scene.to_toml())
     deck = render(plan)
     (out / DECK).write_text(deck)
-    return plan, out, deck
+    write_atoms_data(plan, out / DATA_FILE)
+    return deck
 
 
 def measured_costs() -> dict:
@@ -126,6 +139,8 @@ def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "l
                     timings=timings, steps_done=done)
     if done and result.status == "ok":
         manifest["ns_per_atom_step"] = 1e9 * run_time / (done * plan.system.n)
+    manifest["dump"] = {**asdict(plan.dump), **dump_summary(
+        out, plan.system.n, (done or 0) // plan.dump_every + 1)}
     if result.status == "unstable":
         from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])
@@ -139,9 +154,7 @@ def execute(plan: Plan, out, *, engine: str = "lammps", nprocs=1, progress: bool
     """Write ``plan``'s scene.toml and deck into ``out`` and run it: the path for a plan a
     study changed (``dataclasses.replace(plan, ...)``) rather than one made from a scene."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / SCENE).write_text(plan.scene.to_toml())
-    (out / DECK).write_text(render(plan))
+    write_inputs(plan, out)
     return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 

@@ -29,6 +29,8 @@ import reprlib
 from dataclasses import dataclass, field, replace as _dc_replace
 from typing import Any, Callable, Iterable
 
+from lammpsgran.rundir.format import (ATOM_COLUMNS, DUMP_PAIRED, DUMP_REQUIRED,
+                                      FULL_PRECISION)
 from lammpsgran.laws import (GRANULAR_MODELS, MODELS, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN,
                              SEED_MU, law_class)
 
@@ -537,6 +539,36 @@ def list_of(item: Converter, max_len: int = 1000) -> ListOf:
 
 
 @dataclass(frozen=True)
+class Columns(Converter):
+    """``"all"`` or a list of names from ``allowed`` (each at most once)."""
+
+    allowed: tuple = ()
+    unit: str = ""
+
+    pytype = Any
+    type_name = "list of strings or string"
+
+    @property
+    def phrase(self) -> str:
+        return '"all" or a list of column names from ' + " ".join(self.allowed)
+
+    def describe(self) -> str:
+        return '`"all"` or a list from ' + ", ".join(f"`{c}`" for c in self.allowed)
+
+    def convert(self, value: Any) -> Any:
+        if value == "all":
+            return "all"
+        if not isinstance(value, (list, tuple)) or not value or len(value) > len(self.allowed):
+            raise Invalid(self.phrase)
+        for i, c in enumerate(value):
+            if not isinstance(c, str) or c not in self.allowed:
+                raise Invalid(f"a column name from {' '.join(self.allowed)}", c, f"[{i}]")
+        if len(set(value)) != len(value):
+            raise Invalid("each column at most once")
+        return list(value)
+
+
+@dataclass(frozen=True)
 class Table(Converter):
     """A sub-table whose keys are the fields of ``section`` (kept as a dict of checked values).
     ``optional``: absent means "not used" (empty dict, left out of ``scene.toml``)."""
@@ -740,6 +772,8 @@ SECTIONS: tuple[Section, ...] = (
     Section("contact.material", "", "Material constants that set kn, kt and gamma_n from the "
             "2D Hertz line contact (lammpsgran/elastic/forcelaw.py).", kind="dict"),
     Section("run", "Run", "The time integration: timestep, length, output, gravity."),
+    Section("run.dump", "", "What traj.dump and contacts.dump hold: the columns, the digits, "
+            "compression (lammpsgran/rundir/format.py, DumpSpec).", kind="dict"),
 )
 
 _RECT = When("domain.shape", ("box", "open"))
@@ -868,6 +902,18 @@ FIELDS: tuple[Field, ...] = (
           "gravitational acceleration [gx, gy]"),
     Field("run", "accuracy", in_range(0, 1, lo_open=True), 0.01, "",
           "the collision energy error `dt = \"auto\"` must meet"),
+    Field("run", "dump", Table("run.dump"), {}, "",
+          "what the dumps hold: `[run.dump]` columns, precision, compress"),
+    # ---- [run.dump]
+    Field("run.dump", "columns", Columns(ATOM_COLUMNS), "all", "",
+          "columns of traj.dump, always with id type x y z, vx vy and fx fy in pairs; radius and "
+          "mass are per type, so readers restore them from the manifest"),
+    Field("run.dump", "precision", Integer(lo=4, hi=FULL_PRECISION), FULL_PRECISION, "",
+          "significant digits of every float in both dumps (17 = %.16e, a double exactly, as "
+          "the engine-equivalence tests need)"),
+    Field("run.dump", "compress", one_of("none", "gzip"), "none", "",
+          "`gzip`: traj.dump.gz and contacts.dump.gz (LAMMPS's COMPRESS package); MDAnalysis "
+          "reads them"),
 )
 
 EXCLUSIVE: tuple[Exclusive, ...] = (
@@ -1023,6 +1069,20 @@ def _rule_steps(s, raw):
         check_run_length(s, s.run.dt)
 
 
+def _rule_dump_columns(s, raw):
+    cols = raw.get("columns", "all")   # checked by its field already; the table is being built
+    if cols == "all":
+        return
+    missing = [c for c in DUMP_REQUIRED if c not in cols]
+    if missing:
+        raise SceneError("run.dump.columns", cols, "must include " + " ".join(DUMP_REQUIRED)
+                         + " (missing " + " ".join(missing) + "; MDAnalysis needs x y z)")
+    for a, b in DUMP_PAIRED:
+        if (a in cols) != (b in cols):
+            raise SceneError("run.dump.columns", cols,
+                             f"give {a} and {b} together (half a vector is no use)")
+
+
 RULES: tuple[Rule, ...] = (
     Rule("domain", "annulus: `outer_radius` > `inner_radius`.", _rule_annulus),
     Rule("walls", "`kind` is `\"none\"` for shape = open and `\"ghost\"` for an annulus.",
@@ -1040,6 +1100,8 @@ RULES: tuple[Rule, ...] = (
          _rule_cutoff),
     Rule("run", f"`duration` / `dt` is at most {MAX_STEPS} steps (one LAMMPS `run`; checked "
          "when dt is known).", _rule_steps),
+    Rule("run.dump", "`columns` include " + " ".join(DUMP_REQUIRED) + "; vx vy and fx fy go "
+         "in pairs.", _rule_dump_columns),
 )
 
 

@@ -210,8 +210,13 @@ def test_annulus_100_disks_with_wheel_agree(law, tmp_path):
 
 
 def test_cundall_strack_slides_and_agrees(tmp_path):
-    """The Coulomb rescale of the history (|F_t| = mu |F_n|) is exercised and agrees."""
-    plan, ldir, ndir, d = run_both(box30(HISTORY, steps=2000), tmp_path)
+    """The Coulomb rescale of the history (|F_t| = mu |F_n|) is exercised and agrees.  The
+    disks start at 1 m/s and every 10th step is dumped, so that sliding contacts are seen
+    whatever the random packing (6-26 sliding samples for seeds 5-8, measured)."""
+    data = box30(HISTORY, steps=2000)
+    data["particles"]["speed"] = 1.0
+    data["run"]["dump_every"] = 10
+    plan, ldir, ndir, d = run_both(data, tmp_path)
     check_agreement(plan, ldir, ndir, d, min_contacts=20)
     sliding = 0
     for c in rd.iter_contacts(ldir):

@@ -172,11 +172,14 @@ SHAKE = ["particles.speed=10", "run.gravity=[0,0]", "contact.model='hooke'",
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_gap_walls_let_disks_escape(tmp_path, engine):
-    """Seed 2.3.2: 36 disks at 10 m/s; `gap` walls let one out (seen beyond the wall line
-    before LAMMPS or the NumPy engine loses it), `tangent` walls hold them all."""
+    """Seed 2.3.2: 36 disks shaken; at 15 m/s `gap` walls let one out (seen beyond the wall
+    line before LAMMPS or the NumPy engine loses it; measured for seeds 1-5, every one
+    leaks), at 10 m/s `tangent` walls hold them all.  (At 10 m/s a gap-walled box leaks for
+    some random packings only: the holes are 0.75 wall diameters, so a disk must hit one
+    nearly square on.)"""
     import lammpsgran
     gap = lammpsgran.run("box", tmp_path / "gap", engine=engine, progress=False,
-                         overrides=SHAKE + ["walls.spacing='gap'"])
+                         overrides=SHAKE + ["walls.spacing='gap'", "particles.speed=15"])
     esc = S.escapes(tmp_path / "gap")
     assert gap["status"] == "unstable" and esc["escaped"].max() >= 1
     assert esc["first_step"] <= gap["steps_done"]

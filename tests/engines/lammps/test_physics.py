@@ -135,15 +135,13 @@ def test_annulus_inner_ring_moves_at_omega_r(tmp_path):
 
 
 def test_plain_lmp_runs_the_deck_unchanged_and_matches(cli, tmp_path):
-    """`lammpsgran deck couette > in.lammps` runs as it stands with the wheel's plain `lmp`,
-    and gives the same trajectory, bit for bit, as the in-process run (the progress hook adds
-    zero force)."""
+    """`lammpsgran deck couette -o DIR/in.lammps` (the deck and its atoms.data) runs as it
+    stands with the wheel's plain `lmp`, and gives the same trajectory, bit for bit, as the
+    in-process run (the progress hook adds zero force)."""
     from lammpsgran.engines.lammps.runner import run_subprocess
     plain = tmp_path / "plain"
-    plain.mkdir()
-    code, deck, _ = cli("deck", "couette", "--set", "run.duration=0.01")
-    assert code == 0
-    (plain / "in.lammps").write_text(deck)
+    code, _, err = cli("deck", "couette", "--set", "run.duration=0.01", "-o", plain / "in.lammps")
+    assert code == 0 and (plain / "atoms.data").exists() and "atoms.data" in err
     run_subprocess(plain / "in.lammps", plain, steps=0, nprocs=0)
     ours = tmp_path / "ours"
     m = lammpsgran.run("couette", ours, overrides=["run.duration=0.01"], progress=False)
@@ -213,8 +211,8 @@ def test_np_auto_records_its_choice(cli, tmp_path):
 
 def test_lmp_subcommand_runs_a_rendered_deck(cli, tmp_path, monkeypatch):
     """`lammpsgran lmp -- -in in.lammps` is the plain wheel binary with MPICH found for it."""
-    code, deck, _ = cli("deck", "two-disk", "--set", "run.steps=50")
-    (tmp_path / "in.lammps").write_text(deck)
+    code, _, err = cli("deck", "two-disk", "--set", "run.steps=50", "-o", tmp_path / "in.lammps")
+    assert code == 0 and (tmp_path / "atoms.data").exists(), err
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("LD_LIBRARY_PATH", raising=False)
     code, _, _ = cli("lmp", "--", "-in", "in.lammps", "-log", "log.lammps", "-screen", "none")
