@@ -20,7 +20,8 @@ DEMO_SCENE = "couette"
 # Subcommands contributed by other modules: (module, attribute) with register(subparsers).
 PLUGINS = [("lammpsgran.elastic.commands", "register"), ("lammpsgran.compare", "register"),
            ("lammpsgran.analysis.stability", "register"), ("lammpsgran.analysis.tradeoff",
-                                                          "register")]
+                                                          "register"),
+           ("lammpsgran.analysis.commands", "register")]
 
 
 def _err(msg: str) -> None:

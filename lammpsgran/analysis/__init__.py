@@ -1,9 +1,20 @@
-"""Observables over a run directory (either engine): profiles, energy, rotation, stability.
+"""Observables over a run directory (either engine): energy, profiles, coarse-grained
+fields, Couette profiles, the contact network, G^2, stability.
 
-Analyses follow the freud pattern: ``Analysis(...).compute(run)`` returns ``self`` and results
-are properties; reading one before ``compute`` says what to call.
+Frame analyses follow MDAnalysis: construct with parameters, ``.run(run, start=, stop=,
+step=)`` (or ``t_start=``/``t_stop=`` in seconds) loops over the frames and returns ``self``;
+results are attributes with ``<name>_err`` block errors and ``units``; ``.plot(path_or_ax)``.
+``run_analyses([a, b, ...], run)`` drives several through one pass.  Analyses that are not
+a frame loop follow freud: ``compute(...)`` returns ``self``.  Reading a result before
+running says what to call.  ``summary.summarize(rundir)`` gives one sweep-table row.
 """
 
-from .base import Analysis, NotComputedError  # noqa: F401
+from .base import (Analysis, AnalysisInputError, FrameAnalysis, NotComputedError,  # noqa: F401
+                   run_analyses)
 from .profiles import AzimuthalProfile  # noqa: F401
 from .energy import EnergySeries  # noqa: F401
+from .fields import CoarseGrainedFields  # noqa: F401
+from .couette import CouetteProfiles  # noqa: F401
+from .network import ContactNetwork  # noqa: F401
+from .gsquared import GSquared  # noqa: F401
+from .summary import summarize  # noqa: F401

@@ -1,67 +1,90 @@
-"""Azimuthal velocity against distance from the wheel in a Couette annulus."""
+"""Azimuthal velocity against distance from the wheel in a Couette annulus (plain bins).
+
+The coarse-grained profiles with the shear-band fit are :class:`.couette.CouetteProfiles`;
+this is the simple binned average the run report has always shown, now with block errors.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import Analysis
+from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
 
 
-class AzimuthalProfile(Analysis):
+class AzimuthalProfile(FrameAnalysis):
     """Time-averaged azimuthal velocity of the free disks in radial bins.
 
-    ``distance`` [m] from the wheel's surface (``r - R_in``), in units of the mean diameter by
-    ``distance_d``; ``v_theta`` [m/s] (counter-clockwise positive) and ``v_theta /
-    (omega R_in)`` as ``normalised``.  Frames from ``start`` (a fraction of the run, default
-    the second half: the flow has to develop) are averaged.
+    ``distance`` [m] from the wheel's surface (``r - R_in``, bin centres), in units of the
+    mean diameter by ``distance_d``; ``v_theta`` [m/s] (counter-clockwise positive) with
+    ``v_theta_err`` (block errors), and ``v_theta / (omega R_in)`` as ``normalised``.
+    ``compute(run)`` averages the frames from ``start`` (a fraction of the run, default the
+    second half: the flow has to develop); ``run(run, ...)`` takes the usual frame window.
     """
 
-    def __init__(self, bins: int = 12, start: float = 0.5):
-        super().__init__()
-        self.bins, self.start = bins, start
+    units = {"distance": "m", "distance_d": "1", "v_theta": "m/s", "normalised": "1",
+             "counts": "1"}
+
+    def __init__(self, bins: int = 12, start: float = 0.5, *, blocks: int = 8):
+        super().__init__(blocks=blocks)
+        if int(bins) != bins or bins < 1:
+            raise AnalysisInputError("bins", bins, "a whole number >= 1")
+        if not 0 <= start < 1:
+            raise AnalysisInputError("start", start, "a fraction of the run in [0, 1)")
+        self.bins, self.start = int(bins), float(start)
 
     def compute(self, run) -> "AzimuthalProfile":
-        sc = run.scene
-        r_in, r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
-        omega = sc["walls"]["inner_omega"]
-        roles = run.roles()
-        frames = list(run.frames())
-        k0 = int(self.start * (len(frames) - 1))
-        edges = np.linspace(r_in, r_out, self.bins + 1)
-        sums, counts = np.zeros(self.bins), np.zeros(self.bins)
-        for fr in frames[k0:]:
-            free = np.array([roles.get(int(t)) == "free" for t in fr.type])
-            x, v = fr.x[free], fr.v[free]
-            r = np.hypot(x[:, 0], x[:, 1])
-            vt = (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) / np.maximum(r, 1e-30)
-            k = np.clip(np.searchsorted(edges, r) - 1, 0, self.bins - 1)
-            sums += np.bincount(k, vt, self.bins)
-            counts += np.bincount(k, None, self.bins)
-        centers = 0.5 * (edges[1:] + edges[:-1])
-        d_mean = float(np.mean(frames[0].radius)) * 2 if frames else 1.0
-        self._distance = centers - r_in
-        self._d = d_mean
-        self._v = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
-        self._wheel_speed = omega * r_in
-        self._computed = True
-        return self
+        from .base import as_run
+        from .summary import frame_times
+        run = as_run(run)
+        first, last, _ = frame_times(run)
+        return self.run(run, t_start=first + self.start * (last - first))
 
-    @property
-    def distance(self):
-        self._require()
-        return self._distance
+    def _prepare(self) -> None:
+        sc = self.scene
+        if sc.get("domain", {}).get("shape") != "annulus":
+            raise AnalysisInputError("domain.shape", sc.get("domain", {}).get("shape"),
+                                     "'annulus' (the profile is measured from the wheel)")
+        self.r_in, self.r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
+        self.omega = sc["walls"]["inner_omega"]
+        self.edges = np.linspace(self.r_in, self.r_out, self.bins + 1)
+        self._d = None
 
-    @property
-    def distance_d(self):
-        self._require()
-        return self._distance / self._d
+    def _single_frame(self, snap) -> dict:
+        fr = snap.frame
+        x, v = fr.x[snap.free], fr.v[snap.free]
+        if self._d is None:
+            self._d = float(2 * np.mean(fr.radius[snap.free]))
+        r = np.hypot(x[:, 0], x[:, 1])
+        vt = (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) / np.maximum(r, 1e-30)
+        k = np.clip(np.searchsorted(self.edges, r) - 1, 0, self.bins - 1)
+        return {"sum": np.bincount(k, vt, self.bins), "n": np.bincount(k, None, self.bins)}
 
-    @property
-    def v_theta(self):
-        self._require()
-        return self._v
+    def _derive(self, m: dict) -> dict:
+        centers = 0.5 * (self.edges[1:] + self.edges[:-1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v = np.where(m["n"] > 0, m["sum"] / m["n"], np.nan)
+        ws = self.omega * self.r_in
+        return {"distance": centers - self.r_in, "distance_d": (centers - self.r_in) / self._d,
+                "v_theta": v, "normalised": v / ws if ws else v, "counts": m["n"]}
 
-    @property
-    def normalised(self):
+    # the public attributes of the earlier compute()-only version
+    distance = property(lambda self: self._get("distance"))
+    distance_d = property(lambda self: self._get("distance_d"))
+    v_theta = property(lambda self: self._get("v_theta"))
+    normalised = property(lambda self: self._get("normalised"))
+
+    def _get(self, name):
         self._require()
-        return self._v / self._wheel_speed if self._wheel_speed else self._v
+        return self._res[name]
+
+    def plot(self, path_or_ax=None):
+        """``v_theta / (Omega R_in)`` against the distance from the wheel, with error bars."""
+        self._require()
+        fig, ax, path = axes_for(path_or_ax, figsize=(6, 3.6))
+        err = self._err.get("normalised")
+        ax.errorbar(self.distance_d, self.normalised, yerr=err, fmt="o-", ms=4, capsize=2)
+        ax.set_xlabel("distance from the wheel [mean diameters]")
+        ax.set_ylabel(r"$v_\theta / (\Omega R_{in})$")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.grid(alpha=0.3)
+        return finish_figure(fig, path)

@@ -1,0 +1,125 @@
+"""The summary observables of a run, averaged over its steady part: one row of a sweep table.
+
+``summarize(run_or_path, start=None) -> dict`` returns exactly these keys, plain Python
+floats (``n_frames`` an int), NaN where a quantity cannot be measured (no repulsive contact,
+no tail), JSON-serialisable:
+
+=====================  ======  ===========================================================
+key                    unit    what
+=====================  ======  ===========================================================
+packing_fraction       1       free-disk area / domain area
+coordination           1       contacts per non-rattler free disk (walls count)
+rattler_fraction       1       free disks with < 2 contacts (iterated) / free disks
+pressure               N/m     2D mean pressure of the free disks, contact + kinetic:
+                               ``(tr sum_c f (x) b + int tr sigma^k dA) / (2 A)``
+pressure_kinetic       N/m     its kinetic part (fluctuations about the local mean velocity)
+force_tail             1       beta of ``P(f/<f>) ~ exp(-beta f/<f>)`` on f/<f> in [1, 4]
+decay_length_d         1       annulus: shear-band decay length of v_theta, in mean diameters
+wheel_torque           N m     annulus: torque the wheel applies to the grains (CCW > 0)
+wheel_slip             1       annulus: 1 - <v_theta / r> / Omega of the first layer
+<name>_err             same    block-averaging error of each of the above
+t_start, t_end         s       the window analysed (first and last frame used)
+n_frames               1       frames analysed
+=====================  ======  ===========================================================
+
+The annulus keys (and their ``_err``) are present only for annulus runs.  Definitions:
+:mod:`.fields` (pressure, with compression positive and the wall boundary term),
+:mod:`.network` (coordination, rattlers, force tail), :mod:`.couette` (decay length, torque,
+slip); errors: :mod:`.base` (block averaging over time).
+
+The window starts at ``start`` [s] (default :func:`default_start`: the second half of the
+run) and ends with the last frame.  All quantities come from one pass over the frames.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .base import AnalysisInputError, as_run, run_analyses
+
+BASE_KEYS = ("packing_fraction", "coordination", "rattler_fraction", "pressure",
+             "pressure_kinetic", "force_tail")
+ANNULUS_KEYS = ("decay_length_d", "wheel_torque", "wheel_slip")
+UNITS = {"packing_fraction": "1", "coordination": "1", "rattler_fraction": "1",
+         "pressure": "N/m", "pressure_kinetic": "N/m", "force_tail": "1",
+         "decay_length_d": "d", "wheel_torque": "N m", "wheel_slip": "1", "t_start": "s",
+         "t_end": "s", "n_frames": "frames"}
+
+
+def keys(annulus: bool) -> list[str]:
+    """The keys :func:`summarize` returns, in order (for a sweep table's columns)."""
+    names = list(BASE_KEYS) + (list(ANNULUS_KEYS) if annulus else [])
+    out = []
+    for k in names:
+        out += [k, f"{k}_err"]
+    return out + ["t_start", "t_end", "n_frames"]
+
+
+def frame_times(run) -> tuple[float, float, int]:
+    """(first, last frame time [s], number of frames) of ``traj.dump``, from its TIMESTEP
+    headers alone (a text scan: no frame is parsed)."""
+    import mmap
+    import re
+    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    path = run.path / "traj.dump"
+    steps = []
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            steps = [int(m.group(1)) for m in re.finditer(rb"ITEM: TIMESTEP\s+(\d+)", mm)]
+    n = len(steps)
+    if n:
+        first, last = steps[0] * dt, steps[-1] * dt
+    if n == 0:
+        raise AnalysisInputError("RUNDIR", str(run.path), "a run directory whose traj.dump "
+                                 "holds at least one complete frame")
+    return first, last, n
+
+
+def default_start(run) -> float:
+    """Where the steady part starts when none is given [s]: half-way through the run.
+
+    The flow of a sheared run needs time to develop; until a steady-state criterion on the
+    torque or the kinetic energy is part of the run (the settled-start work), the second
+    half of the frames is the steady part."""
+    first, last, _ = frame_times(run)
+    return first + 0.5 * (last - first)
+
+
+def _f(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def summarize(run_or_path, start: float | None = None) -> dict:
+    """The summary observables of a run (module docstring): a Run or a run-directory path;
+    ``start`` [s] the beginning of the averaging window (default: :func:`default_start`)."""
+    from .couette import CouetteProfiles
+    from .fields import CoarseGrainedFields
+    from .network import ContactNetwork
+    run = as_run(run_or_path)
+    first, last, _ = frame_times(run)
+    if start is None:
+        start = first + 0.5 * (last - first)
+    elif not (isinstance(start, (int, float)) and math.isfinite(start)
+              and first <= start <= last):
+        raise AnalysisInputError("start", start, f"a time in [{first:.6g}, {last:.6g}] s "
+                                 "(the run's first and last frames)")
+    annulus = run.scene.get("domain", {}).get("shape") == "annulus"
+    fields = CouetteProfiles() if annulus else CoarseGrainedFields()
+    net = ContactNetwork()
+    run_analyses([fields, net], run, t_start=float(start))
+    r = {**fields.results, **net.results}
+    src = {"packing_fraction": "mean_packing_fraction", "coordination": "coordination",
+           "rattler_fraction": "rattler_fraction", "pressure": "mean_pressure",
+           "pressure_kinetic": "mean_pressure_kinetic", "force_tail": "force_tail",
+           "decay_length_d": "decay_length_d", "wheel_torque": "wheel_torque",
+           "wheel_slip": "wheel_slip"}
+    out: dict = {}
+    for k in BASE_KEYS + (ANNULUS_KEYS if annulus else ()):
+        out[k] = _f(r.get(src[k]))
+        out[f"{k}_err"] = _f(r.get(f"{src[k]}_err"))
+    out["t_start"], out["t_end"] = fields.blocks.t_start, fields.blocks.t_end
+    out["n_frames"] = int(fields.blocks.n_frames)
+    return out
