@@ -109,16 +109,7 @@ def energy_figure(run: Run, path: Path) -> str:
 
 def profile_figure(run: Run, path: Path) -> str:
     from .analysis import AzimuthalProfile
-    plt = _plt()
-    p = AzimuthalProfile().compute(run)
-    fig, ax = plt.subplots(figsize=(6, 3.6))
-    ax.plot(p.distance_d, p.normalised, "o-")
-    ax.set_xlabel("distance from the wheel [mean diameters]")
-    ax.set_ylabel(r"$v_\theta / (\Omega R_{in})$")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    AzimuthalProfile().compute(run).plot(path)      # with block-averaging error bars
     return ("Azimuthal velocity of the disks against distance from the rotating wheel, "
             "averaged over the second half of the run (Howell & Behringer's shear band decays "
             "within a few diameters).")
@@ -184,10 +175,28 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
             and run.scene.get("walls", {}).get("inner_omega"):
         p = fig_dir / f"{tag}-profile.png"
         figs.append({"src": str(rel / p.name), "caption": profile_figure(run, p)})
+    extra = []
+    if has_frames:
+        figs += _granular(run, fig_dir, rel, extra)
     m = run.manifest
     return {"name": m.get("scene", tag), "engine": m.get("engine"), "status": m.get("status"),
             "message": m.get("message", ""), "description": run.scene.get("description", ""),
-            "facts": _facts(run), "figures": figs, "extra": []}
+            "facts": _facts(run), "figures": figs, "extra": extra}
+
+
+def _granular(run: Run, fig_dir: Path, rel: Path, extra: list) -> list[dict]:
+    """The granular-analysis figures (lammpsgran.analysis.figures), each with its CSV; an
+    analysis that cannot run on this run says why in ``extra`` instead."""
+    from markupsafe import escape
+    from .analysis import AnalysisInputError
+    from .analysis.figures import granular_figures
+    try:
+        figs = granular_figures(run, fig_dir)
+    except AnalysisInputError as exc:
+        extra.append(f'<p class="note">Granular analysis not drawn: {escape(str(exc))}</p>')
+        return []
+    return [{"src": str(rel / f["src"]), "caption": f["caption"],
+             "csv": str(rel / f["csv"]) if f["csv"] else None} for f in figs]
 
 
 def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] | None = None,

@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from .base import AnalysisInputError, axes_for, block_error, cross, finish_figure
-from .fields import CoarseGrainedFields
+from .fields import CUTOFF, CoarseGrainedFields
 from .geometry import polar_basis
 
 FIT_X0 = 0.5          # fit window start, in mean diameters from the wheel's surface
@@ -84,6 +84,7 @@ class CouetteProfiles(CoarseGrainedFields):
     units = {**CoarseGrainedFields.units, "distance_d": "1", "v_norm": "1", "spin_norm": "1",
              "dv_norm": "1", "torque_profile": "N m", "wheel_torque": "N m",
              "outer_torque": "N m", "outer_traction": "N/m", "inner_traction": "N/m",
+             "outer_contact_radius": "m", "inner_contact_radius": "m",
              "wheel_slip": "1", "decay_length_d": "1", "decay_amplitude": "1",
              "fit_window_d": "1", "fit_points": "1"}
 
@@ -137,6 +138,8 @@ class CouetteProfiles(CoarseGrainedFields):
         res["wheel_torque"], res["outer_torque"] = float(T_in), float(T_out)
         res["outer_traction"] = float(Fo / (2 * np.pi * Ro / no)) if no else math.nan
         res["inner_traction"] = float(Fi / (2 * np.pi * Ri / ni)) if ni else math.nan
+        res["outer_contact_radius"] = float(Ro / no) if no else math.nan
+        res["inner_contact_radius"] = float(Ri / ni) if ni else math.nan
         res["wheel_slip"] = float(1 - (om / nf) / dom.omega) if nf and dom.omega else math.nan
         r = self.r
         res["distance_d"] = (r - dom.r_in) / dom.d_mean
@@ -149,6 +152,62 @@ class CouetteProfiles(CoarseGrainedFields):
             lam, amp, _, n = self._fit(res)
             res["decay_length_d"], res["decay_amplitude"] = lam, amp
         return res
+
+    # -- the balance checks of the coarse-grained stress
+    def checks(self) -> dict:
+        """The coarse-grained stress against the walls' contact forces, each as ``{"field",
+        "wall", "rel", "rel_err", "r"}`` (``rel = field / wall - 1`` with its block error;
+        ``r`` [m] where the field is read: 3 kernel widths inside the mean radius of the
+        wall's contact points, the nearest radius the wall's end of the material does not
+        smooth):
+
+        * ``torque``: ``2 pi r^2 tau(r)`` (contact + kinetic) against the wheel torque
+          (steady state: torque balance);
+        * ``outer_radial_stress``: ``sigma_rr`` (contact + kinetic) against the outer ring's
+          traction ``t = sum(-f . e_r) / (2 pi R_c)``; not equal even in a perfect
+          measurement: the static radial balance ``d(r sigma_rr)/dr = sigma_thetatheta``
+          makes ``sigma_rr`` change between ``r`` and ``R_c`` by the curvature term
+          ``~ (R_c - r) / r * (sigma_rr - sigma_thetatheta)``, a few per cent where the
+          layering next to the wall makes the stress anisotropic;
+        * ``outer_radial_balance``: that balance integrated across the wall, ``r
+          sigma_rr(r) + int_r^inf sigma_thetatheta dr`` against ``R_c t`` (exact up to the
+          disks' inertia and O(w^2/r^2));
+        * ``inner_radial_stress``, ``inner_radial_balance``: the same at the wheel
+          (``r sigma_rr(r) - int_0^r sigma_thetatheta dr`` against ``R_c t_in``).
+        """
+        self._require()
+        w = self.width
+        spec = {"torque": ("torque", "wheel_torque", "inner_contact_radius", +1),
+                "outer_radial_stress": ("srr", "outer_traction", "outer_contact_radius", -1),
+                "outer_radial_balance": ("balance", "outer_traction", "outer_contact_radius",
+                                         -1),
+                "inner_radial_stress": ("srr", "inner_traction", "inner_contact_radius", +1),
+                "inner_radial_balance": ("balance", "inner_traction", "inner_contact_radius",
+                                         +1)}
+        blocks = [self._derive(b) for b in self._acc.block_means]
+        h, r = self.grid.h, self.r
+        out = {}
+        for name, (kind, wall, rad, side) in spec.items():
+            def pair(res):
+                rc = res[rad]
+                if not math.isfinite(rc):
+                    return math.nan, math.nan, math.nan
+                k = int(np.argmin(np.abs(r - (rc + side * CUTOFF * w))))
+                if kind == "torque":
+                    return float(res["torque_profile"][k]), float(res[wall]), float(r[k])
+                srr, stt = res["stress"][0, 0], np.nan_to_num(res["stress"][1, 1])
+                if kind == "srr":
+                    return float(srr[k]), float(res[wall]), float(r[k])
+                # trapezoid from node k to the grid's end (outer) or from its start (inner)
+                part = stt[k:] if side < 0 else stt[:k + 1]
+                integral = h * (part.sum() - 0.5 * part[0] - 0.5 * part[-1])
+                lhs = r[k] * srr[k] + (integral if side < 0 else -integral)
+                return float(lhs), float(rc * res[wall]), float(r[k])
+            f, wv, rk = pair(self._res)
+            rels = [p[0] / p[1] - 1 for p in map(pair, blocks) if p[1]]
+            out[name] = {"field": f, "wall": wv, "rel": f / wv - 1 if wv else math.nan,
+                         "rel_err": block_error(rels) if rels else math.nan, "r": rk}
+        return out
 
     # -- the shear-band fit, once the mean profile has its errors
     def _fit(self, res, err=None):

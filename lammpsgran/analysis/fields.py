@@ -43,7 +43,9 @@ in grid spacings: the cloud-in-cell tent adds the variance ``h^2/6``, so the tot
 variance ``w^2`` per axis.  Both steps conserve every sum exactly, so ``integral(rho) =
 sum m_i`` and ``integral(sigma^c) = sum_c f (x) b`` to rounding (the grid is padded so no
 kernel leaves it).  Branches are sampled at ``n_q`` evenly spaced points (spacing at most
-``h``).  Annuli: the fields are azimuthal averages -- each quantity is projected on the
+``h / 4``: the cloud-in-cell deposit of a sampled line ripples at the grid spacing, by
+``~(spacing / h)^2``; measured on a wall chain at ``h = w/4``: local values within 4e-4 of
+the exact line integral, integrals exact).  Annuli: the fields are azimuthal averages -- each quantity is projected on the
 local ``(e_r, e_theta)`` at its own position (branch samples at theirs), deposited in rings
 and divided by the ring area ``2 pi r h``; for a 2D field this is ``W(r - r_i) / (2 pi r)``
 with a 1D Gaussian ``W`` in r.
@@ -253,7 +255,7 @@ class CoarseGrainedFields(FrameAnalysis):
         if geo.i.size:
             start = fr.x[geo.i] - geo.b
             blen = np.hypot(geo.b[:, 0], geo.b[:, 1])
-            nq = max(2, int(math.ceil(float(blen.max()) / self.grid.h)) + 1)
+            nq = max(2, int(math.ceil(4 * float(blen.max()) / self.grid.h)) + 1)
             s = (np.arange(nq) + 0.5) / nq
             pts = (start[:, None, :] + s[None, :, None] * geo.b[:, None, :]).reshape(-1, 2)
             f = np.repeat(geo.f, nq, axis=0)

@@ -270,7 +270,7 @@ class GSquared(FrameAnalysis):
                           f"{a:.3g} F + {b:.2g} (r = {self._res['r']:.2f})")
         ax.set_xlabel("sum of contact forces on the disk F [mN]")
         ax.set_ylabel("G^2 per disk [1/px^2]")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper left")
         ax.grid(alpha=0.3)
         ax.set_title(f"C = {self._res['stress_optic']:.3g} 1/Pa, "
                      f"{self._res['m_per_pixel'] * 1e3:.3g} mm/px, "
