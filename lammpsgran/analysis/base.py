@@ -292,27 +292,117 @@ def _check_window(start, stop, step, t_start, t_stop):
         raise AnalysisInputError("t_stop", t_stop, f"a time >= t_start = {t_start} s")
 
 
+def frame_offsets(path) -> list[tuple[int, int]]:
+    """(byte offset, step) of every ``ITEM: TIMESTEP`` header of a LAMMPS text dump: a text
+    scan, no frame parsed."""
+    import mmap
+    import re
+    path = Path(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return []
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        return [(m.start(), int(m.group(1)))
+                for m in re.finditer(rb"ITEM: TIMESTEP\s+(\d+)", mm)]
+
+
+def frame_times(run) -> tuple[float, float, int]:
+    """(first, last frame time [s], number of frames) of a run's ``traj.dump`` (from the
+    headers alone)."""
+    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    steps = [s for _, s in frame_offsets(run.path / "traj.dump")]
+    if not steps:
+        raise AnalysisInputError("RUNDIR", str(run.path), "a run directory whose traj.dump "
+                                 "holds at least one complete frame")
+    return steps[0] * dt, steps[-1] * dt, len(steps)
+
+
+def _copy_frames(src: Path, dst: Path, keep: set) -> None:
+    """Write to ``dst`` the frames of dump ``src`` whose step is in ``keep``, byte for byte."""
+    spans = frame_offsets(src)
+    size = src.stat().st_size if src.exists() else 0
+    with open(src, "rb") as fi, open(dst, "wb") as fo:
+        for k, (off, st) in enumerate(spans):
+            if st in keep:
+                end = spans[k + 1][0] if k + 1 < len(spans) else size
+                fi.seek(off)
+                fo.write(fi.read(end - off))
+
+
+class _Window:
+    """The frames of a window, read through the run-directory reader without parsing the
+    frames outside it: those frames are cut out of copies of the two dumps (a text scan and a
+    byte copy) in a temporary directory, which ``open_run`` then reads as usual."""
+
+    def __init__(self, run, indices: list[int], steps: list[int]):
+        self.run, self.indices, self._tmp = run, indices, None
+        if len(indices) == len(steps):
+            self.source = run
+            return
+        import shutil
+        import tempfile
+        from lammpsgran import open_run
+        self._tmp = tempfile.TemporaryDirectory(prefix="lammpsgran-window-")
+        tmp = Path(self._tmp.name)
+        for name in ("manifest.json", "scene.toml"):
+            if (run.path / name).exists():
+                shutil.copyfile(run.path / name, tmp / name)
+        keep = {steps[k] for k in indices}
+        for name in ("traj.dump", "contacts.dump"):
+            if (run.path / name).exists():
+                _copy_frames(run.path / name, tmp / name, keep)
+        self.source = open_run(tmp)
+
+    def close(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+
+
 def run_analyses(analyses, run, start=None, stop=None, step=None, *, t_start=None,
                  t_stop=None):
     """Drive several :class:`FrameAnalysis` objects through **one** pass over the frames
-    (each frame and contact frame is parsed once, the contact geometry computed once).
-    ``start``/``stop``/``step``: frame indices as in MDAnalysis (``stop`` excluded);
-    ``t_start``/``t_stop`` [s]: a time window (inclusive).  Returns the analyses."""
+    (each frame and contact frame in the window is parsed once, frames outside it not at
+    all, the contact geometry computed once).  ``start``/``stop``/``step``: frame indices as
+    in MDAnalysis (``stop`` excluded); ``t_start``/``t_stop`` [s]: a time window
+    (inclusive).  Returns the analyses."""
     analyses = list(analyses)
     run = as_run(run)
     _check_window(start, stop, step, t_start, t_stop)
+    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    steps = [s for _, s in frame_offsets(run.path / "traj.dump")]
+    chosen = [k for k, s in enumerate(steps)
+              if _select(k, s * dt, start, stop, step, t_start, t_stop)]
+    if not chosen:
+        n_all = len(steps)
+        raise AnalysisInputError(
+            "frame window", {"start": start, "stop": stop, "step": step, "t_start": t_start,
+                             "t_stop": t_stop},
+            f"a window holding at least one of the {n_all} frames of {run.path / 'traj.dump'}"
+            + (f" (t = {steps[0] * dt:.4g} to {steps[-1] * dt:.4g} s)" if n_all else ""))
+    window = _Window(run, chosen, steps)
+    try:
+        times = _loop(analyses, run, window)
+    finally:
+        window.close()
+    if not times:
+        raise AnalysisInputError("traj.dump", str(run.path / "traj.dump"),
+                                 "complete frames in the window (the file is cut short)")
+    for a in analyses:
+        a._end(np.asarray(times))
+    return analyses
+
+
+def _loop(analyses, run, window) -> list[float]:
     dt = float(run.manifest.get("dt", 0.0) or 0.0)
     roles = run.roles()
     need_contacts = any(a.needs_contacts for a in analyses)
     for a in analyses:
         a._begin(run)
-    contacts = run.contacts() if need_contacts else None
+    src = window.source
+    contacts = src.contacts() if need_contacts else None
     pending = None
     times = []
-    for index, frame in enumerate(run.frames()):
+    for index, frame in zip(window.indices, src.frames()):
         time = frame.step * dt
-        if not _select(index, time, start, stop, step, t_start, t_stop):
-            continue
         cf = None
         if contacts is not None:
             # contacts.dump holds the same steps as traj.dump; skip any extra ones
@@ -326,23 +416,7 @@ def run_analyses(analyses, run, start=None, stop=None, step=None, *, t_start=Non
         for a in analyses:
             a._frame(snap)
         times.append(time)
-    if not times:
-        n_all = sum(1 for _ in run.frames())
-        raise AnalysisInputError(
-            "frame window", {"start": start, "stop": stop, "step": step, "t_start": t_start,
-                             "t_stop": t_stop},
-            f"a window holding at least one of the {n_all} frames of {run.path / 'traj.dump'}"
-            + (f" (t = 0 to {(n_all and _last_time(run, dt)):.4g} s)" if n_all else ""))
-    for a in analyses:
-        a._end(np.asarray(times))
-    return analyses
-
-
-def _last_time(run, dt):
-    last = None
-    for last in run.frames():
-        pass
-    return last.step * dt if last is not None else 0.0
+    return times
 
 
 class FrameAnalysis(Analysis):

@@ -324,7 +324,7 @@ def _network_figures(N, out: Path, tag: str) -> list[dict]:
 
 def _g2_figure(run, start: float, out: Path, tag: str) -> list[dict]:
     from .gsquared import GSquared
-    from .summary import frame_times
+    from .base import frame_times
     first, last, n = frame_times(run)
     k0 = int(math.ceil((start - first) / max(last - first, 1e-300) * (n - 1)))
     step = max(1, (n - k0) // G2_FRAMES)
@@ -370,7 +370,7 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     from .couette import CouetteProfiles
     from .fields import CoarseGrainedFields
     from .network import ContactNetwork
-    from .summary import frame_times
+    from .base import frame_times
     run = as_run(run)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,8 @@ touching pair is a row of ``contacts.dump`` with a non-zero force):
   PRL 82, 5241 (1999) and Mueth, Jaeger & Nagel, PRE 57, 3164 (1998) report exponential
   tails with ``beta`` of order 1-2 in jammed packings; collisional flows have heavier
   tails.
-* **Fabric.** ``F = <n (x) n>`` over the contacts (Satake 1982; Oda 1982), ``n`` the unit
+* **Fabric.** ``F = <n (x) n>`` over the contacts of non-rattlers (Satake 1982; Oda 1982;
+  wall contacts included), ``n`` the unit
   normal: Cartesian ``(x, y)`` components for a box, local ``(r, theta)`` at the contact point
   for an annulus (whose Cartesian fabric is isotropic by symmetry).  ``anisotropy`` ``a = 2
   (F_1 - F_2)`` (its eigenvalues; ``tr F = 1``, so ``P(theta) = (1 + a cos 2(theta -
@@ -150,9 +151,9 @@ class ContactNetwork(FrameAnalysis):
             hist = np.histogram(x, self.edges)[0].astype(float)
             tail[0] = np.sum(x > self.tail_from)
         # -- fabric
-        n = geo.n
+        n, c = geo.n[live], geo.c[live]                      # the load-bearing network
         if self.polar:
-            _, er, et = polar_basis(geo.c)
+            _, er, et = polar_basis(c)
             n = np.column_stack([np.einsum("ij,ij->i", n, er), np.einsum("ij,ij->i", n, et)])
         fab = np.array([np.sum(n[:, 0] ** 2), np.sum(n[:, 1] ** 2), np.sum(n[:, 0] * n[:, 1]),
                         n.shape[0]])

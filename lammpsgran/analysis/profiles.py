@@ -34,7 +34,7 @@ class AzimuthalProfile(FrameAnalysis):
 
     def compute(self, run) -> "AzimuthalProfile":
         from .base import as_run
-        from .summary import frame_times
+        from .base import frame_times
         run = as_run(run)
         first, last, _ = frame_times(run)
         return self.run(run, t_start=first + self.start * (last - first))

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 
-from .base import AnalysisInputError, as_run, run_analyses
+from .base import AnalysisInputError, as_run, frame_times, run_analyses  # noqa: F401
 
 BASE_KEYS = ("packing_fraction", "coordination", "rattler_fraction", "pressure",
              "pressure_kinetic", "force_tail")
@@ -53,26 +53,6 @@ def keys(annulus: bool) -> list[str]:
     for k in names:
         out += [k, f"{k}_err"]
     return out + ["t_start", "t_end", "n_frames"]
-
-
-def frame_times(run) -> tuple[float, float, int]:
-    """(first, last frame time [s], number of frames) of ``traj.dump``, from its TIMESTEP
-    headers alone (a text scan: no frame is parsed)."""
-    import mmap
-    import re
-    dt = float(run.manifest.get("dt", 0.0) or 0.0)
-    path = run.path / "traj.dump"
-    steps = []
-    if path.exists() and path.stat().st_size:
-        with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-            steps = [int(m.group(1)) for m in re.finditer(rb"ITEM: TIMESTEP\s+(\d+)", mm)]
-    n = len(steps)
-    if n:
-        first, last = steps[0] * dt, steps[-1] * dt
-    if n == 0:
-        raise AnalysisInputError("RUNDIR", str(run.path), "a run directory whose traj.dump "
-                                 "holds at least one complete frame")
-    return first, last, n
 
 
 def default_start(run) -> float:

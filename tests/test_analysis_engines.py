@@ -1,0 +1,51 @@
+"""The analyses read runs of either engine the same way: a short Couette run of LAMMPS and of
+the NumPy reference engine (same deck, same law) gives the same fields and network."""
+
+import numpy as np
+import pytest
+
+import lammpsgran
+from lammpsgran.analysis import ContactNetwork, CouetteProfiles, run_analyses
+from lammpsgran.analysis.summary import summarize
+
+SCENE = ["contact.model=hooke", "contact.gamma_n=2000.0", "domain.outer_radius=0.09",
+         "particles.packing_fraction=0.76",
+         "run.steps=300", "run.dump_every=30"]
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    root = tmp_path_factory.mktemp("engines")
+    out = {}
+    for engine in ("lammps", "numpy"):
+        m = lammpsgran.run("couette", root / engine, engine=engine, overrides=SCENE,
+                           progress=False)
+        assert m["status"] == "ok"
+        out[engine] = root / engine
+    return out
+
+
+def test_both_engines_give_the_same_fields_and_network(pair):
+    res = {}
+    for engine, path in pair.items():
+        c, n = CouetteProfiles(), ContactNetwork()
+        run_analyses([c, n], path)
+        res[engine] = (c, n)
+    (cl, nl), (cn, nn) = res["lammps"], res["numpy"]
+    assert cl.blocks.n_frames == cn.blocks.n_frames == 11
+    scale = np.nanmax(np.abs(cl.pressure))
+    assert scale > 0
+    np.testing.assert_allclose(cn.pressure, cl.pressure, atol=1e-6 * scale)
+    np.testing.assert_allclose(cn.packing_fraction, cl.packing_fraction, atol=1e-9)
+    np.testing.assert_allclose(cn.v_theta, cl.v_theta, atol=1e-6 * np.nanmax(np.abs(cl.v_theta)),
+                               equal_nan=True)
+    assert nn.coordination == pytest.approx(nl.coordination, rel=1e-12)
+    assert nn.rattler_fraction == pytest.approx(nl.rattler_fraction, rel=1e-12)
+    assert cn.wheel_torque == pytest.approx(cl.wheel_torque, rel=1e-5)
+
+
+def test_the_summary_of_both_engines_agrees(pair):
+    a, b = (summarize(pair[e]) for e in ("lammps", "numpy"))
+    assert a.keys() == b.keys()
+    for k in ("packing_fraction", "coordination", "rattler_fraction", "pressure"):
+        assert b[k] == pytest.approx(a[k], rel=1e-5), k

@@ -1,0 +1,49 @@
+"""G^2 of the synthetic photoelastic images (lammpsgran.analysis.gsquared)."""
+
+import numpy as np
+import pytest
+
+from lammpsgran.analysis import AnalysisInputError, GSquared
+from lammpsgran.analysis.base import Snapshot
+from lammpsgran.analysis.gsquared import gsquare_m, gsquared_image, render_snapshot
+
+from ._analysis_runs import COUETTE_START, box_run, couette_run
+
+
+def test_gsquared_of_a_ramp_and_a_plane_follows_gsquare_m():
+    y, x = np.mgrid[0:20, 0:30].astype(float)
+    a, b = 0.01, 0.003
+    g = gsquared_image(a * x + b * y)
+    # g1 = -2a, g2 = -2b, g3 = 2(a - b), g4 = 2(a + b)
+    expect = a * a + b * b + (a - b) ** 2 / 2 + (a + b) ** 2 / 2
+    assert np.all(np.isnan(g[0])) and np.all(np.isnan(g[:, -1]))
+    np.testing.assert_allclose(g[1:-1, 1:-1], expect, rtol=1e-12)
+    assert gsquare_m(a * x) == pytest.approx(np.sum(np.full((18, 28), 2 * a * a) / 4)
+                                            / (27 * 17), rel=1e-12)
+
+
+def test_frames_render_as_render_rundir_draws_them():
+    import lammpsgran
+    from lammpsgran.elastic.photoelastic import render_rundir
+    run = lammpsgran.open_run(box_run())
+    frames = list(run.frames())
+    k = len(frames) - 1
+    cf = list(run.contacts())[k]
+    snap = Snapshot(frames[k], cf, k, 0.0, run.roles())
+    a, ext_a = render_snapshot(snap, 3e-3, pixels=200, stress_optic=1e-7)
+    b, ext_b, _ = render_rundir(run.path, k, pixels=200, stress_optic=1e-7)
+    np.testing.assert_allclose(ext_a, ext_b)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_the_calibration_line_of_a_sheared_couette():
+    g = GSquared(pixels_per_radius=8).run(couette_run(), t_start=COUETTE_START, step=60)
+    assert len(g.times) >= 3
+    assert g.slope > 10 * g.slope_err > 0
+    assert g.r > 0.8                       # per disk, over the linear range
+    assert g.image_r > 0.9                 # per image, against the pressure
+    assert g.disks > 100 and np.isfinite(g.stress_optic)
+    # unloaded disks are dark: no gradient
+    assert np.nanmax(g.disk_g2[g.disk_force == 0], initial=0.0) < 1e-12
+    with pytest.raises(AnalysisInputError, match="stress_optic"):
+        GSquared(stress_optic=-1)

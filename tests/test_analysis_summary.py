@@ -1,0 +1,76 @@
+"""summarize(), ``lammpsgran analyze`` and the report figures of the granular analysis."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lammpsgran.analysis import AnalysisInputError
+from lammpsgran.analysis.figures import granular_figures
+from lammpsgran.analysis.summary import keys, summarize
+
+from ._analysis_runs import box_run, couette_run
+
+START = 0.35     # s: a short window keeps these tests quick
+
+
+def test_summary_keys_are_exactly_the_sweep_columns_as_plain_floats():
+    s = summarize(couette_run(), start=START)
+    assert list(s) == keys(annulus=True)
+    assert all(type(v) is float for k, v in s.items() if k != "n_frames")
+    assert type(s["n_frames"]) is int and s["n_frames"] > 10
+    assert json.loads(json.dumps(s)) == pytest.approx(s, nan_ok=True)
+    assert s["t_start"] >= START and s["t_end"] == pytest.approx(0.5, abs=2e-3)
+    assert s["packing_fraction"] == pytest.approx(0.8, abs=0.005)
+    assert 0 < s["pressure_kinetic"] < s["pressure"]
+    assert 1 < s["decay_length_d"] < 6 and 0 < s["wheel_slip"] < 1
+    assert s["wheel_torque"] > 0            # the wheel turns counter-clockwise and drives
+    for k in ("coordination", "pressure", "force_tail", "wheel_torque"):
+        assert 0 < s[f"{k}_err"] < abs(s[k]), k
+    b = summarize(box_run())
+    assert list(b) == keys(annulus=False)
+    with pytest.raises(AnalysisInputError, match=r"start = 9\.0: a time in \[0"):
+        summarize(couette_run(), start=9.0)
+
+
+def test_analyze_command(cli, tmp_path):
+    code, out, err = cli("analyze", couette_run(), "--json", "--start", START)
+    assert code == 0, err
+    s = json.loads(out)
+    assert set(s) == set(keys(annulus=True)) and s["n_frames"] > 10
+    code, out, _ = cli("analyze", box_run())
+    assert code == 0 and "pressure" in out and "N/m" in out and "+-" in out
+    code, _, err = cli("analyze", tmp_path)
+    assert code == 2 and "not a run directory" in err
+    code, _, err = cli("analyze", couette_run(), "--start", "-1")
+    assert code == 2 and "--start = -1.0" in err
+    code, _, err = cli("analyze", couette_run(), "--start", "7")
+    assert code == 2 and "--start = 7.0" in err and "a time in [0, 0.49" in err
+
+
+def test_couette_figures_have_profiles_with_csvs(tmp_path):
+    figs = granular_figures(couette_run(), tmp_path, start=START, gsquared=False)
+    names = [f["src"] for f in figs]
+    assert any("couette-velocity" in n for n in names) and any("torque" in n for n in names)
+    for f in figs:
+        assert (tmp_path / f["src"]).stat().st_size > 10_000
+        assert "Reading:" in f["caption"]
+        if f["csv"]:
+            rows = (tmp_path / f["csv"]).read_text().splitlines()
+            assert len(rows) > 5 and "," in rows[0]
+    prof = next(f for f in figs if "couette-velocity" in f["src"])
+    header = (tmp_path / prof["csv"]).read_text().splitlines()[0].split(",")
+    assert header == ["distance_d", "r_m", "v_norm", "v_norm_err"]
+
+
+def test_the_run_report_gains_the_granular_figures(tmp_path):
+    from lammpsgran.report import write_report
+    path = write_report([box_run()], tmp_path / "report.html")
+    html = path.read_text()
+    assert "force-distribution.png" in html and "data, CSV" in html
+    assert "couette-velocity" not in html            # profiles only for annuli
+    assert "fields.png" in html
+    figs = sorted(p.name for p in (tmp_path / "figures").iterdir())
+    assert any(n.endswith("-gsquared.png") for n in figs)
+    assert any(n.endswith("-force-distribution.csv") for n in figs)
