@@ -38,7 +38,8 @@ def test_coordination_excludes_and_counts_rattlers(tmp_path):
     assert n.coordination == pytest.approx(24 / 7, rel=1e-12)
     assert n.rattler_fraction == pytest.approx(2 / 9, rel=1e-12)
     assert n.coordination_all == pytest.approx(2 * 13 / 9, rel=1e-12)
-    assert n.z_distribution[3] == pytest.approx(6 / 7) and n.z_distribution[6] == pytest.approx(1 / 7)
+    assert n.z_distribution[3] == pytest.approx(6 / 7)
+    assert n.z_distribution[6] == pytest.approx(1 / 7)
     # six-fold contacts: an isotropic fabric
     np.testing.assert_allclose(n.fabric, 0.5 * np.eye(2), atol=1e-12)
     assert n.anisotropy == pytest.approx(0.0, abs=1e-12)

@@ -1,9 +1,7 @@
 """summarize(), ``lammpsgran analyze`` and the report figures of the granular analysis."""
 
 import json
-import math
 
-import numpy as np
 import pytest
 
 from lammpsgran.analysis import AnalysisInputError

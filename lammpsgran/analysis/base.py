@@ -432,7 +432,9 @@ class FrameAnalysis(Analysis):
       ``self._record(name, value)`` for a time series;
     * ``_derive(self, mean: dict) -> dict`` -- results (arrays or floats) from averaged
       samples; called on the overall mean and on every block's mean (errors);
-    * ``_finish(self)`` -- optional, after the results are set (fits that need the errors).
+    * ``_conclude(self)`` -- optional, once the derived results and their errors are set:
+      results that are not averages (a fit weighted by the errors, a regression over
+      collected samples), set with ``self._set(name, value, err)``.
 
     After ``run``: every result ``name`` is an attribute, ``name_err`` its block error;
     ``self.blocks`` (:class:`Blocks`), ``self.times`` (analysed frame times [s]),
@@ -492,7 +494,6 @@ class FrameAnalysis(Analysis):
                     self._err[k] = block_error([pb[k] for pb in per_block])
         self._conclude()
         self._computed = True
-        self._finish()
 
     def _record(self, name: str, value) -> None:
         """Append one frame's value of the time series ``name``."""
@@ -511,12 +512,9 @@ class FrameAnalysis(Analysis):
     def _conclude(self) -> None:
         pass
 
-    def _finish(self) -> None:
-        pass
-
     # -- results
     def _set(self, name: str, value, err=None) -> None:
-        """Set a result (and its error) outside ``_derive`` (fits in ``_finish``)."""
+        """Set a result (and its error) outside ``_derive`` (in ``_conclude``)."""
         self._res[name] = value
         if err is not None:
             self._err[name] = err

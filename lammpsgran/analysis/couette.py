@@ -217,7 +217,7 @@ class CouetteProfiles(CoarseGrainedFields):
         e = self._fit_err if err is None else err
         return fit_exponential(x[sel], res["v_norm"][sel], e[sel])
 
-    def _finish(self) -> None:
+    def _conclude(self) -> None:
         res = self._res
         x, v = res["distance_d"], res["v_norm"]
         err = self._err.get("v_norm")

@@ -36,19 +36,20 @@ disks ``i`` and over contacts ``c`` touching a free disk; 2D, so densities are p
 
 Kernel and grids
 ----------------
-Every quantity is deposited on the grid by cloud-in-cell (linear in r for annuli, bilinear
-on a box's grid) and then convolved with a discrete Gaussian (``scipy.ndimage``, truncated at
-3 standard deviations, taps normalised to sum 1) of standard deviation ``sqrt(w^2 - h^2/6)``
-in grid spacings: the cloud-in-cell tent adds the variance ``h^2/6``, so the total kernel has
-variance ``w^2`` per axis.  Both steps conserve every sum exactly, so ``integral(rho) =
-sum m_i`` and ``integral(sigma^c) = sum_c f (x) b`` to rounding (the grid is padded so no
-kernel leaves it).  Branches are sampled at ``n_q`` evenly spaced points (spacing at most
-``h / 4``: the cloud-in-cell deposit of a sampled line ripples at the grid spacing, by
-``~(spacing / h)^2``; measured on a wall chain at ``h = w/4``: local values within 4e-4 of
-the exact line integral, integrals exact).  Annuli: the fields are azimuthal averages -- each quantity is projected on the
-local ``(e_r, e_theta)`` at its own position (branch samples at theirs), deposited in rings
-and divided by the ring area ``2 pi r h``; for a 2D field this is ``W(r - r_i) / (2 pi r)``
-with a 1D Gaussian ``W`` in r.
+Every quantity is deposited on the grid by cloud-in-cell (linear in r for annuli, bilinear on a
+box's grid) and then convolved with a discrete Gaussian (``scipy.ndimage``, truncated at 3
+standard deviations, taps normalised to sum 1) of standard deviation ``sqrt(w^2 - h^2/6)`` in
+grid spacings: the cloud-in-cell tent adds the variance ``h^2/6``, so the total kernel has
+variance ``w^2`` per axis. Both steps conserve every sum exactly, so ``integral(rho) = sum m_i``
+and ``integral(sigma^c) = sum_c f (x) b`` to rounding (the grid is padded so no kernel leaves
+it). Branches are sampled at ``n_q`` evenly spaced points, at most ``h / 4`` apart on a
+Cartesian grid and ``h / 2`` in radial bins: the cloud-in-cell deposit of a sampled line
+ripples at the grid spacing, by ``~(spacing / h)^2`` (measured on hand-made chains, whose
+answer is exact: within 5e-4 of the exact line integral at ``h = w/4``,
+``reference/analysis/checks.json``; integrals exact).  Annuli: the fields are azimuthal
+averages -- each quantity is projected on the local ``(e_r, e_theta)`` at its own position
+(branch samples at theirs), deposited in rings and divided by the ring area ``2 pi r h``; for
+a 2D field this is ``W(r - r_i) / (2 pi r)`` with a 1D Gaussian ``W`` in r.
 
 Because smoothing is linear, the analysis stores the deposits (time-averaged, in blocks) and
 derives the fields at the end: :meth:`CoarseGrainedFields.at_width` re-derives them at
@@ -61,10 +62,13 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
+from .base import AnalysisInputError, FrameAnalysis, axes_for, cross, finish_figure
 from .geometry import domain_info, polar_basis
 
 CUTOFF = 3.0          # kernel truncation, in standard deviations
+# branch samples per grid spacing, by grid dimension: the cloud-in-cell ripple of a sampled
+# line falls as (spacing / h)^2; the radial grid's is 1D and needs fewer (module docstring)
+SAMPLES_PER_H = {1: 2, 2: 4}
 GEOMETRIES = ("auto", "cartesian", "polar")
 
 # deposited quantities: per-disk ones, then per-contact-sample ones
@@ -141,6 +145,10 @@ class Grid:
     def integrate(self, density: np.ndarray) -> np.ndarray:
         """Sum of ``density * node area`` over the nodes (NaN counted as 0)."""
         return np.nansum(density * self.node_area, axis=tuple(range(-self.ndim, 0)))
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
 
 
 def _units(polar: bool) -> dict:
@@ -253,22 +261,30 @@ class CoarseGrainedFields(FrameAnalysis):
         geo = snap.geometry
         moment = np.zeros(4)
         if geo.i.size:
-            start = fr.x[geo.i] - geo.b
-            blen = np.hypot(geo.b[:, 0], geo.b[:, 1])
-            nq = max(2, int(math.ceil(4 * float(blen.max()) / self.grid.h)) + 1)
-            s = (np.arange(nq) + 0.5) / nq
-            pts = (start[:, None, :] + s[None, :, None] * geo.b[:, None, :]).reshape(-1, 2)
-            f = np.repeat(geo.f, nq, axis=0)
-            b = np.repeat(geo.b, nq, axis=0)
+            f, b = geo.f, geo.b
+            start = fr.x[geo.i] - b
+            blen = np.hypot(b[:, 0], b[:, 1])
+            per_h = SAMPLES_PER_H[1 if self.polar else 2]
+            nq = max(2, int(math.ceil(per_h * float(blen.max()) / self.grid.h)) + 1)
+            s = ((np.arange(nq) + 0.5) / nq)[None, :]
             if self.polar:
-                rr, er, et = polar_basis(pts)
-                f0, f1 = np.einsum("ij,ij->i", f, er), np.einsum("ij,ij->i", f, et)
-                b0, b1 = np.einsum("ij,ij->i", b, er), np.einsum("ij,ij->i", b, et)
-                where = rr
+                # along x(s) = start + s b every projection on e_r = x / |x|, e_theta is
+                # linear in s over |x(s)|: per-contact scalars, no per-sample vectors
+                A, B = _dot(f, start)[:, None], _dot(f, b)[:, None]          # f . x(s)
+                C, D = _dot(b, start)[:, None], _dot(b, b)[:, None]          # b . x(s)
+                G, H = cross(start, f)[:, None], cross(b, f)[:, None]       # x(s) x f
+                E = cross(start, b)[:, None]                                 # x(s) x b
+                r2 = _dot(start, start)[:, None] + 2 * s * C + s * s * D
+                fr_, ft_, br_ = A + s * B, G + s * H, C + s * D
+                cont = np.stack([fr_ * br_, fr_ * E, ft_ * br_, ft_ * E], -1)
+                cont = (cont / (nq * r2[..., None])).reshape(-1, 4)
+                where = np.sqrt(r2).ravel()
             else:
-                f0, f1, b0, b1 = f[:, 0], f[:, 1], b[:, 0], b[:, 1]
+                pts = (start[:, None, :] + s[..., None] * b[:, None, :]).reshape(-1, 2)
+                per = np.column_stack([f[:, 0] * b[:, 0], f[:, 0] * b[:, 1], f[:, 1] * b[:, 0],
+                                       f[:, 1] * b[:, 1]]) / nq
+                cont = np.repeat(per, nq, axis=0)
                 where = pts
-            cont = np.column_stack([f0 * b0, f0 * b1, f1 * b0, f1 * b1]) / nq
             self.grid.deposit(where, cont, g[len(DISK_Q):])
             moment = np.einsum("ia,ib->ab", geo.f, geo.b).ravel()
         return {"g": g, "moment": moment}

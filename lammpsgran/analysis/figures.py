@@ -295,7 +295,7 @@ def _network_figures(N, out: Path, tag: str) -> list[dict]:
     a1.bar(L[okL], r["chain_length_pdf"][okL], yerr=r["chain_length_pdf_err"][okL], capsize=1,
            color="crimson")
     a1.set_yscale("log")
-    a1.set_xlabel("chain length [disks]")
+    a1.set_xlabel(f"chain length [disks] (last bar: {L[-1]} or more)")
     a1.set_ylabel("fraction of chains")
     a1.grid(alpha=0.3)
     a2 = fig.add_subplot(1, 3, 3)

@@ -29,7 +29,7 @@ force range).
 Calibration: ordinary least squares ``G^2 = slope * F + intercept`` over the disks of every
 analysed frame with ``0 < F <= F_fit``, ``F`` [N] the sum of the magnitudes of the contact
 forces on the disk (the quantity the experiments calibrate against) and ``F_fit`` the
-``fit_quantile`` (default 0.9) quantile of ``F``: past a few fringes per disk the image no
+``fit_quantile`` (default 0.75) quantile of ``F``: past a few fringes per disk the image no
 longer resolves them and G^2 saturates (near 0.2 per px^2 for a dark field), so experiments
 calibrate over the linear range only; per image ``G^2 = slope * P + intercept``
 against the frame's contact pressure ``P = sum_c f . b / (2 A)`` [N/m] (A the domain area).
@@ -129,12 +129,12 @@ class GSquared(FrameAnalysis):
     frame costs about as much as solving every disk's elasticity problem: analyse a few
     frames (``step=``).
 
-    Results: ``disk_g2`` (K,) [1/px^2], ``disk_force`` (K,) [N] over every disk of every
-    analysed frame; ``image_g2`` (F,) [1/px^2], ``image_pressure`` (F,) [N/m]; ``slope``
-    [1/(px^2 N)], ``intercept``, ``r`` (Pearson) of the disk calibration, each with
-    ``_err``, over ``disks`` disks with forces up to ``fit_force_max`` [N]; ``image_slope`` [m/(px^2 N)], ``image_intercept``, ``image_r``;
-    ``stress_optic`` [1/Pa] used, ``m_per_pixel`` [m]; ``last_image``, ``last_g2``
-    (H, W) and ``last_extent`` for drawing.
+    Results: ``disk_g2`` (K,) [1/px^2], ``disk_force`` (K,) [N] over every disk of every analysed
+    frame; ``image_g2`` (F,) [1/px^2], ``image_pressure`` (F,) [N/m]; ``slope`` [1/(px^2 N)],
+    ``intercept``, ``r`` (Pearson) of the disk calibration, each with ``_err``, over ``disks``
+    disks with forces up to ``fit_force_max`` [N]; ``image_slope`` [m/(px^2 N)],
+    ``image_intercept``, ``image_r``; ``stress_optic`` [1/Pa] used, ``m_per_pixel`` [m];
+    ``last_image``, ``last_g2`` (H, W) and ``last_extent`` for drawing.
     """
 
     needs_contacts = True
@@ -145,7 +145,7 @@ class GSquared(FrameAnalysis):
 
     def __init__(self, *, pixels_per_radius: float = 12.0, stress_optic="auto",
                  fringes: float = 1.0, brightfield: bool = False, interior: float = 0.8,
-                 fit_quantile: float = 0.9, blocks: int = 8):
+                 fit_quantile: float = 0.75, blocks: int = 8):
         super().__init__(blocks=blocks)
         if not (isinstance(pixels_per_radius, (int, float)) and 2 <= pixels_per_radius <= 200):
             raise AnalysisInputError("pixels_per_radius", pixels_per_radius, "a number in "

@@ -75,20 +75,21 @@ class ContactNetwork(FrameAnalysis):
 
     Results (each with ``<name>_err``): ``coordination``, ``coordination_all``,
     ``rattler_fraction``, ``z_distribution`` (Z_MAX + 1,) (fraction of non-rattlers with k
-    contacts), ``force_centers``, ``pdf`` (P(f/<f>)), ``force_tail`` (beta),
-    ``tail_amplitude`` (A), ``tail_fraction`` (contacts above ``tail_from``), ``fabric`` (2, 2), ``anisotropy``,
-    ``fabric_angle`` [deg], ``normal_angles`` / ``normal_pdf`` (contact-normal directions
-    over [0, 180) deg), ``chain_lengths`` / ``chain_length_pdf`` (fraction of chains with each
+    contacts), ``force_centers``, ``pdf`` (P(f/<f>)), ``force_tail`` (beta), ``tail_amplitude``
+    (A), ``tail_fraction`` (contacts above ``tail_from``), ``fabric`` (2, 2), ``anisotropy``,
+    ``fabric_angle`` [deg], ``normal_angles`` / ``normal_pdf`` (contact-normal directions over
+    [0, 180) deg), ``chain_lengths`` / ``chain_length_pdf`` (fraction of chains with each
     length; the last bin counts every chain of CHAIN_MAX disks or more), ``chain_angles`` /
     ``chain_angle_pdf`` [1/deg], ``chains_per_frame``, ``chain_fraction`` (free disks in a
-    chain).  ``last_chains``: the chains of the last analysed frame (lists of atom rows) and
+    chain). ``last_chains``: the chains of the last analysed frame (lists of atom rows) and
     ``last_frame``, ``last_links`` (L, 2, 2) [m] their links, for drawing.
     """
 
     needs_contacts = True
     units = {"coordination": "1", "coordination_all": "1", "rattler_fraction": "1",
              "z_distribution": "1", "force_centers": "1", "pdf": "1", "force_tail": "1",
-             "tail_fraction": "1", "tail_amplitude": "1", "fabric": "1", "anisotropy": "1", "fabric_angle": "deg",
+             "tail_fraction": "1", "tail_amplitude": "1", "fabric": "1", "anisotropy": "1",
+             "fabric_angle": "deg",
              "normal_angles": "deg", "normal_pdf": "1/deg", "chain_lengths": "disks",
              "chain_length_pdf": "1", "chain_angles": "deg", "chain_angle_pdf": "1/deg",
              "chains_per_frame": "1", "chain_fraction": "1"}
