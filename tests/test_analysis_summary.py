@@ -26,6 +26,7 @@ def test_summary_keys_are_exactly_the_sweep_columns_as_plain_floats():
     assert s["wheel_torque"] > 0            # the wheel turns counter-clockwise and drives
     for k in ("coordination", "pressure", "force_tail", "wheel_torque"):
         assert 0 < s[f"{k}_err"] < abs(s[k]), k
+    assert s["packing_fraction_err"] == 0.0        # a closed cell keeps its disks
     b = summarize(box_run())
     assert list(b) == keys(annulus=False)
     with pytest.raises(AnalysisInputError, match=r"start = 9\.0: a time in \[0"):

@@ -385,9 +385,10 @@ class CoarseGrainedFields(FrameAnalysis):
     def plot(self, path_or_ax=None, quantity: str = "pressure"):
         """Polar: the radial profile of ``quantity`` with its error band; Cartesian: a map."""
         self._require()
-        if quantity not in self._res or np.ndim(self._res[quantity]) != self.grid.ndim:
-            scal = [k for k, v in self._res.items() if np.ndim(v) == self.grid.ndim
-                    and k not in ("r", "x", "y")]
+        def field(v):
+            return np.shape(v) == self.grid.shape
+        if quantity not in self._res or not field(self._res[quantity]):
+            scal = [k for k, v in self._res.items() if field(v) and k not in ("r", "x", "y")]
             raise AnalysisInputError("quantity", quantity, "a scalar field: " +
                                      ", ".join(sorted(scal)))
         fig, ax, path = axes_for(path_or_ax)
@@ -409,6 +410,10 @@ class CoarseGrainedFields(FrameAnalysis):
             im = ax.imshow(val, origin="lower", extent=(self.x[0], self.x[-1], self.y[0],
                                                         self.y[-1]), cmap="viridis")
             fig.colorbar(im, ax=ax, label=label)
+            xlo, xhi, ylo, yhi = self.domain.bounds
+            pad = 1.5 * self.domain.d_max
+            ax.set_xlim(xlo - pad, xhi + pad)
+            ax.set_ylim(ylo - pad, yhi + pad)
             ax.set_xlabel("x [m]")
             ax.set_ylabel("y [m]")
         ax.set_title(f"w = {self.width * 1e3:.3g} mm; {self.blocks.describe()}", fontsize=8)

@@ -21,6 +21,7 @@ import numpy as np
 from .base import plt_module, run_analyses
 
 G2_FRAMES = 4        # frames rendered for the G^2 calibration (each costs a full solve)
+MIN_DISKS = 20       # fewer free disks make no network or continuum (a two-disk collision)
 
 
 def _csv(path: Path, columns: dict) -> str:
@@ -362,8 +363,8 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
                      gsquared: bool = True) -> list[dict]:
     """Write the granular-analysis figures of ``run`` (a Run or a path) into ``out_dir``;
     returns ``[{"src": png name, "caption": text, "csv": csv name or None}, ...]`` (names
-    relative to ``out_dir``).  Nothing for a Lennard-Jones run (no contact network) or a run
-    with fewer than 2 frames.  ``start`` [s]: the averaging window's start (default the
+    relative to ``out_dir``).  Nothing for a Lennard-Jones run (no contact network), a run
+    with fewer than 2 frames or fewer than ``MIN_DISKS`` free disks.  ``start`` [s]: the averaging window's start (default the
     second half); ``tag``: file-name prefix (default the run directory's name);
     ``gsquared``: also render photoelastic images for the G^2 calibration."""
     from .base import as_run
@@ -376,6 +377,8 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     out.mkdir(parents=True, exist_ok=True)
     tag = tag or run.path.name
     if run.manifest.get("law", {}).get("model") == "lennard-jones":
+        return []
+    if int(run.manifest.get("n_free", MIN_DISKS)) < MIN_DISKS:
         return []
     if not (run.path / "traj.dump").exists() or not (run.path / "contacts.dump").exists():
         return []

@@ -99,7 +99,9 @@ def summarize(run_or_path, start: float | None = None) -> dict:
     out: dict = {}
     for k in BASE_KEYS + (ANNULUS_KEYS if annulus else ()):
         out[k] = _f(r.get(src[k]))
-        out[f"{k}_err"] = _f(r.get(f"{src[k]}_err"))
+        err = _f(r.get(f"{src[k]}_err"))
+        # a constant (the packing fraction of a closed cell) has a block spread of rounding
+        out[f"{k}_err"] = 0.0 if abs(err) <= 1e-12 * abs(out[k]) else err
     out["t_start"], out["t_end"] = fields.blocks.t_start, fields.blocks.t_end
     out["n_frames"] = int(fields.blocks.n_frames)
     return out
