@@ -149,60 +149,30 @@ def energy_figure(run: Run, path: Path) -> str:
             "springs of the Hooke-family laws store energy that LAMMPS does not tally.")
 
 
-def streamed_profile(run: Run, bins: int = 12, start: float = 0.5,
-                     max_frames: int = PROFILE_FRAMES) -> tuple[np.ndarray, np.ndarray, int]:
-    """(distance from the wheel [mean diameters], v_theta / (omega R_in), frames used): the
-    quantity of :class:`lammpsgran.analysis.AzimuthalProfile`, over at most ``max_frames``
-    frames evenly spread over the part of the run from ``start`` on, read one at a time
-    (AzimuthalProfile holds every frame in memory: ~1 GB for 10^5 disks and 100 frames)."""
-    from lammpsgran.rundir.format import iter_frames
-    sc = run.scene
-    r_in, r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
-    omega = sc["walls"]["inner_omega"]
-    free_types = np.array(sorted(t for t, r in run.roles().items() if r == "free"))
-    n_frames = frame_count(run)
-    k0 = int(start * (n_frames - 1))
-    use = set(np.linspace(k0, n_frames - 1, min(max_frames, n_frames - k0)).round()
-              .astype(int).tolist())
-    edges = np.linspace(r_in, r_out, bins + 1)
-    sums, counts, used, d_mean = np.zeros(bins), np.zeros(bins), 0, None
-    for fr in iter_frames(run.path, frames=use):
-        free = np.isin(fr.type, free_types)
-        x, v = fr.x[free], fr.v[free]
-        if d_mean is None:
-            d_mean = float(np.mean(fr.radius)) * 2
-        r = np.hypot(x[:, 0], x[:, 1])
-        vt = (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) / np.maximum(r, 1e-30)
-        k = np.clip(np.searchsorted(edges, r) - 1, 0, bins - 1)
-        sums += np.bincount(k, vt, bins)
-        counts += np.bincount(k, None, bins)
-        used += 1
-    centers = 0.5 * (edges[1:] + edges[:-1])
-    v_theta = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
-    wheel = omega * r_in
-    return (centers - r_in) / (d_mean or 1.0), (v_theta / wheel if wheel else v_theta), used
+PROFILE_FRAMES = 25   # frames of the second half the report's velocity profile averages
 
 
 def profile_figure(run: Run, path: Path) -> str:
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    """The binned azimuthal velocity profile (:class:`lammpsgran.analysis.AzimuthalProfile`,
+    with block errors), averaged over at most :data:`PROFILE_FRAMES` frames of the second
+    half, read one at a time (a 10^5-disk run stays quick)."""
+    from lammpsgran.analysis import AzimuthalProfile
+    from lammpsgran.analysis.base import frame_times
     if "vx" not in run.manifest.get("dump", {}).get("columns", ["vx"]):
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(6, 3.6))
         ax.text(0.5, 0.5, "no velocities in the dump (run.dump.columns)", ha="center",
                 transform=ax.transAxes)
         fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
         return "No azimuthal velocity profile: run.dump.columns left out vx and vy."
-    dist, norm, used = streamed_profile(run)
-    ax.plot(dist, norm, "o-")
-    ax.set_xlabel("distance from the wheel [mean diameters]")
-    ax.set_ylabel(r"$v_\theta / (\Omega R_{in})$")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return ("Azimuthal velocity of the disks against distance from the rotating wheel, "
-            f"averaged over {used} frames of the second half of the run (Howell & Behringer's "
-            "shear band decays within a few diameters).")
+    first, last, n = frame_times(run)
+    step = max(1, (n // 2) // PROFILE_FRAMES)
+    p = AzimuthalProfile().run(run, step=step, t_start=first + 0.5 * (last - first))
+    p.plot(path)
+    return ("Azimuthal velocity of the disks against distance from the rotating wheel "
+            f"(error bars: {p.blocks.describe()}), second half of the run (Howell & "
+            "Behringer's shear band decays within a few diameters).")
 
 
 def _costs() -> dict:
@@ -266,10 +236,30 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
             and run.scene.get("walls", {}).get("inner_omega"):
         p = fig_dir / f"{tag}-profile.png"
         figs.append({"src": str(rel / p.name), "caption": profile_figure(run, p)})
+    extra: list[dict] = []
+    if has_frames:
+        figs += _granular(run, fig_dir, rel, extra)
+    for f in figs:
+        f.setdefault("csv", None)
     m = run.manifest
     return {"name": m.get("scene", tag), "engine": m.get("engine"), "status": m.get("status"),
             "message": m.get("message", ""), "description": run.scene.get("description", ""),
-            "facts": _facts(run), "figures": figs, "extra": []}
+            "facts": _facts(run), "figures": figs, "extra": extra}
+
+
+def _granular(run: Run, fig_dir: Path, rel: Path, extra: list) -> list[dict]:
+    """The granular-analysis figures (:func:`lammpsgran.analysis.figures.granular_figures`),
+    each with its CSV; an analysis that cannot run on this run says why in a note."""
+    from lammpsgran.analysis import AnalysisInputError
+    from lammpsgran.analysis.figures import granular_figures
+    from lammpsgran.report import blocks
+    try:
+        figs = granular_figures(run, fig_dir)
+    except AnalysisInputError as exc:
+        extra.append(blocks.note(f"Granular analysis not drawn: {exc}"))
+        return []
+    return [{"src": str(rel / f["src"]), "caption": f["caption"],
+             "csv": str(rel / f["csv"]) if f["csv"] else None} for f in figs]
 
 
 def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] | None = None,

@@ -326,6 +326,11 @@ def iter_frames(rundir, frames=None) -> Iterator[Frame]:
                     f=np.column_stack([g["fx"], g["fy"]]) if "fx" in g else None)
 
 
+def frame_steps(rundir, name: str = TRAJ) -> list[int]:
+    """The step of every complete frame of a dump, in order (no frame parsed)."""
+    return [step for step, *_ in _read_items(dump_file(rundir, name), "", frames=())]
+
+
 def count_frames(rundir, name: str = TRAJ) -> int:
     """Complete frames in a dump (reads it through once without parsing the rows)."""
     return sum(1 for _ in _read_items(dump_file(rundir, name), "", frames=()))

@@ -45,13 +45,20 @@ class Run:
     def status(self) -> str:
         return self.manifest.get("status", "unknown")
 
-    def frames(self):
-        """Iterator over :class:`lammpsgran.rundir.Frame` (sorted by atom id)."""
-        return R.iter_frames(self.path)
+    def frames(self, frames=None):
+        """Iterator over :class:`lammpsgran.rundir.Frame` (sorted by atom id), one in memory
+        at a time; ``frames``: a set of 0-based indices to parse (the others are skipped
+        unparsed and not yielded)."""
+        return R.iter_frames(self.path, frames)
 
-    def contacts(self):
-        """Iterator over :class:`lammpsgran.rundir.ContactFrame` (touching pairs only)."""
-        return R.iter_contacts(self.path)
+    def frame_steps(self) -> list[int]:
+        """The step of every complete frame of ``traj.dump`` (no frame parsed)."""
+        return R.frame_steps(self.path)
+
+    def contacts(self, frames=None):
+        """Iterator over :class:`lammpsgran.rundir.ContactFrame` (touching pairs only);
+        ``frames`` as for :meth:`frames`."""
+        return R.iter_contacts(self.path, frames=frames)
 
     @cached_property
     def thermo(self) -> dict:

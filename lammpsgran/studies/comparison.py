@@ -17,28 +17,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from lammpsgran.report import blocks
+
 
 
 STABILITY_DURATION = 0.1   # s, per stability case on the comparison page
 COMPARE_STEPS = 5000       # engine-against-engine steps (chaos ends agreement long before)
-
-
-def _table(rows: list[tuple], header: tuple | None = None) -> dict:
-    """A table block of the report template (templates/report.html.j2 escapes every cell)."""
-    return _block(table={"header": list(header or ()), "rows": [list(r) for r in rows]})
-
-
-def _fig(src: str, caption: str) -> dict:
-    return _block(figure={"src": src, "caption": caption})
-
-
-def _heading(text: str) -> dict:
-    return _block(heading=text)
-
-
-def _block(heading=None, table=None, figure=None) -> dict:
-    """Every key the template reads, so StrictUndefined catches real omissions only."""
-    return {"heading": heading, "table": table, "figure": figure}
 
 
 def stability_figure(sweeps: dict, path: Path) -> Path:
@@ -146,8 +130,8 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
     from lammpsgran.studies.crosscheck import plot
     plot(res, cmp_png)
     sections = [
-        _heading("LAMMPS against NumPy"),
-        _table([("steps", res.steps), ("dt", f"{res.dt:.4g} s"),
+        blocks.heading("LAMMPS against NumPy"),
+        blocks.table([("steps", res.steps), ("dt", f"{res.dt:.4g} s"),
                 ("law (LAMMPS / NumPy)", f"{res.law['model']} / {res.numpy_law['model']}"),
                 ("positions agree to 1e-9 diameter until step", res.agree_until),
                 ("max position difference", f"{res.max_position_difference:.3e} diameters"),
@@ -157,19 +141,19 @@ def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=N
                 ("chaos baseline (NumPy vs NumPy nudged 1 ulp) agrees until",
                  res.perturbed.agree_until()),
                 ("status", f"LAMMPS {res.lammps_status}; NumPy {res.numpy_status}")]),
-        _fig(f"figures/{cmp_png.name}", "Largest difference between the engines, frame by "
+        blocks.figure(f"figures/{cmp_png.name}", "Largest difference between the engines, frame by "
              "frame (with the chaos baseline: the NumPy engine against itself nudged by one "
              "rounding error)."),
-        _heading("Analytic"), _table(rows),
-        _heading("Stability"),
-        _table([(eng, f"{sw.measured_dt_max:.4g} s" if sw.measured_dt_max else "none stable",
+        blocks.heading("Analytic"), blocks.table(rows),
+        blocks.heading("Stability"),
+        blocks.table([(eng, f"{sw.measured_dt_max:.4g} s" if sw.measured_dt_max else "none stable",
                  f"{sw.bound.dt:.4g} s", f"{sw.bound.seed_dt:.4g} s")
                 for eng, sw in sweeps.items()],
                ("engine", "measured largest stable dt", "our bound", "seed's bound")),
-        _fig(f"figures/{stab_png.name}", "Timestep sweep: each case's energy error, coloured by "
+        blocks.figure(f"figures/{stab_png.name}", "Timestep sweep: each case's energy error, coloured by "
              "class; vertical lines: our bound and the seed report's."),
-        _heading("Speed against accuracy"),
-        _fig(f"figures/{trade_png.name}", "Error against cost for the scene's law on both "
+        blocks.heading("Speed against accuracy"),
+        blocks.figure(f"figures/{trade_png.name}", "Error against cost for the scene's law on both "
              "engines (log-log); data in the CSV beside this page."),
     ]
     return write_report([work / "compare" / "lammps", work / "compare" / "numpy"], out,

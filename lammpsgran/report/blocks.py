@@ -1,0 +1,26 @@
+"""Structured blocks of a report page: what a section adds below its figures (a heading, a
+table, a figure, a note).  ``templates/report.html.j2`` lays them out and escapes every value;
+no HTML is built in Python."""
+
+from __future__ import annotations
+
+
+def block(heading=None, table=None, figure=None, note=None) -> dict:
+    """Every key the template reads, so StrictUndefined catches real omissions only."""
+    return {"heading": heading, "table": table, "figure": figure, "note": note}
+
+
+def heading(text: str) -> dict:
+    return block(heading=text)
+
+
+def table(rows: list[tuple], header: tuple | None = None) -> dict:
+    return block(table={"header": list(header or ()), "rows": [list(r) for r in rows]})
+
+
+def figure(src: str, caption: str) -> dict:
+    return block(figure={"src": src, "caption": caption})
+
+
+def note(text: str) -> dict:
+    return block(note=text)
