@@ -13,7 +13,7 @@ import numpy as np
 
 from lammpsgran.laws import ContactLaw, law_class, make_law
 from lammpsgran.setup.packing import build_system
-from lammpsgran.scene.model import Scene
+from lammpsgran.scene.model import Scene, SceneError
 from lammpsgran.setup.system import FREE, WHEEL, System
 
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
@@ -92,13 +92,32 @@ def conservative_dt(law: ContactLaw, system: System) -> tuple[float, str]:
 
 
 def auto_dt(law: ContactLaw, system: System, accuracy: float = 0.01,
-            engine: str = "lammps") -> tuple[float, str, dict]:
-    """``run.dt = "auto"``: the largest dt meeting ``accuracy`` (:mod:`lammpsgran.timestep`)."""
-    from lammpsgran.timestep import accurate_dt
+            engine: str = "lammps", integrator: str = "velocity-verlet"
+            ) -> tuple[float, str, dict]:
+    """``run.dt = "auto"``: the largest dt whose worst-phase relative errors of the stiffest
+    contact's observables meet ``accuracy`` on ``engine`` with ``integrator``
+    (:mod:`lammpsgran.timestep`)."""
+    from lammpsgran.timestep import NoStableStep, accurate_dt
     free = system.role == FREE
     v_typ = float(np.sqrt(np.mean(np.sum(system.v[free] ** 2, axis=1)))) if free.any() else 0.0
-    res = accurate_dt(law, smallest_m_eff(system), accuracy, v_typ, engine=engine)
+    try:
+        res = accurate_dt(law, smallest_m_eff(system), accuracy, v_typ, engine=engine,
+                          integrator=integrator)
+    except NoStableStep as exc:
+        raise SceneError("run.integrator", integrator, str(exc).split(": ", 1)[-1]) from None
     return res["dt"], f"auto: {res['rule']}", res
+
+
+def integrator_for(scene: Scene, engine: str) -> str:
+    """The time integrator ``engine`` runs for ``scene`` (``run.integrator``); LAMMPS runs only
+    velocity Verlet, so any other choice there is invalid input (before anything runs)."""
+    from lammpsgran.timestep import LAMMPS_INTEGRATOR
+    integrator = getattr(scene.run, "integrator", LAMMPS_INTEGRATOR)
+    if engine == "lammps" and integrator != LAMMPS_INTEGRATOR:
+        raise SceneError("run.integrator", integrator,
+                         f"LAMMPS runs only {LAMMPS_INTEGRATOR!r} (fix nve/sphere); the other "
+                         "integrators are the NumPy engine's: use --engine numpy")
+    return integrator
 
 
 def energy_scale(system: System, law: ContactLaw, gravity) -> float:
@@ -116,12 +135,15 @@ def energy_scale(system: System, law: ContactLaw, gravity) -> float:
 
 
 def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
-    """Resolve a scene for ``engine`` (which matters only to ``dt = "auto"`` for ciamarra:
-    the NumPy engine runs the exact law, LAMMPS its gran/hooke mapping)."""
+    """Resolve a scene for ``engine``, which matters to ``dt = "auto"`` (the NumPy engine
+    runs the exact ciamarra law and ``run.integrator``, LAMMPS the gran/hooke mapping and
+    velocity Verlet) and to the integrator check (:func:`integrator_for`)."""
+    integrator = integrator_for(scene, engine)
     system = build_system(scene)
     law, notes = law_for(scene, system)
+    notes["integrator"] = integrator
     if scene.run.dt == "auto":
-        dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine)
+        dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine, integrator)
         notes["dt_rule"] = rule
         notes["dt_auto"] = details
         notes["dt_conservative"] = conservative_dt(law, system)[0]

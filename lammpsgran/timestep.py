@@ -1,23 +1,43 @@
-"""Choosing dt: ``run.dt = "auto"`` picks the largest step that meets ``run.accuracy``.
+"""Choosing dt: ``run.dt = "auto"`` picks the largest step whose errors stay within
+``run.accuracy``; the stability bound of every integrator the engines run.
 
-The error measure is the one a granular user feels first: **the energy a head-on collision
-of the scene's stiffest pair (the smallest ``m_eff``) wrongly keeps or loses**, as a fraction
-of its kinetic energy: ``|<e_dt^2> - e^2|``, where ``e`` is the law's exact restitution and
-``<e_dt^2>`` the mean, over the phase at which the contact starts between two steps, of the
-squared restitution the very integrator the engines run produces.  (In a flow that phase is
-uniformly random, so the mean is the expected error per collision; the worst phase is about
-three times worse.)  A collision integrated with too large a step dissipates the wrong energy;
-nothing else in a dilute or sheared flow is as sensitive.  For Lennard-Jones (conservative, ``e = 1``) it is the relative energy error
-of a head-on collision at twice the scene's rms speed (or of the small oscillation about the
-potential minimum when nothing moves).
+What ``run.accuracy`` bounds
+----------------------------
+A **relative error bound on named observables of the scene's stiffest contact** (the pair
+with the smallest ``m_eff``), **for the worst onset phase**, as integrated **by the engine and
+integrator that run**:
 
-The integrator (LAMMPS ``fix nve/sphere``, ``fix nve``; the NumPy engine mirrors it): velocity
-Verlet, forces evaluated at ``x(t+dt)`` with the *half-step* velocity ``v(t+dt/2)`` (damping
-uses it), the contact force present only while the disks overlap.  Where the contact starts
-between two steps matters, so the error is the worst over :data:`PHASES` onset phases.
+* Hooke family: the restitution ``e`` and the contact duration ``t_c`` of a head-on
+  collision, ``|e_dt / e - 1| <= accuracy`` and ``|t_c,dt / t_c - 1| <= accuracy``, where
+  ``e, t_c`` are the exact values of the law the engine integrates (LAMMPS runs ciamarra as
+  its ``gran/hooke`` mapping: its *discretisation* is bounded here; the mapping's own
+  departure from the loading-only law is a modelling choice, reported beside it in
+  ``notes.ciamarra_mapping``).  ``t_c,dt`` is the time between the crossings of zero overlap
+  of the incoming and the outgoing free-flight lines -- the delay a collision imposes on the
+  trajectories, which does not depend on where the dump frames fall.
+* Lennard-Jones (``e = 1``): the energy error of a head-on collision at twice the rms speed,
+  ``max_t |E(t) - E0| / KE0`` (or of the small oscillation about ``r_min`` when nothing
+  moves), over the whole collision.
 
-``dt = SAFETY * dt_acc``, with ``SAFETY = 0.8``, never more than ``t_c / 10``
-(:data:`MIN_STEPS_PER_CONTACT`) nor half the linear stability bound (:func:`stability_bound`).
+**The onset phase.**  A contact starts at a random instant between two steps; because a
+dashpot's force jumps at first contact, the discrete result depends on that instant (LAMMPS's
+own dem01-hooke-2d case gives e = 0.50043 or 0.49621 for initial gaps one ulp apart).  The
+collision is integrated for :data:`PHASES` onset phases at once: the initial overlap is
+``-v0 dt phi`` with ``phi = (k + 1/2) / PHASES``, which is the same as shifting the initial
+gap by fractions of ``v0 dt``; the *worst* phase counts.  The pick is then verified with
+:data:`VERIFY_PHASES` phases (shrunk by 0.9 until it meets the bound there too).
+
+``dt = SAFETY * dt_acc`` (``SAFETY = 0.8``), never more than ``t_c / 10``
+(:data:`MIN_STEPS_PER_CONTACT`) nor half the integrator's linear stability bound.
+
+Integrators and their bounds
+----------------------------
+:data:`INTEGRATORS` are the NumPy engine's (``run.integrator``); LAMMPS runs only
+``velocity-verlet``.  Each bound is for the linear contact ``x'' = -w^2 x - gamma x'``
+(``w^2 = kn/m_eff``, ``gamma = gamma_n``), derived in the function's docstring, and checked
+against the one-step map's spectral radius (:func:`amplification`) in the tests.  The one-
+dimensional collision model (:func:`collide`) applies each integrator exactly as the engine
+does (the tests run both and compare).
 """
 
 from __future__ import annotations
@@ -31,10 +51,16 @@ from lammpsgran.laws.collision import hooke_collision
 from lammpsgran.laws.lennard_jones import lj_force
 
 SAFETY = 0.8
-PHASES = 16
+PHASES = 64           # onset phases of the search
+VERIFY_PHASES = 256   # onset phases the pick is checked with
 MIN_STEPS_PER_CONTACT = 10   # below ~10 steps a contact's force history is a caricature
 
+#: ``run.integrator`` values (the NumPy engine's integrators; LAMMPS runs the first only)
+INTEGRATORS = ("velocity-verlet", "leapfrog", "midpoint", "predictor-corrector")
+LAMMPS_INTEGRATOR = "velocity-verlet"
 
+
+# ---------------------------------------------------------------------------- bounds
 def verlet_bound(w: float, gamma: float = 0.0) -> float:
     """Largest stable step [s] of velocity Verlet with half-step-velocity damping for
     ``x'' = -w^2 x - gamma x'``.  With ``u_n = v_{n-1/2}`` the step is the linear map
@@ -47,69 +73,266 @@ def verlet_bound(w: float, gamma: float = 0.0) -> float:
     return (math.sqrt(gamma * gamma + 4.0 * w * w) - gamma) / (w * w)
 
 
+def leapfrog_bound(w: float, gamma: float = 0.0) -> float:
+    """The seed's staggered leapfrog (eq. 4-7): ``u_{n+1/2} = u_{n-1/2} + h a(x_n,
+    u_{n-1/2})``, ``x_{n+1} = x_n + h u_{n+1/2}`` -- the force at ``x_n`` can only use the
+    latest velocity, ``u_{n-1/2}``.  For the linear contact this is
+    ``u' = (1 - g h) u - w^2 h x``, ``x' = x + h u'`` -- *the same map* as velocity Verlet's
+    (:func:`verlet_bound`), whose two half kicks add up to this one kick.  So the bound is
+    ``(sqrt(g^2 + 4 w^2) - g) / w^2`` [s]; the schemes differ only in the velocity they report
+    (here ``v(t + dt/2)``)."""
+    return verlet_bound(w, gamma)
+
+
+def midpoint_bound(w: float, gamma: float = 0.0) -> float:
+    """The two-step midpoint rule (three-level leapfrog) that the seed's stability analysis
+    (eq. 24-26) studies: ``U_{n+1} = U_{n-1} + 2 h F(U_n)`` for the first-order system
+    ``U = (x, v)``, ``F = (v, -w^2 x - g v)``.  Each eigenvalue ``lambda`` of ``F``'s
+    Jacobian (``lambda = -g/2 +- i sqrt(w^2 - g^2/4)``) gives the characteristic equation
+    ``z^2 - 2 h lambda z - 1 = 0`` (eq. 26), whose roots multiply to ``-1``: both lie on the
+    unit circle only when ``h lambda`` is imaginary with ``|h lambda| < 1``.
+
+    * undamped (``g = 0``, ``lambda = +- i w``): stable iff ``h < 1/w`` -- the seed's bound,
+      half of velocity Verlet's ``2/w``;
+    * damped (``g > 0``): ``Re lambda < 0`` and the *parasitic* root
+      ``z_2 = h lambda - sqrt(1 + h^2 lambda^2) ~ -exp(-h lambda)`` has
+      ``|z_2| ~ exp(g h / 2) > 1``: an alternating (period-2) mode grows like
+      ``exp(g t / 2)`` whatever ``h`` is.  No dt is stable: returns 0.
+
+    ``w`` [rad/s], ``gamma`` [1/s]; returns [s]."""
+    if gamma > 0:
+        return 0.0
+    return 1.0 / w if w > 0 else math.inf
+
+
+def _pc_matrix(w: float, gamma: float, h: float) -> np.ndarray:
+    c = w * w
+    a = np.array([-c, -(c * h + gamma), -(c * h * h / 2 + gamma * h)])
+    x = np.array([1.0, h, h * h / 2])
+    v = np.array([0.0, 1.0, h / 2]) + (h / 2) * a
+    return np.vstack([x, v, a])
+
+
+def predictor_corrector_bound(w: float, gamma: float = 0.0) -> float:
+    """Velocity Verlet whose force is evaluated with a *predicted full-step velocity*
+    ``v_p = v_n + h a_n`` instead of the half-step one (the dashpot is then second order).
+    The state is ``(x_n, v_n, a_n)``, ``a_n`` being the force of the last evaluation:
+
+        x' = x + h v + h^2/2 a
+        a' = -w^2 x' - g (v + h a) = -w^2 x - (w^2 h + g) v - (w^2 h^2/2 + g h) a
+        v' = v + h/2 a + h/2 a'
+
+    Undamped, ``a'`` depends on ``x'`` only and the map is velocity Verlet's: ``h < 2/w``.
+    Damped, the 3x3 map's characteristic cubic has no convenient closed root; the bound is
+    where its spectral radius first exceeds 1, found by bisection (``-> 1/g`` when the
+    dashpot dominates, against velocity Verlet's ``2/g``: the extrapolated velocity
+    overshoots).  E.g. ``w = 6430``, ``g = 1e4``: 91.5 us (velocity Verlet 152 us).
+    The onset/exit impulse correction (:mod:`lammpsgran.engines.numpy.integrators.
+    predictor_corrector`) acts only on the steps a contact starts or ends in and does not
+    enter the lasting contact's map.  ``w`` [rad/s], ``gamma`` [1/s]; returns [s]."""
+    if gamma <= 0:
+        return verlet_bound(w, 0.0)
+    if w <= 0:
+        w = 1e-12 * gamma
+    def unstable(h):
+        return _spectral_radius(_pc_matrix(w, gamma, h)) > 1.0 + 1e-12
+    hi = verlet_bound(w, gamma)
+    while not unstable(hi):
+        hi *= 1.5
+    lo = hi / 2
+    while unstable(lo):
+        hi, lo = lo, lo / 2
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if unstable(mid):
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+BOUNDS = {"velocity-verlet": verlet_bound, "leapfrog": leapfrog_bound,
+          "midpoint": midpoint_bound, "predictor-corrector": predictor_corrector_bound}
+
+
+def integrator_bound(integrator: str, w: float, gamma: float = 0.0) -> float:
+    """The linear stability bound [s] of ``integrator`` (one of :data:`INTEGRATORS`)."""
+    return BOUNDS[check_integrator(integrator)](w, gamma)
+
+
+def check_integrator(integrator: str) -> str:
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"run.integrator = {integrator!r}: must be one of "
+                         + ", ".join(repr(i) for i in INTEGRATORS))
+    return integrator
+
+
+def _spectral_radius(m: np.ndarray) -> float:
+    return float(np.max(np.abs(np.linalg.eigvals(m))))
+
+
+def amplification(integrator: str, w: float, gamma: float, h: float) -> float:
+    """Spectral radius of ``integrator``'s one-step map for the linear contact; ``> 1`` is
+    unstable.  (Midpoint: its two-level map on ``(x_{n-1}, v_{n-1}, x_n, v_n)``.)"""
+    if integrator in ("velocity-verlet", "leapfrog"):
+        tr, det = 2.0 - w * w * h * h - gamma * h, 1.0 - gamma * h
+        return float(np.max(np.abs(np.roots([1.0, -tr, det]))))
+    if integrator == "predictor-corrector":
+        return _spectral_radius(_pc_matrix(w, gamma, h))
+    j = np.array([[0.0, 1.0], [-w * w, -gamma]])
+    m = np.block([[np.zeros((2, 2)), np.eye(2)], [np.eye(2), 2 * h * j]])
+    return _spectral_radius(m)
+
+
 def stability_bound(kn: float, gamma_n: float, m_eff: float) -> float:
     """:func:`verlet_bound` of a contact: ``w^2 = kn / m_eff``, ``gamma = gamma_n``."""
     return verlet_bound(math.sqrt(kn / m_eff), gamma_n)
 
 
-def law_bound(law: ContactLaw, m_eff: float) -> float:
-    """The linear stability bound [s] of ``law`` as integrated, for a pair of ``m_eff`` [kg]:
-    :func:`verlet_bound` of the law's mode
-    (:meth:`~lammpsgran.laws.base.ContactLaw.stability_mode`)."""
+def law_bound(law: ContactLaw, m_eff: float, integrator: str = LAMMPS_INTEGRATOR) -> float:
+    """The linear stability bound [s] of ``law`` as integrated by ``integrator``, for a pair
+    of ``m_eff`` [kg]: the law's mode (:meth:`~lammpsgran.laws.base.ContactLaw.stability_mode`)."""
     w, g = law.stability_mode(m_eff)
-    return 2.0 / w if g == 0 else verlet_bound(w, g)
+    return integrator_bound(integrator, w, g)
 
 
-def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
-            phases: int = PHASES, r0: float = 0.0) -> dict:
+# ------------------------------------------------------- one-dimensional collision model
+def _integrate_1d(integrator: str, accel, gap, x, u, dt: float, n_max: int, stop):
+    """Integrate ``x'' = accel(x, u)`` for a vector of independent copies (onset phases) with
+    ``integrator``, exactly as the NumPy engine steps a pair (LAMMPS: velocity Verlet).
+
+    ``gap(x) > 0`` inside the interaction (the predictor-corrector's onset/exit correction
+    needs it).  ``stop(x, u, x_prev, u_prev) -> bool`` ends the loop (checked every step).
+    Returns ``(x, u, x_prev, u_prev, n)``: the last two states (the midpoint rule's two
+    parity classes; for the others the previous step's) and the number of steps taken."""
+    a = accel(x, u)
+    if integrator == "midpoint":
+        # start in free flight (a = 0 there): the exact previous state
+        xp, up = x - dt * u, u.copy()
+        n = 0
+        while n < n_max:
+            a = accel(x, u)
+            xn, un = xp + 2.0 * dt * u, up + 2.0 * dt * a
+            xp, up, x, u = x, u, xn, un
+            n += 1
+            if stop(x, u, xp, up):
+                break
+        return x, u, xp, up, n
+    xp, up = x.copy(), u.copy()
+    if integrator == "predictor-corrector":
+        q_prev, a_raw = gap(x), a
+    n = 0
+    while n < n_max:
+        n += 1
+        xp, up = x, u
+        if integrator == "leapfrog":
+            # u holds v_{n-1/2}: one full kick with the force at x_n, then the drift
+            u = u + dt * a
+            x = x + dt * u
+            a = accel(x, u)
+        elif integrator == "velocity-verlet":
+            uh = u + 0.5 * dt * a
+            x = x + dt * uh
+            a = accel(x, uh)
+            u = uh + 0.5 * dt * a
+        else:   # predictor-corrector
+            uh = u + 0.5 * dt * a
+            x = x + dt * uh
+            raw = accel(x, u + dt * a)
+            q = gap(x)
+            a = onset_exit_correction(raw, a_raw, q, q_prev)
+            q_prev, a_raw = q, raw
+            u = uh + 0.5 * dt * a
+        if stop(x, u, xp, up):
+            break
+    return x, u, xp, up, n
+
+
+def onset_exit_correction(raw, raw_prev, q, q_prev):
+    """The predictor-corrector's impulse correction for a force that switches on or off
+    inside a step (a dashpot's jump at first contact, or at the end for ``gran/hooke``).
+
+    A force evaluated at step ``n`` is applied by the half kicks over ``[t_{n-1/2},
+    t_{n+1/2}]``.  A contact that starts at ``t* = t_n - s h`` (``s = q_n / (q_n - q_{n-1})``
+    from the linear gap ``q``, exact in free flight) should act from ``t*``: its first force
+    is weighted by ``s + 1/2``.  A contact that ended at ``t* = t_{n-1} + s' h`` (``s' =
+    q_{n-1} / (q_{n-1} - q_n)``) acted over ``[t_{n-3/2}, t_{n-1/2}]`` instead of up to
+    ``t*``: the difference, ``raw_{n-1} (s' - 1/2)``, is added now.  Both errors are then
+    ``O(h^2)`` instead of ``O(h)``.  Arrays: ``raw``, ``raw_prev`` forces (or
+    accelerations), ``q``, ``q_prev`` gaps (``> 0`` inside), all of one shape."""
+    onset = (q > 0) & (q_prev <= 0)
+    gone = (q <= 0) & (q_prev > 0)
+    if not (onset.any() or gone.any()):
+        return raw
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_on = np.where(onset, q / (q - q_prev), 0.0)
+        s_off = np.where(gone, q_prev / (q_prev - q), 0.0)
+    return np.where(onset, raw * (s_on + 0.5), np.where(gone, raw + raw_prev * (s_off - 0.5),
+                                                         raw))
+
+
+def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *, phases: int = PHASES,
+            r0: float = 0.0, integrator: str = LAMMPS_INTEGRATOR) -> dict:
     """Integrate head-on collisions of one pair for ``phases`` onset phases at once.
 
-    Returns the restitution ``e`` (per phase), the contact time counted in steps ``tc``, the
-    peak overlap and the relative energy error (Lennard-Jones).  Hooke family: the overlap
-    ``delta`` starts at ``-v0 dt phi``, ``phi`` in (0, 1]; Lennard-Jones: the separation starts
-    at ``cutoff`` moving in at ``v0`` (``r0`` > 0: released at rest from ``r0``).
+    ``law`` as integrated (pass ``law.as_run_by(engine)``).  Hooke family: the overlap starts
+    at ``-v0 dt phi``, ``phi = (k + 1/2)/phases``.  Returns ``e`` (phases,) -- for the
+    midpoint rule, whose outgoing velocity alternates between two values (its parasitic
+    root), ``e`` and ``e_alt`` are the two --, ``tc`` (phases,) [s] (free-flight crossings,
+    see the module docstring), ``peak`` overlap [m].  Lennard-Jones: the separation starts
+    at ``cutoff`` moving in at ``v0`` (``r0 > 0``: released at rest from ``r0``);
+    ``energy_error`` (phases,).
     """
-    phi = (np.arange(phases) + 1.0) / phases
+    check_integrator(integrator)
+    phi = (np.arange(phases) + 0.5) / phases
     if law.is_granular:
-        return _collide_granular(law, m_eff, v0, dt, phi)
-    return _collide_lj(law, m_eff, v0, dt, phi, r0)
+        return _collide_granular(law, m_eff, v0, dt, phi, integrator)
+    return _collide_lj(law, m_eff, v0, dt, phi, r0, integrator)
 
 
-def _collide_granular(law, m_eff, v0, dt, phi):
-    # the law as given: pass law.as_run_by(engine) for what an engine integrates
+def _collide_granular(law, m_eff, v0, dt, phi, integrator):
     kn, gamma, loading_only = law.kn, law.gamma_n, law.loading_only
-    x = -v0 * dt * phi            # overlap delta (negative: apart)
-    u = np.full_like(phi, v0)     # approach rate d(delta)/dt, full step
-    def accel(x, uh):
-        damp = gamma * uh
+    w2 = kn / m_eff
+
+    def accel(x, u):
+        damp = gamma * u
         if loading_only:
-            damp = np.where(uh > 0, damp, 0.0)
-        return np.where(x > 0, -(kn / m_eff) * x - damp, 0.0)
-    a = np.zeros_like(phi)
-    steps_in = np.zeros(len(phi))
+            damp = np.where(u > 0, damp, 0.0)
+        return np.where(x > 0, -w2 * x - damp, 0.0)
+
     peak = np.zeros(len(phi))
-    w0 = math.sqrt(kn / m_eff)
-    n_max = int(20 * math.pi / (w0 * dt)) + 50
-    done = np.zeros(len(phi), bool)
-    for _ in range(n_max):
-        uh = u + 0.5 * dt * a
-        x = x + dt * uh
-        a = accel(x, uh)
-        u = uh + 0.5 * dt * a
-        inside = x > 0
-        steps_in += inside & ~done
+    seen = np.zeros(len(phi), bool)
+    out_steps = np.zeros(len(phi))
+
+    def stop(x, u, xp, up):
+        nonlocal peak, seen, out_steps
         peak = np.maximum(peak, x)
-        done |= (~inside) & (steps_in > 0)
-        if done.all():
-            break
-    return {"e": -u / v0, "tc": steps_in * dt, "peak": peak}
+        seen |= x > 0
+        out_steps = np.where(seen & (x <= 0) & (xp <= 0), out_steps + 1, 0)
+        return bool(np.all(out_steps >= 2))
+
+    x0 = -v0 * dt * phi
+    n_max = int(20 * math.pi / (math.sqrt(w2) * dt)) + 50
+    x, u, xp, up, n = _integrate_1d(integrator, accel, lambda x: x, x0,
+                                    np.full_like(phi, v0), dt, n_max, stop)
+    t_in = dt * phi                 # exact: the free flight before contact is linear
+    res = {"e": -u / v0, "peak": peak}
+    # the outgoing free-flight line x + u (t - t_N) crosses zero at t_N - x/u (a pair still
+    # in contact -- it stuck -- has no contact time)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_n = n * dt
+        res["tc"] = np.where(u < 0, t_n - x / u - t_in, np.inf)
+        if integrator == "midpoint":
+            res["e_alt"] = -up / v0
+            res["tc_alt"] = np.where(up < 0, t_n - dt - xp / up - t_in, np.inf)
+    return res
 
 
-def _collide_lj(law, m_eff, v0, dt, phi, r0):
+def _collide_lj(law, m_eff, v0, dt, phi, r0, integrator):
     eps, sig, rc = law.epsilon, law.sigma, law.cutoff
 
-    def force(r):   # on the coordinate r (repulsive positive)
-        return np.where(r < rc, lj_force(np.maximum(r, 1e-3 * sig), eps, sig), 0.0)
+    def accel(r, u):   # on the coordinate r (repulsive positive)
+        return np.where(r < rc, lj_force(np.maximum(r, 1e-3 * sig), eps, sig), 0.0) / m_eff
 
     u_rc = 4 * eps * ((sig / rc) ** 12 - (sig / rc) ** 6)
 
@@ -128,46 +351,72 @@ def _collide_lj(law, m_eff, v0, dt, phi, r0):
         u = np.full_like(phi, -v0)
         n_steps = int(4 * rc / (v0 * dt)) + 10
     e0 = energy(r, u)
-    a = force(r) / m_eff
     worst = np.zeros_like(phi)
-    for _ in range(n_steps):
-        uh = u + 0.5 * dt * a
-        r = r + dt * uh
-        a = force(r) / m_eff
-        u = uh + 0.5 * dt * a
+
+    def stop(r, u, rp, up):
+        nonlocal worst
         worst = np.maximum(worst, np.abs(energy(r, u) - e0))
-        if r0 <= 0 and np.all(r > rc):
-            break
+        return r0 <= 0 and bool(np.all(r > rc) and np.all(rp > rc))
+
+    _integrate_1d(integrator, accel, lambda r: rc - r, r, u, dt, n_steps, stop)
     scale = np.maximum(np.abs(e0), 0.5 * m_eff * v0**2) if r0 <= 0 else \
         np.maximum(np.abs(e0 + eps), 1e-300)   # oscillation energy above the well's bottom
     return {"energy_error": worst / scale, "e": np.ones_like(phi)}
 
 
-def collision_error(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
-                    engine: str = "lammps", **kw) -> float:
-    """The error measure of ``run.accuracy`` at this dt (see the module docstring).  Each
-    engine's own integrator-and-law is measured: a law LAMMPS lacks runs there as its mapping
-    (:meth:`~lammpsgran.laws.base.ContactLaw.as_run_by`); ``engine="both"``: the worse."""
-    if law.is_granular:
-        engines = ("lammps", "numpy") if engine == "both" else (engine,)
-        errs = []
-        for name in engines:
-            run = law.as_run_by(name)
-            res = collide(run, m_eff, v0, dt)
-            e_th = run.restitution(m_eff)
-            errs.append(abs(float(np.mean(res["e"] ** 2)) - e_th**2))
-        return max(errs)
-    return float(np.max(collide(law, m_eff, v0, dt, **kw)["energy_error"]))
-
-
-def peak_error(law: ContactLaw, m_eff: float, dt: float, engine: str = "lammps") -> float:
-    """Mean relative error of the peak overlap (hence peak contact force) of a head-on
-    collision at this dt, over onset phases (reported beside the chosen dt)."""
+def collision_errors(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
+                     engine: str = "lammps", integrator: str = LAMMPS_INTEGRATOR,
+                     phases: int = PHASES, **kw) -> dict:
+    """The worst-phase relative errors at this dt, for the law and integrator ``engine``
+    runs (a law LAMMPS lacks runs there as its mapping,
+    :meth:`~lammpsgran.laws.base.ContactLaw.as_run_by`).  Returns ``{"restitution",
+    "contact_time", "error" (the larger), "restitution_range" (min, max of e_dt/e - 1),
+    "contact_time_range"}`` for the Hooke family, ``{"energy", "error"}`` for Lennard-Jones."""
+    if engine == "lammps":
+        integrator = LAMMPS_INTEGRATOR
     run = law.as_run_by(engine)
-    tc = law.contact_time(m_eff) if law.is_granular else dt
-    fine = collide(run, m_eff, 1.0, tc / 4000)["peak"].max()
-    coarse = collide(run, m_eff, 1.0, dt)["peak"]
-    return float(np.mean(np.abs(coarse - fine)) / fine)
+    if not law.is_granular:
+        err = float(np.max(collide(run, m_eff, v0, dt, phases=phases, integrator=integrator,
+                                   **kw)["energy_error"]))
+        return {"energy": err, "error": err}
+    res = collide(run, m_eff, v0, dt, phases=phases, integrator=integrator)
+    e_th, tc_th = run.collision(m_eff)
+    es = [res["e"]] + ([res["e_alt"]] if "e_alt" in res else [])
+    tcs = [res["tc"]] + ([res["tc_alt"]] if "tc_alt" in res else [])
+    de = np.concatenate([(e - e_th) / e_th if e_th > 0 else e for e in es])
+    if math.isfinite(tc_th):
+        dtc = np.concatenate([t / tc_th - 1.0 for t in tcs])
+    else:   # the pair sticks: no contact time to be off by
+        dtc = np.zeros(1)
+    de = np.where(np.isfinite(de), de, np.inf)
+    dtc = np.where(np.isfinite(dtc), dtc, np.inf)
+    re, rt = float(np.max(np.abs(de))), float(np.max(np.abs(dtc)))
+    return {"restitution": re, "contact_time": rt, "error": max(re, rt),
+            "restitution_range": [float(de.min()), float(de.max())],
+            "contact_time_range": [float(dtc.min()), float(dtc.max())]}
+
+
+def collision_error(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
+                    engine: str = "lammps", integrator: str = LAMMPS_INTEGRATOR,
+                    **kw) -> float:
+    """The error ``run.accuracy`` bounds at this dt (:func:`collision_errors`' ``error``);
+    ``engine="both"``: the worse of LAMMPS and the NumPy engine."""
+    engines = ("lammps", "numpy") if engine == "both" else (engine,)
+    return max(collision_errors(law, m_eff, v0, dt, engine=e, integrator=integrator,
+                                **kw)["error"] for e in engines)
+
+
+def peak_error(law: ContactLaw, m_eff: float, dt: float, engine: str = "lammps",
+               integrator: str = LAMMPS_INTEGRATOR) -> float:
+    """Worst relative error of the peak overlap (hence peak contact force) of a head-on
+    collision at this dt, over onset phases (reported beside the chosen dt)."""
+    if engine == "lammps":
+        integrator = LAMMPS_INTEGRATOR
+    run = law.as_run_by(engine)
+    tc = run.contact_time(m_eff)
+    fine = collide(run, m_eff, 1.0, tc / 4000, integrator="velocity-verlet")["peak"].max()
+    coarse = collide(run, m_eff, 1.0, dt, integrator=integrator)["peak"]
+    return float(np.max(np.abs(coarse - fine)) / fine)
 
 
 def _dashpot_contact_time(kn: float, gamma: float, m_eff: float) -> float:
@@ -176,36 +425,51 @@ def _dashpot_contact_time(kn: float, gamma: float, m_eff: float) -> float:
     return tc if math.isfinite(tc) else math.pi / math.sqrt(kn / m_eff)
 
 
+class NoStableStep(ValueError):
+    """The integrator has no stable timestep for this law (the midpoint rule with damping)."""
+
+
 def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0.0,
-                engine: str = "lammps") -> dict:
-    """The largest dt whose collision error is <= ``accuracy`` (bisection on a log scale), the
-    error it gives, the safety factor, and the chosen dt."""
-    # a law LAMMPS runs as a mapping (ciamarra) is bounded by both forms: the exact law's
-    # damping and contact, and the mapping's
-    forms = [law, law.as_run_by("lammps")]
+                engine: str = "lammps", integrator: str = LAMMPS_INTEGRATOR) -> dict:
+    """The largest dt whose worst-phase errors are <= ``accuracy`` (walk down, then bisect on
+    a log scale), times :data:`SAFETY`, verified with :data:`VERIFY_PHASES` phases.  Returns
+    the chosen ``dt`` and what the manifest shows (``notes.dt_auto``): the predicted errors
+    at that dt, the rule, the bound."""
+    if engine == "lammps":
+        integrator = LAMMPS_INTEGRATOR
+    check_integrator(integrator)
+    run = law.as_run_by(engine)
+    w, g = run.stability_mode(m_eff)
+    bound = integrator_bound(integrator, w, g)
+    if bound <= 0:
+        raise NoStableStep(f"run.integrator = {integrator!r} is unstable for every dt with "
+                           f"damping (gamma = {g:g} 1/s: the parasitic root of eq. 26 grows "
+                           f"like exp(gamma t / 2)); use 'velocity-verlet' or "
+                           f"'predictor-corrector', or give run.dt to watch it fail")
     if law.is_granular:
-        gammas = sorted({f.gamma_n for f in forms})
-        bound = min(stability_bound(law.kn, g, m_eff) for g in gammas)
-        tc = min([f.contact_time(m_eff) for f in forms]
-                 + [_dashpot_contact_time(law.kn, g, m_eff) for g in gammas])
-        v0 = 1.0   # linear law: the restitution does not depend on the speed
-        kw: dict = {}
-        lo, hi = tc / 2000, min(tc / MIN_STEPS_PER_CONTACT, 0.99 * bound)
-        unit = tc
+        tc = min(run.contact_time(m_eff), _dashpot_contact_time(run.kn, run.gamma_n, m_eff))
+        v0, kw, unit = 1.0, {}, tc   # linear law: the errors do not depend on the speed
+        hi = min(tc / MIN_STEPS_PER_CONTACT, 0.99 * bound)
     else:
-        bound = law_bound(law, m_eff)
         unit = law.time_unit(m_eff)
         v0 = max(2 * v_typ, 0.0)
         kw = {} if v0 > 0 else {"r0": 0.99 * law.r_min}
         v0 = v0 or 1.0
-        lo, hi = unit / 5000, 0.99 * bound
-    err = lambda dt: collision_error(law, m_eff, v0, dt, engine=engine, **kw)  # noqa: E731
+        hi = 0.99 * bound
+
+    def errs(dt, phases=PHASES):
+        return collision_errors(law, m_eff, v0, dt, engine=engine, integrator=integrator,
+                                phases=phases, **kw)
+
+    def err(dt, phases=PHASES):
+        return errs(dt, phases)["error"]
+
     if err(hi) <= accuracy:
         dt_acc = hi
     else:
         # walk down from hi by halves (cheap: large steps first), then bisect the bracket
         lo = hi / 2
-        while err(lo) > accuracy and lo > hi / 4096:
+        while err(lo) > accuracy and lo > hi / 2**16:
             hi, lo = lo, lo / 2
         for _ in range(30):
             mid = math.sqrt(lo * hi)
@@ -217,16 +481,23 @@ def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0
                 break
         dt_acc = lo
     dt = min(SAFETY * dt_acc, 0.5 * bound)
-    for _ in range(20):   # the error is not quite monotone in dt: make sure the pick meets it
-        if err(dt) <= accuracy:
+    for _ in range(40):   # the error is not monotone in dt: make sure the pick meets it
+        if err(dt, VERIFY_PHASES) <= accuracy:
             break
-        dt *= 0.8
-    extra = {"peak_force_error_at_dt": peak_error(law, m_eff, dt, engine),
-             "steps_per_contact": unit / dt} if law.is_granular else {}
-    return {"dt": dt, "dt_accuracy": dt_acc, "error_at_dt": err(dt), "accuracy": accuracy,
-            **extra,
-            "safety": SAFETY, "stability_bound": bound, "time_unit": unit,
-            "rule": (f"largest dt whose collision energy error |<e^2> - e^2| <= {accuracy:g} "
-                     f"for the stiffest pair "
-                     f"(m_eff = {m_eff:.4g} kg), x {SAFETY}" if law.is_granular else
-                     f"largest dt with collision energy error <= {accuracy:g}, x {SAFETY}")}
+        dt *= 0.9
+    final = errs(dt, VERIFY_PHASES)
+    observables = ("restitution e", "contact time t_c") if law.is_granular else \
+        ("collision energy",)
+    out = {"dt": dt, "dt_accuracy": dt_acc, "accuracy": accuracy, "engine": engine,
+           "integrator": integrator, "m_eff": m_eff,
+           "observables": list(observables), "phases": VERIFY_PHASES,
+           "predicted_errors": {k: v for k, v in final.items() if k != "error"},
+           "error_at_dt": final["error"],
+           "safety": SAFETY, "stability_bound": bound, "time_unit": unit,
+           "steps_per_contact": unit / dt,
+           "rule": (f"largest dt whose worst-phase relative errors of "
+                    f"{' and '.join(observables)} are <= {accuracy:g} for the stiffest pair "
+                    f"(m_eff = {m_eff:.4g} kg, {engine}, {integrator}), x {SAFETY}")}
+    if law.is_granular:
+        out["peak_force_error_at_dt"] = peak_error(law, m_eff, dt, engine, integrator)
+    return out

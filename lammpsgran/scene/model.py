@@ -219,6 +219,9 @@ class Run:
     dump_every: int = 0
     gravity: tuple = (0.0, 0.0)
     accuracy: float = 0.01
+    # run.integrator: the NumPy engine's time integrator (lammpsgran.timestep.INTEGRATORS);
+    # LAMMPS runs only "velocity-verlet" (lammpsgran.plan refuses the others for it)
+    integrator: str = "velocity-verlet"
 
 
 @dataclass
@@ -288,7 +291,7 @@ _PARTICLE = ("x", "y", "vx", "vy", "omega", "diameter", "fixed")
 _CONTACT = ("model", "kn", "kt", "gamma_n", "gamma_t", "mu", "epsilon", "sigma", "cutoff",
             "material")
 _MATERIAL = ("youngs_modulus", "poisson_ratio", "restitution")
-_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy")
+_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy", "integrator")
 
 
 def scene_from_dict(data: dict) -> Scene:
@@ -470,6 +473,8 @@ def _build_run(s: Scene, d: dict) -> None:
     r.dump_every = nonnegative_int("run.dump_every", d.get("dump_every", 0))
     r.gravity = vector2("run.gravity", d.get("gravity", [0.0, 0.0]))
     r.accuracy = in_range(0, 1, lo_open=True)("run.accuracy", d.get("accuracy", r.accuracy))
+    from lammpsgran.timestep import INTEGRATORS
+    r.integrator = one_of(*INTEGRATORS)("run.integrator", d.get("integrator", r.integrator))
 
 
 def _check_fit(s: Scene) -> None:
