@@ -142,8 +142,10 @@ def _problem(state: State, model: Model, energy_limit: float) -> str | None:
 
 def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, steps: int,
              dump_every: int, rundir: Path, progress=None, energy_limit: float = math.inf,
-             skin: float | None = None) -> dict:
-    """Integrate a copy of ``system`` for ``steps`` steps and write the run directory.
+             skin: float | None = None, integrator: str = "velocity-verlet") -> dict:
+    """Integrate a copy of ``system`` for ``steps`` steps with ``integrator`` (one of
+    :data:`lammpsgran.timestep.INTEGRATORS`, see
+    :mod:`lammpsgran.engines.numpy.integrators`) and write the run directory.
 
     Returns ``{"status": "ok"|"unstable", "message", "steps_done", "wall_time" [s],
     "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
@@ -152,6 +154,8 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     rundir.mkdir(parents=True, exist_ok=True)
     system = system.copy()
     dump_every = max(1, int(dump_every))
+    from lammpsgran.engines.numpy.integrators import make_integrator
+    scheme = make_integrator(integrator)
     model, state = integrate.make_model(system, law, dt, gravity, skin)
     writer = _Writer(rundir, system, model)
     check_every = max(1, min(dump_every, 100))
@@ -162,13 +166,13 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     t_loop = t0
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            integrate.setup(state, model)
+            scheme.setup(state, model)
             writer.frame(state)
             problem = _problem(state, model, energy_limit)
             t_loop = time.perf_counter()
             while problem is None and state.step < steps:
                 want_e = (state.step + 1) % dump_every == 0 and not model.granular
-                integrate.step(state, model, energy=want_e)
+                scheme.step(state, model, energy=want_e)
                 if state.step % check_every == 0 or state.step == steps:
                     problem = _problem(state, model, energy_limit)
                     if problem is not None:
@@ -195,6 +199,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "ns_per_atom_step": loop / max(1, done * system.n) * 1e9,
         "neighbor_rebuilds": int(state.rebuilds),
         "skin": model.skin,
+        "integrator": scheme.name,
     }
 
 
@@ -209,7 +214,8 @@ class NumpyEngine(Engine):
         import numpy
         timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                            steps=plan.steps, dump_every=plan.dump_every, rundir=rundir,
-                           progress=progress, energy_limit=plan.energy_limit)
+                           progress=progress, energy_limit=plan.energy_limit,
+                           integrator=plan.notes.get("integrator", "velocity-verlet"))
         status = timings.pop("status", "ok")
         message = timings.pop("message", "")
         return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),

@@ -1,0 +1,144 @@
+"""``predictor-corrector``: velocity Verlet whose force is evaluated with a predicted
+full-step velocity, plus an impulse correction on the steps a contact starts or ends in --
+second order for velocity-dependent (damped) contact forces, at one force evaluation a step.
+
+Velocity Verlet (LAMMPS) evaluates the dashpot with the half-step velocity ``v_{n+1/2}``, an
+``O(h)`` lag: its restitution error is first order in ``gamma h``.  Here:
+
+1. ``v_{n+1/2} = v_n + h/2 a_n``, ``x_{n+1} = x_n + h v_{n+1/2}`` (spins alike);
+2. predictor: ``v_p = v_n + h a_n`` (``O(h^2)``), the velocity every force (dashpot,
+   tangential slip, Coulomb) sees at ``x_{n+1}``;
+3. onset/exit correction (:func:`lammpsgran.timestep.onset_exit_correction`): a contact that
+   started inside the step -- its gap ``q = (r_i + r_j)^2 - r^2`` changed sign -- had its force
+   for a fraction of the step only: its first force is weighted by ``s + 1/2`` with
+   ``s = q_{n+1} / (q_{n+1} - q_n)``; a contact that ended inside the step gets back (or
+   returns) the part of its last force beyond the instant it ended,
+   ``f_n (s' - 1/2)``, ``s' = q_n / (q_n - q_{n+1})``.  A dashpot's force jumps at contact,
+   so without this the *onset phase* alone makes any fixed-step scheme first order;
+4. corrector: ``v_{n+1} = v_{n+1/2} + h/2 a_{n+1}``.
+
+Local errors: the predicted velocity is off by ``O(h^2)``, so the force by ``O(gamma h^2)``
+and the velocity by ``O(h^3)`` per step; the onset/exit impulses by ``O(h^2)`` once per
+contact.  Globally ``O(h^2)`` for the restitution and the contact time, measured in
+``tests/test_integrators.py`` and ``reference/figures/integrator-order.png``.  Rotation and
+the Cundall-Strack history are advanced as in velocity Verlet.
+
+Stability (:func:`lammpsgran.timestep.predictor_corrector_bound`): undamped, velocity
+Verlet's ``2/w``; damped, the state ``(x, v, a)`` evolves by
+``x' = x + h v + h^2/2 a``, ``a' = -w^2 x' - g (v + h a)``, ``v' = v + h/2 (a + a')``, stable
+below the bisected root of its spectral radius (``-> 1/g`` when the dashpot dominates,
+against velocity Verlet's ``2/g``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lammpsgran.engines.numpy import integrate
+from lammpsgran.timestep import onset_exit_correction, predictor_corrector_bound
+
+_FIELDS = (0, 1, 2, 9, 10, 11, 12)    # cc, i, j, fx, fy, tor, energy of integrate.PairTerms
+
+
+class PredictorCorrector:
+    name = "predictor-corrector"
+    velocities = "full step"
+    bound = staticmethod(predictor_corrector_bound)
+
+    # --------------------------------------------------------------- per-pair memory
+    def _gaps(self, state) -> np.ndarray:
+        """``q = cut^2 - r^2`` (P,) of every neighbour-list pair (> 0: interacting)."""
+        i, j = state.ij
+        d = state.x.take(i, axis=1, mode="clip")
+        d -= state.x.take(j, axis=1, mode="clip")
+        d *= d
+        return state.pair_cut2 - (d[0] + d[1])
+
+    def _carry(self, state) -> None:
+        """Keep ``q_prev`` and ``f_prev`` of the pairs that survive a neighbour rebuild."""
+        nl = state.nlist
+        if nl is self.nlist:
+            return
+        q = np.full(len(nl), -1.0)     # a pair new to the list was beyond the skin: apart
+        f = np.zeros((3, len(nl)))
+        if self.nlist is not None and len(self.nlist) and len(nl):
+            old = self.nlist.key
+            pos = np.minimum(np.searchsorted(old, nl.key), len(old) - 1)
+            hit = old[pos] == nl.key
+            q[hit] = self.q_prev[pos[hit]]
+            f[:, hit] = self.f_prev[:, pos[hit]]
+        self.nlist, self.q_prev, self.f_prev = nl, q, f
+
+    # ------------------------------------------------------------------ forces
+    def forces(self, state, model, *, setup: bool = False, energy: bool = False) -> None:
+        """The engine's force evaluation with the onset/exit correction, then gravity and
+        the freeze of wall disks (as :func:`integrate.compute_forces`)."""
+        n = model.n
+        self._carry(state)
+        q = self._gaps(state)
+        cc, i, j, fx, fy, tor, e = integrate._evaluate(state, model, model.law, not setup,
+                                                       energy, _FIELDS)
+        raw = np.vstack([fx, fy, tor if tor is not None else np.zeros(len(fx))])
+        f_now = np.zeros((3, len(q)))
+        f_now[:, cc] = raw
+        if setup:
+            terms_i, terms_j, rows = i, j, raw
+        else:
+            touched = q > 0
+            gone = np.flatnonzero(~touched & (self.q_prev > 0))
+            onset = self.q_prev[cc] <= 0
+            rows = raw
+            if onset.any():
+                k = np.flatnonzero(onset)
+                rows = raw.copy()
+                rows[:, k] = onset_exit_correction(raw[:, k], 0.0, q[cc[k]], self.q_prev[cc[k]])
+            terms_i, terms_j = i, j
+            if len(gone):
+                corr = onset_exit_correction(np.zeros((3, len(gone))), self.f_prev[:, gone],
+                                             q[gone], self.q_prev[gone])
+                terms_i = np.concatenate([i, state.ij[0, gone]])
+                terms_j = np.concatenate([j, state.ij[1, gone]])
+                rows = np.concatenate([rows, corr], axis=1)
+        self.q_prev, self.f_prev = q, f_now
+        fx, fy, tor = rows
+        if model.granular:
+            np.add(np.bincount(terms_i, tor, n), np.bincount(terms_j, tor, n), out=state.torque)
+            state.torque *= model.neg_radius
+        np.subtract(np.bincount(terms_i, fx, n), np.bincount(terms_j, fx, n), out=state.f[0])
+        np.subtract(np.bincount(terms_i, fy, n), np.bincount(terms_j, fy, n), out=state.f[1])
+        nf = model.n_free
+        if model.gacc != (0.0, 0.0):
+            state.f[0, :nf] += model.gforce[0]
+            state.f[1, :nf] += model.gforce[1]
+        if model.granular:
+            frozen = slice(nf, nf + model.n_wall)
+            state.f[:, frozen] = 0.0
+            state.torque[frozen] = 0.0
+        if energy and e is not None:
+            state.pair_energy = float(e.sum())
+
+    # -------------------------------------------------------------------- steps
+    def setup(self, state, model) -> None:
+        integrate.build_neighbors(state, model)
+        self.nlist, self.q_prev, self.f_prev = state.nlist, np.zeros(len(state.nlist)), \
+            np.zeros((3, len(state.nlist)))
+        self.forces(state, model, setup=True, energy=True)
+
+    def step(self, state, model, *, energy: bool = False):
+        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = integrate._free(state, model)
+        vh = v + dtfm * f                        # v_{n+1/2}
+        x += model.dt * vh
+        v += 2.0 * dtfm * f                      # the predictor v_p = v_n + h a_n
+        wh = None
+        if model.granular:
+            wh = omega + dtirot * torque
+            omega += 2.0 * dtirot * torque
+        state.step += 1
+        integrate.place_wheel(state, model, state.step)
+        if integrate.needs_rebuild(state, model):
+            integrate.build_neighbors(state, model)
+        self.forces(state, model, energy=energy)
+        np.add(vh, np.multiply(dtfm, f, out=t2), out=v)      # corrector
+        if model.granular:
+            np.add(wh, np.multiply(dtirot, torque, out=t1), out=omega)
+        return state
