@@ -104,7 +104,7 @@ def auto_dt(law: ContactLaw, system: System, accuracy: float = 0.01,
         res = accurate_dt(law, smallest_m_eff(system), accuracy, v_typ, engine=engine,
                           integrator=integrator)
     except NoStableStep as exc:
-        raise SceneError("run.integrator", integrator, str(exc).split(": ", 1)[-1]) from None
+        raise SceneError("run.integrator", integrator, str(exc)) from None
     return res["dt"], f"auto: {res['rule']}", res
 
 

@@ -441,11 +441,13 @@ def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0
     run = law.as_run_by(engine)
     w, g = run.stability_mode(m_eff)
     bound = integrator_bound(integrator, w, g)
+    if integrator == "midpoint" and law.is_granular and run.gamma_n > 0:
+        bound, g = 0.0, run.gamma_n    # ciamarra damps the loading: the parasitic root too
     if bound <= 0:
-        raise NoStableStep(f"run.integrator = {integrator!r} is unstable for every dt with "
-                           f"damping (gamma = {g:g} 1/s: the parasitic root of eq. 26 grows "
-                           f"like exp(gamma t / 2)); use 'velocity-verlet' or "
-                           f"'predictor-corrector', or give run.dt to watch it fail")
+        raise NoStableStep(f"unstable for every dt with damping (gamma = {g:g} 1/s: the "
+                           f"parasitic root of the seed's eq. 26 grows like exp(gamma t/2)); "
+                           f"use 'velocity-verlet' or 'predictor-corrector', or give run.dt "
+                           f"to watch it fail")
     if law.is_granular:
         tc = min(run.contact_time(m_eff), _dashpot_contact_time(run.kn, run.gamma_n, m_eff))
         v0, kw, unit = 1.0, {}, tc   # linear law: the errors do not depend on the speed

@@ -185,7 +185,9 @@ def lj_frequency(epsilon: float, sigma: float, m_eff: float, d: float | None = N
 
 @dataclass
 class Bound:
-    """The linear stability bound of one scene, SI units."""
+    """The linear stability bound of one scene, SI units.  ``dt`` is 0 when no dt is stable
+    (the midpoint rule with damping); ``unit_dt`` is what the sweep's range is relative to
+    (``dt``, or then the undamped bound)."""
 
     dt: float                # our bound [s]
     seed_dt: float           # the report's [s]
@@ -194,32 +196,56 @@ class Bound:
     m_eff: float             # [kg]
     formula: str
     tangential_dt: float | None = None
+    integrator: str = "velocity-verlet"
+    unit_dt: float = 0.0
+
+    def __post_init__(self):
+        self.unit_dt = self.unit_dt or self.dt
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
+_FORMULAS = {
+    "velocity-verlet": "(sqrt(gamma^2 + 4 w^2) - gamma)/w^2",
+    "leapfrog": "(sqrt(gamma^2 + 4 w^2) - gamma)/w^2 (the map of velocity Verlet)",
+    "midpoint": "1/w undamped; no stable dt with damping (parasitic root exp(gamma dt/2))",
+    "predictor-corrector": "2/w undamped; damped: spectral radius of the (x, v, a) map = 1",
+}
+
+
 def bound_for(plan, engine: str = "lammps") -> Bound:
-    """The bound for a :class:`lammpsgran.plan.Plan` run by ``engine`` (module docstring)."""
+    """The bound for a :class:`lammpsgran.plan.Plan` run by ``engine`` with the plan's
+    integrator (``run.integrator``; LAMMPS: velocity Verlet), module docstring and
+    :mod:`lammpsgran.timestep`."""
     from lammpsgran.plan import smallest_m_eff
+    from lammpsgran.timestep import LAMMPS_INTEGRATOR, integrator_bound, midpoint_bound
+    integ = LAMMPS_INTEGRATOR if engine == "lammps" else \
+        plan.notes.get("integrator", LAMMPS_INTEGRATOR)
     law, m = plan.law, smallest_m_eff(plan.system)
     if not law.is_granular:
         d = 2.0 ** (1.0 / 6.0) * law.sigma
         w = lj_frequency(law.epsilon, law.sigma, m, d)
-        return Bound(dt=verlet_bound(w), seed_dt=seed_lj_bound(law.epsilon, law.sigma, m, d),
-                     w=w, gamma=0.0, m_eff=m,
-                     formula="2/w, w^2 = U''(r_min)/m_eff = 72 eps/(r_min^2 m_eff); "
-                             "seed: 1/w")
+        return Bound(dt=integrator_bound(integ, w), seed_dt=seed_lj_bound(law.epsilon,
+                     law.sigma, m, d), w=w, gamma=0.0, m_eff=m, integrator=integ,
+                     formula=f"{_FORMULAS[integ]}, w^2 = U''(r_min)/m_eff = 72 eps/(r_min^2 "
+                             "m_eff); seed: 1/w")
     # the law as this engine integrates it: LAMMPS runs ciamarra as its gran/hooke mapping,
     # the NumPy engine the exact law, whose undamped unloading binds (stability_mode)
-    w, gamma = law.as_run_by(engine).stability_mode(m)
+    run = law.as_run_by(engine)
+    w, gamma = run.stability_mode(m)
     tang = None
     if law.mu > 0 and law.gamma_t > 0:
         tang = 2.0 / (3.0 * law.gamma_t)
-    return Bound(dt=verlet_bound(w, gamma), seed_dt=seed_bound(w), w=w, gamma=gamma, m_eff=m,
-                 formula="(sqrt(gamma^2 + 4 w^2) - gamma)/w^2, w^2 = kn/m_eff; seed: 1/w "
-                         "(undamped; its scheme is unstable for any dt with damping)",
-                 tangential_dt=tang)
+    dt = integrator_bound(integ, w, gamma)
+    unit = 0.0
+    if integ == "midpoint" and run.gamma_n > 0:
+        # any damping (ciamarra's too, on loading) gives the parasitic root |z| > 1
+        dt, gamma, unit = 0.0, run.gamma_n, midpoint_bound(w)
+    return Bound(dt=dt, seed_dt=seed_bound(w), w=w, gamma=gamma, m_eff=m, integrator=integ,
+                 formula=f"{_FORMULAS[integ]}, w^2 = kn/m_eff; seed: 1/w (undamped; its "
+                         "scheme is unstable for any dt with damping)",
+                 tangential_dt=tang, unit_dt=unit)
 
 
 # --------------------------------------------------------------------------- per run
@@ -387,7 +413,7 @@ def run_case(scene: Scene, dt: float, out, *, engine: str = "lammps",
     sc = load_scene(scene, over)
     steps = sc.run.steps or max(1, round(sc.run.duration / dt))
     sc = load_scene(sc, [f"run.dump_every={max(1, steps // MAX_FRAMES)}"])
-    plan, out, deck = prepare(sc, out)
+    plan, out, deck = prepare(sc, out, engine=engine)
     manifest = run_plan(plan, out, deck, engine=engine, progress=False)
     cls, reason, err, extras = classify(out, plan, manifest, sc.run.accuracy)
     return Case(dt=float(dt), cls=cls, reason=reason, energy_error=err,
@@ -419,9 +445,10 @@ class StabilitySweep(Analysis):
             base = load_scene(base, [f"run.duration={duration!r}"])
         self.scene, self.engine = base, engine
         # any explicit dt: the bound needs the system and the law, not dt = "auto"'s search
-        self._bound = bound_for(make_plan(load_scene(base, ["run.dt=1.0"])), engine)
-        lo = dt_min if dt_min is not None else DEFAULT_RANGE[0] * self._bound.dt
-        hi = dt_max if dt_max is not None else DEFAULT_RANGE[1] * self._bound.dt
+        self._bound = bound_for(make_plan(load_scene(base, ["run.dt=1.0"]), engine), engine)
+        unit = self._bound.unit_dt
+        lo = dt_min if dt_min is not None else DEFAULT_RANGE[0] * unit
+        hi = dt_max if dt_max is not None else DEFAULT_RANGE[1] * unit
         check_range(lo, hi, n)
         self.dt_range = (lo, hi)
         grid = np.geomspace(lo, hi, n) if n > 1 else np.array([lo])
@@ -437,7 +464,7 @@ class StabilitySweep(Analysis):
                 case, _ = run_case(base, float(dt), root / f"case-{len(self._cases):03d}",
                                    engine=engine)
                 case.bisection = bis
-                case.dt_over_bound = case.dt / self._bound.dt
+                case.dt_over_bound = case.dt / self._bound.unit_dt
                 self._cases.append(case)
                 return case
 
@@ -531,7 +558,8 @@ class StabilitySweep(Analysis):
         return {
             "scene": self.scene.name, "engine": self.engine, "model": self.scene.contact.model,
             "measured_dt_max": m, "bound_dt": b.dt, "seed_bound_dt": b.seed_dt,
-            "measured_over_bound": m / b.dt if m else None,
+            "measured_over_bound": m / b.dt if m and b.dt else None,
+            "integrator": b.integrator,
             "measured_dt_last": self._last,
             "accurate_dt_max": self.accurate_dt_max, "windows": self.windows,
             "dt_range": list(self.dt_range), "note": self._note,
@@ -545,11 +573,14 @@ class StabilitySweep(Analysis):
         self._require()
         b, acc = self._bound, self.scene.run.accuracy
         lines = [
-            f"stability of {self.scene.name!r} ({self.scene.contact.model}, engine {self.engine})",
-            f"  bound (velocity Verlet, half-step damping): {b.dt:.4g} s   [{b.formula}]",
+            f"stability of {self.scene.name!r} ({self.scene.contact.model}, engine {self.engine}, "
+            f"integrator {b.integrator})",
+            f"  bound ({b.integrator}): {b.dt:.4g} s   [{b.formula}]"
+            + ("" if b.dt else f"\n  (no stable dt; dt/bound below is relative to the undamped "
+                               f"{b.unit_dt:.4g} s)"),
             f"    w = {b.w:.5g} rad/s, gamma = {b.gamma:.5g} 1/s, m_eff = {b.m_eff:.4g} kg",
             f"  seed report's bound (three-level leapfrog): {b.seed_dt:.4g} s "
-            f"= {b.seed_dt / b.dt:.3g} x ours",
+            f"= {b.seed_dt / b.unit_dt:.3g} x ours",
             f"  classes: unstable = run stopped / NaN / escaped disk / energy error > "
             f"{ENERGY_GROWTH:g}; inaccurate = energy error > {acc:g}",
             "",
@@ -562,7 +593,7 @@ class StabilitySweep(Analysis):
                          f"{c.reason[:70]}")
         m = self._measured
         lines += ["", "  (* bisection)",
-                  f"  measured dt_max = {m:.4g} s = {m / b.dt:.3f} x bound, "
+                  f"  measured dt_max = {m:.4g} s = {m / b.unit_dt:.3f} x bound, "
                   f"{m / b.seed_dt:.3f} x seed's" if m else f"  measured dt_max: none "
                   f"({self._note})",
                   f"  {self._note}"]
@@ -570,7 +601,7 @@ class StabilitySweep(Analysis):
             lines.append("  not unstable above it (resonance windows): "
                          + ", ".join(f"{d:.4g}" for d in self.windows))
             lines.append(f"  every case unstable above {self._last:.4g} s = "
-                         f"{self._last / b.dt:.3f} x bound")
+                         f"{self._last / b.unit_dt:.3f} x bound")
         return "\n".join(lines)
 
 
