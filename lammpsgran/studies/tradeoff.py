@@ -115,22 +115,43 @@ def _timed(data, engine, out: Path, dt: float, steps: int) -> float:
     return best
 
 
+def collision_observables(rundir) -> tuple[float, float]:
+    """``(e, t_c [s])`` of a binary collision from its first and last frames (both in free
+    flight): the restitution ``-u_out / u_in`` of the approach rate along the line of
+    centres, and the time between the zero-overlap crossings of the incoming and the
+    outgoing free-flight lines -- the definition :mod:`lammpsgran.timestep` bounds, which does
+    not depend on where the dump frames fall."""
+    from lammpsgran import open_run
+    run = open_run(rundir)
+    frames = iter(run.frames())
+    f0 = next(frames)
+    f1 = f0
+    for f1 in frames:
+        pass
+    dt = run.dt
+
+    def line(f):
+        d = f.x[1] - f.x[0]
+        r = float(np.hypot(*d))
+        n = d / r
+        overlap = float(f.radius[0] + f.radius[1]) - r
+        rate = -float(np.dot(f.v[1] - f.v[0], n))       # d(overlap)/dt
+        return f.step * dt, overlap, rate
+
+    t0, d0, u0 = line(f0)
+    t1, d1, u1 = line(f1)
+    return -u1 / u0, (t1 - d1 / u1) - (t0 - d0 / u0)
+
+
 def _collision_error(plan, rundir: Path) -> tuple[float, str]:
     from lammpsgran.plan import smallest_m_eff
-    from lammpsgran.rundir.format import iter_contacts, iter_frames, read_thermo
-    frames = list(iter_frames(rundir))
+    from lammpsgran.rundir.format import read_thermo
     law, m = plan.law, smallest_m_eff(plan.system)
     if not law.is_granular:
         t = read_thermo(rundir)
         e = t["ke_trans"] + t["ke_rot"] + t["pe"]
         return float(np.max(np.abs(e - e[0])) / max(t["ke_trans"][0], 1e-300)), "energy drift"
-    f0, f1 = frames[0], frames[-1]
-    n = (f0.x[1] - f0.x[0]) / np.hypot(*(f0.x[1] - f0.x[0]))
-    v_in = float(np.dot(f0.v[1] - f0.v[0], n))
-    v_out = float(np.dot(f1.v[1] - f1.v[0], n))
-    e = -v_out / v_in
-    steps_in = sum(1 for c in iter_contacts(rundir, keep_zero=True) if len(c.id1))
-    tc = steps_in * plan.dt
+    e, tc = collision_observables(rundir)
     e_th, tc_th = law.collision(m)
     err = max(abs(e - e_th) / e_th, abs(tc - tc_th) / tc_th)
     return err, "max(restitution, contact time) error"
