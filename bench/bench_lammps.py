@@ -1,19 +1,26 @@
-"""LAMMPS cost per atom-step for the built-in `box` and `couette` scenes, and the wrapper's
-overhead against the plain `lmp` binary running the very same deck.
+"""LAMMPS through lammpsgran against the plain `lmp` binary on the very same deck, measured
+side by side in one run (interleaved repeats, best of K: the machine is shared).
 
-    .venv/bin/python bench/bench_lammps.py [--steps N] [--repeat K]
+    .venv/bin/python bench/bench_lammps.py [--steps N] [--repeat K] [--scenes box,couette]
 
-All numbers come from one run of this script, side by side:
-* ns per atom-step from LAMMPS's own "Loop time" (log.lammps), in-process (1 rank, the
-  lammpsgran wrapper with its progress callback), plain `lmp` (1 rank) and `mpiexec -n 2 lmp`;
-* the wrapper's overhead: in-process loop time / plain lmp loop time, and the end-to-end wall
-  time of `lammpsgran.run` (deck rendering, packing, LAMMPS start) / the plain `lmp` process.
-Best of K repeats (default 3) to damp noise from the other core.
+Per scene (``run.steps = N``, ~10 dumps):
+
+* **loop overhead**: ns per atom-step from LAMMPS's own "Loop time" (log.lammps), in-process
+  with lammpsgran's progress hook as it is now (``fix external pf/callback E E``), with the
+  hook as it was (``pf/callback E 1``: zero forces added to every atom every step), and the
+  plain ``lmp -in in.lammps`` process; overhead = in-process / plain.
+* **whole run**: wall time of the whole ``lammpsgran run`` path (validation, packing, deck,
+  LAMMPS start, run, manifest) / the whole plain ``lmp`` process on the rendered deck --
+  cold (packing generated); *cached* when ``lammpsgran.setup.cache`` exists (a second run of
+  the same scene), else what a packing cache would give: the same minus the packing time.
+* **ranks at the default**: the wall time of ``--np auto`` (what it picks, and why) against
+  ``--np 1`` and ``--np 2``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import re
 import sys
 import tempfile
@@ -22,8 +29,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from lammpsgran.engines.orchestrator import prepare, run_plan  # noqa: E402
+from lammpsgran.engines.lammps.deck import split_run  # noqa: E402
+from lammpsgran.engines.lammps.mpi import import_lammps  # noqa: E402
 from lammpsgran.engines.lammps.runner import run_subprocess  # noqa: E402
+from lammpsgran.engines.orchestrator import auto_ranks, prepare, run_plan  # noqa: E402
 
 LOOP = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
@@ -34,28 +43,80 @@ def loop_ns(rundir: Path) -> float:
     return 1e9 * t / (steps * atoms)
 
 
+def old_hook(deck: str, rundir: Path, steps: int) -> None:
+    """The deck in-process with the hook as it was: zero forces added every step."""
+    lammps = import_lammps()
+    head, tail = split_run(deck)
+    rundir.mkdir(parents=True, exist_ok=True)
+    lmp = lammps.lammps(cmdargs=["-log", str(rundir / "log.lammps"), "-screen", "none",
+                                 "-nocite"])
+    import os
+    old = os.getcwd()
+    os.chdir(rundir)
+    try:
+        lmp.commands_string(head)
+        every = max(1000, steps // 100)
+        lmp.command(f"fix lammpsgran_progress all external pf/callback {every} 1")
+
+        def cb(_c, _s, _n, _t, _x, fext):
+            fext[:] = 0.0
+        lmp.set_fix_external_callback("lammpsgran_progress", cb, None)
+        lmp.commands_string(tail)
+    finally:
+        os.chdir(old)
+        lmp.close()
+
+
+def packing_time(scene: str, over: list[str]) -> float:
+    from lammpsgran.scene.model import load_scene
+    from lammpsgran.setup.packing import build_system
+    sc = load_scene(scene, over)
+    t0 = time.perf_counter()
+    build_system(sc)
+    return time.perf_counter() - t0
+
+
 def bench(scene: str, steps: int, repeat: int, tmp: Path) -> dict:
     over = [f"run.steps={steps}", f"run.dump_every={max(1, steps // 10)}"]
-    best = {}
+    best: dict = {}
+    cache = importlib.util.find_spec("lammpsgran.setup.cache") is not None
+
+    def keep(key, value):
+        best[key] = min(best.get(key, value), value)
+
     for k in range(repeat):
         d_in = tmp / f"{scene}-inproc-{k}"
         t0 = time.perf_counter()
         plan, out, deck = prepare(scene, d_in, over)
         m = run_plan(plan, out, deck, progress=False)
-        wall_in = time.perf_counter() - t0
+        keep("wall_cold", time.perf_counter() - t0)
         assert m["status"] == "ok", m["message"]
-        rows = {"inproc": (loop_ns(d_in), wall_in)}
+        keep("inproc", loop_ns(d_in))
+        if cache:
+            t0 = time.perf_counter()
+            plan2, out2, deck2 = prepare(scene, tmp / f"{scene}-cached-{k}", over)
+            run_plan(plan2, out2, deck2, progress=False)
+            keep("wall_cached", time.perf_counter() - t0)
+        d_old = tmp / f"{scene}-oldhook-{k}"
+        old_hook(deck, d_old, steps)
+        keep("oldhook", loop_ns(d_old))
         for label, nprocs in (("lmp-1", 0), ("mpi-2", 2)):
             d = tmp / f"{scene}-{label}-{k}"
             d.mkdir()
             (d / "in.lammps").write_text(deck)
             t0 = time.perf_counter()
             run_subprocess(d / "in.lammps", d, steps, nprocs=nprocs)
-            rows[label] = (loop_ns(d), time.perf_counter() - t0)
-        for key, (ns, wall) in rows.items():
-            if key not in best or ns < best[key][0]:
-                best[key] = (ns, wall)
+            keep(f"wall_{label}", time.perf_counter() - t0)
+            keep(label, loop_ns(d))
+        for label, nprocs in (("np1", 1), ("np2", 2), ("npauto", "auto")):
+            d = tmp / f"{scene}-{label}-{k}"
+            t0 = time.perf_counter()
+            run_plan(plan, *prepare(scene, d, over)[1:], nprocs=nprocs, progress=False)
+            keep(f"wall_{label}", time.perf_counter() - t0)
+        keep("packing", packing_time(scene, over))
     best["atoms"] = plan.system.n
+    best["auto"] = auto_ranks(plan)
+    best["cache"] = cache
     return best
 
 
@@ -63,22 +124,40 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--scenes", default="box,couette")
     args = ap.parse_args()
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        print(f"steps per run: {args.steps}; best of {args.repeat}; ns per atom-step from "
-              "LAMMPS's loop time")
-        print(f"{'scene':8s} {'atoms':>6s} {'in-proc':>9s} {'lmp 1':>9s} {'mpi 2':>9s} "
-              f"{'2r speedup':>10s} {'loop ovh':>9s} {'wall ovh':>9s}")
-        for scene in ("box", "couette"):
-            b = bench(scene, args.steps, args.repeat, Path(tmp))
-            ns_in, w_in = b["inproc"]
-            ns_1, w_1 = b["lmp-1"]
-            ns_2, _ = b["mpi-2"]
-            print(f"{scene:8s} {b['atoms']:6d} {ns_in:9.1f} {ns_1:9.1f} {ns_2:9.1f} "
-                  f"{ns_1 / ns_2:10.2f} {ns_in / ns_1:9.3f} {w_in / w_1:9.3f}")
-        print("loop ovh = in-process / plain lmp loop time (the progress callback's cost);\n"
-              "wall ovh = whole lammpsgran.run (validation, packing, deck, LAMMPS start, run) /\n"
-              "           whole plain `lmp -in in.lammps` process on the rendered deck.")
+        for scene in args.scenes.split(","):
+            rows.append((scene, bench(scene, args.steps, args.repeat, Path(tmp))))
+    print(f"steps per run: {args.steps}; best of {args.repeat} interleaved repeats")
+    print("\nloop time, ns per atom-step (LAMMPS's Loop time)")
+    print(f"{'scene':8s} {'atoms':>6s} {'in-proc':>8s} {'old hook':>9s} {'lmp 1':>8s} "
+          f"{'mpi 2':>8s} {'loop ovh':>9s} {'old ovh':>8s}")
+    for scene, b in rows:
+        print(f"{scene:8s} {b['atoms']:6d} {b['inproc']:8.1f} {b['oldhook']:9.1f} "
+              f"{b['lmp-1']:8.1f} {b['mpi-2']:8.1f} {b['inproc'] / b['lmp-1']:9.3f} "
+              f"{b['oldhook'] / b['lmp-1']:8.3f}")
+    print("\nwhole run, wall seconds (lammpsgran run path vs the plain lmp process)")
+    print(f"{'scene':8s} {'lmp':>7s} {'cold':>7s} {'ratio':>6s} {'packing':>8s} "
+          f"{'cached':>7s} {'ratio':>6s}")
+    for scene, b in rows:
+        lmp = b["wall_lmp-1"]
+        if b["cache"]:
+            cached, how = b["wall_cached"], ""
+        else:
+            cached, how = b["wall_cold"] - b["packing"], " (no cache on this tree: cold "\
+                "minus the packing time)"
+        print(f"{scene:8s} {lmp:7.2f} {b['wall_cold']:7.2f} {b['wall_cold'] / lmp:6.2f} "
+              f"{b['packing']:8.2f} {cached:7.2f} {cached / lmp:6.2f}{how}")
+    print("\nranks at the default (--np auto), whole run wall seconds")
+    print(f"{'scene':8s} {'np 1':>7s} {'np 2':>7s} {'auto':>7s}  auto picks")
+    for scene, b in rows:
+        n, why = b["auto"]
+        print(f"{scene:8s} {b['wall_np1']:7.2f} {b['wall_np2']:7.2f} {b['wall_npauto']:7.2f}  "
+              f"{n}: {why['reason']}")
+    print("\nloop ovh = in-process / plain lmp loop time (the progress hook's cost);\n"
+          "old ovh = the same with zero forces added every step (the hook before this change)")
 
 
 if __name__ == "__main__":

@@ -20,8 +20,9 @@ def register(sub) -> None:
     scene_args(q)
     q.add_argument("--engine", choices=("lammps", "numpy"), default="lammps")
     q.add_argument("--out", help="run directory (default: runs/SCENE-ENGINE)")
-    q.add_argument("--np", type=ranks, default=1, metavar="N|auto",
-                   help="MPI ranks (mpiexec from the mpich wheel); auto: 2 above the measured "
-                        "crossover size, else 1")
+    q.add_argument("--np", type=ranks, default="auto", metavar="N|auto",
+                   help="MPI ranks (mpiexec from the mpich wheel); auto (default): 2 where the "
+                        "measured speedup at this size saves more than starting mpiexec "
+                        "costs, else 1 in-process")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.set_defaults(func=cmd)

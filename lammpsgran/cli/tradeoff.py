@@ -1,4 +1,4 @@
-"""``lammpsgran tradeoff SCENE``: error against cost for each law, engine and dt."""
+"""``lammpsgran tradeoff SCENE``: error against cost for each law, engine, integrator and dt."""
 
 from __future__ import annotations
 
@@ -7,20 +7,26 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.cli.common import EXIT_INPUT, error
-from lammpsgran.studies.tradeoff import ENGINES, FRACTIONS, LAWS, Point, chart, sweep, write_csv
+from lammpsgran.studies.tradeoff import (DENSE_SCENE, ENGINES, FRACTIONS, INTEGRATORS, LAWS,
+                                         Point, chart, sweep, winners, winners_markdown,
+                                         write_csv)
+
+
+def _list(text: str, allowed, flag: str):
+    items = list(allowed) if text == "all" else [x.strip() for x in text.split(",") if x.strip()]
+    for x in items:
+        if x not in allowed:
+            error(f"{flag}: {x!r} is not allowed; allowed: {', '.join(allowed)} (or 'all')")
+            return None
+    return items
 
 
 def cmd(args) -> int:
-    laws = [l.strip() for l in args.laws.split(",")]
-    engines = [e.strip() for e in args.engines.split(",")]
-    for l in laws:
-        if l not in LAWS:
-            error(f"--laws: {l!r} is not a contact law; allowed: {', '.join(LAWS)}")
-            return EXIT_INPUT
-    for e in engines:
-        if e not in ENGINES:
-            error(f"--engines: {e!r} is not an engine; allowed: {', '.join(ENGINES)}")
-            return EXIT_INPUT
+    laws = _list(args.laws, LAWS, "--laws")
+    engines = _list(args.engines, ENGINES, "--engines")
+    integrators = _list(args.integrators, INTEGRATORS, "--integrators")
+    if laws is None or engines is None or integrators is None:
+        return EXIT_INPUT
     if args.points < 2:
         error(f"--points = {args.points}: must be >= 2")
         return EXIT_INPUT
@@ -29,23 +35,36 @@ def cmd(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
 
     def show(p: Point):
-        print(f"  {p.law:15s} {p.engine:7s} dt={p.dt:.3g} s ({p.dt_over_unit:.4f} t_c) "
+        print(f"  {p.law:15s} {p.method:28s} dt={p.dt:.3g} s ({p.dt_over_unit:.4f} t_c) "
               f"error={p.error:.3g}  cost={p.wall_per_sim_s:.3g} s/s  "
-              f"{p.ns_per_atom_step:.0f} ns/atom-step")
+              f"{p.ns_per_atom_step:.0f} ns/atom-step", flush=True)
 
     points = sweep(args.scene, laws=laws, engines=engines, fractions=fracs, overrides=args.set,
-                   workdir=out / "runs" if args.keep else None, progress=show)
+                   workdir=out / "runs" if args.keep else None, progress=show,
+                   integrators=integrators)
     write_csv(points, out / "tradeoff.csv")
     chart(points, out / "tradeoff.png", f"{args.scene}: error against cost")
-    print(f"wrote {out / 'tradeoff.csv'} and {out / 'tradeoff.png'}")
+    table = winners_markdown(winners(points))
+    (out / "winners.md").write_text(f"# {args.scene}: the cheapest method at each accuracy\n\n"
+                                    + table)
+    print("cheapest method at each accuracy (cost of the others relative to it):")
+    print(table)
+    print(f"wrote {out / 'tradeoff.csv'}, {out / 'tradeoff.png'} and {out / 'winners.md'}")
     return 0
 
 
 def register(subparsers) -> None:
-    q = subparsers.add_parser("tradeoff", help="error against cost for each law, engine and dt")
-    q.add_argument("scene", metavar="SCENE")
-    q.add_argument("--laws", default=",".join(LAWS), help="comma list (default: all four)")
+    q = subparsers.add_parser("tradeoff",
+                              help="error against cost for each law, engine, integrator and dt")
+    q.add_argument("scene", metavar="SCENE",
+                   help=f"scene name or .toml path, or {DENSE_SCENE!r} (a ~200-disk sheared "
+                        "annulus)")
+    q.add_argument("--laws", default=",".join(LAWS), help="comma list or 'all' (default: all four)")
     q.add_argument("--engines", default=",".join(ENGINES), help="comma list (default: both)")
+    q.add_argument("--integrators", default="velocity-verlet",
+                   help="the NumPy engine's integrators, comma list or 'all' (default: "
+                        "velocity-verlet; LAMMPS always runs velocity Verlet): "
+                        + ", ".join(INTEGRATORS))
     q.add_argument("--points", type=int, default=len(FRACTIONS),
                    help="timesteps per curve, from t_c/200 to t_c/6")
     q.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")

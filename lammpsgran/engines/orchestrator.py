@@ -85,13 +85,47 @@ def measured_costs() -> dict:
     return _json.loads(path.read_text()) if path.is_file() else {}
 
 
+#: wall time [s] ``mpiexec -n 2 lmp`` costs beyond the in-process run before its loop starts
+#: (process start, MPI init, reading the deck), measured by ``bench/bench_lammps.py`` on
+#: the development machine; ``costs.json`` may override it (``mpi_start_overhead_s``).
+MPI_START_OVERHEAD_S = 0.6
+
+
+def _two_rank_speedup(costs: dict, atoms: int) -> float:
+    """2-rank speedup at ``atoms``, interpolated in log(atoms) between the sizes
+    ``bench/bench_choices.py`` measured (``ratios.two_ranks_<N>_atoms``); 1 if unmeasured."""
+    import re
+    pts = sorted((int(m.group(1)), float(v)) for k, v in costs.get("ratios", {}).items()
+                 if (m := re.fullmatch(r"two_ranks_(\d+)_atoms", k)))
+    if not pts:
+        return 1.0
+    import numpy as np
+    n, r = np.array([p[0] for p in pts], float), np.array([p[1] for p in pts])
+    return float(np.interp(np.log(max(atoms, 1)), np.log(n), r))
+
+
 def auto_ranks(plan: Plan) -> tuple[int, dict]:
-    """``--np auto``: 2 ranks above the measured crossover in atoms, else 1."""
-    crossover = measured_costs().get("np_auto_crossover_atoms", 2000)
-    n = 2 if plan.system.n >= crossover else 1
-    return n, {"choice": f"{n} MPI rank{'s' if n > 1 else ''}", "key": "ranks",
-               "reason": f"{plan.system.n} atoms {'>=' if n > 1 else '<'} the measured "
-                         f"crossover of {crossover} atoms where 2 ranks start to pay off"}
+    """``--np auto`` (the default of ``lammpsgran run``): 2 ranks when the scene is above the
+    measured crossover in atoms *and* the loop time they save (the measured 2-rank speedup at
+    this size applied to the predicted 1-rank loop) exceeds what starting ``mpiexec`` costs;
+    else 1 (in-process)."""
+    costs = measured_costs()
+    crossover = costs.get("np_auto_crossover_atoms", 2000)
+    overhead = costs.get("mpi_start_overhead_s", MPI_START_OVERHEAD_S)
+    atoms = plan.system.n
+    speedup = _two_rank_speedup(costs, atoms)
+    ns = [v for k, v in costs.get("ns_per_disk_step", {}).items() if "1 rank" in k]
+    ns1 = float(min(ns)) if ns else 50.0
+    loop1 = 1e-9 * ns1 * atoms * plan.steps
+    saving = loop1 * (1.0 - 1.0 / speedup) if speedup > 1 else 0.0
+    n = 2 if atoms >= crossover and saving > overhead else 1
+    if atoms < crossover:
+        why = f"{atoms} atoms < the measured crossover of {crossover} atoms"
+    else:
+        why = (f"2 ranks measured {speedup:.2f}x faster at {atoms} atoms: they would save "
+               f"~{saving:.2g} s of a ~{loop1:.2g} s loop, "
+               f"{'more' if n == 2 else 'less'} than the {overhead:g} s mpiexec start")
+    return n, {"choice": f"{n} MPI rank{'s' if n > 1 else ''}", "key": "ranks", "reason": why}
 
 
 def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "lammps",

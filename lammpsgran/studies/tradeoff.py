@@ -1,8 +1,12 @@
-"""Speed against accuracy: error against cost for each contact law, engine and dt.
+"""Speed against accuracy: error against cost for each contact law, engine, integrator and dt.
 
-``lammpsgran tradeoff SCENE`` runs the scene with each of the four contact laws on both
-engines over a range of timesteps and writes ``tradeoff.csv`` and the chart ``tradeoff.png``
-(error against cost, log-log, one curve per law and engine).
+``lammpsgran tradeoff SCENE [--integrators LIST|all]`` runs the scene with each of the four
+contact laws on both engines (the NumPy engine with each integrator asked for; LAMMPS runs
+velocity Verlet only) over a range of timesteps and writes ``tradeoff.csv``, the chart
+``tradeoff.png`` (error against cost, log-log, one curve per method, the accuracy/cost
+frontier of each law drawn through the cheapest points) and ``winners.md`` (which method is
+cheapest at each accuracy, :func:`winners`).  SCENE may also be :data:`DENSE_SCENE`
+(``dense-couette``: a small dense sheared annulus beside the two-disk collision).
 
 Error, by what the scene is:
 
@@ -12,7 +16,9 @@ Error, by what the scene is:
   its contact-time error does not vanish as dt shrinks -- that floor is the mapping's price);
   Lennard-Jones: the relative energy drift ``max |E - E0| / KE0``.
 * **anything else** (a many-disk scene): the largest position difference at the end of a
-  short run against the same engine at ``dt/16``, in mean diameters.
+  short run (20 contact times) against the same engine with velocity Verlet at
+  ``dt_min/16``, in mean diameters (the flow is chaotic: over so short a window the
+  difference is still the integration error's, not chaos's).
 
 Cost: wall time per simulated second (the run's loop time), and ns per atom-step, from a
 separate run without per-step dumps (the accuracy runs dump every step to time contacts).
@@ -43,6 +49,21 @@ LAW_TABLES = {
     "lennard-jones": {"model": "lennard-jones", "epsilon": 1e-6},
 }
 FRACTIONS = (1 / 200, 1 / 100, 1 / 50, 1 / 25, 1 / 12, 1 / 6)
+INTEGRATORS = ("velocity-verlet", "leapfrog", "midpoint", "predictor-corrector")
+#: a dense sheared flow, small enough for the NumPy engine: ~200 disks at packing fraction
+#: 0.8 between a fixed ring and a turning wheel (the couette scene scaled down)
+DENSE_SCENE = "dense-couette"
+DENSE = {
+    "name": DENSE_SCENE,
+    "description": "The couette scene scaled down to ~200 disks for the trade-off sweep.",
+    "domain": {"shape": "annulus", "inner_radius": 0.03, "outer_radius": 0.065},
+    "walls": {"kind": "ghost", "spacing": "tangent", "diameter": 0.008, "inner_omega": 2.0},
+    "particles": {"packing_fraction": 0.8, "diameters": [0.0074, 0.0089],
+                  "fractions": [0.6, 0.4], "seed": 3},
+    "contact": {"model": "ciamarra", "kn": 3200.0, "gamma_n": 10000.0, "gamma_t": 8000.0,
+                "mu": 0.28},
+    "run": {"dt": "auto", "duration": 0.05},
+}
 
 
 @dataclass
@@ -56,11 +77,16 @@ class Point:
     wall_per_sim_s: float
     ns_per_atom_step: float
     status: str
+    integrator: str = "velocity-verlet"
+
+    @property
+    def method(self) -> str:
+        return f"{self.engine}/{self.integrator}"
 
 
 def _scene_with_law(scene, law: str, overrides) -> dict:
     from lammpsgran.scene.model import apply_overrides, scene_data
-    data = scene_data(scene)
+    data = scene_data(DENSE if scene == DENSE_SCENE else scene)
     data["contact"] = dict(LAW_TABLES[law])
     return apply_overrides(data, list(overrides or []))
 
@@ -86,10 +112,11 @@ def _collision_window(plan) -> float:
     return t0 + 3 * _time_unit(plan)
 
 
-def _run(data, engine, out: Path, dt: float, steps: int, dump_every: int) -> tuple[dict, object]:
+def _run(data, engine, out: Path, dt: float, steps: int, dump_every: int,
+         integrator: str = "velocity-verlet") -> tuple[dict, object]:
     from lammpsgran.engines.orchestrator import prepare, run_plan
     d = {**data, "run": {**data.get("run", {}), "dt": dt, "steps": steps,
-                         "dump_every": dump_every}}
+                         "dump_every": dump_every, "integrator": integrator}}
     d["run"].pop("duration", None)
     plan, out, deck = prepare(d, out, engine=engine)
     return run_plan(plan, out, deck, engine=engine, progress=False), plan
@@ -98,13 +125,14 @@ def _run(data, engine, out: Path, dt: float, steps: int, dump_every: int) -> tup
 TIMING_REPEATS = 3
 
 
-def _timed(data, engine, out: Path, dt: float, steps: int) -> float:
+def _timed(data, engine, out: Path, dt: float, steps: int,
+           integrator: str = "velocity-verlet") -> float:
     """Best of :data:`TIMING_REPEATS` run times [s] without per-step dumps: LAMMPS's own loop
     time (no setup), the NumPy engine's integration time."""
     import re
     best = math.inf
     for _ in range(TIMING_REPEATS):
-        m, _plan = _run(data, engine, out, dt, steps, steps)
+        m, _plan = _run(data, engine, out, dt, steps, steps, integrator)
         t = m.get("timings", {}).get("run_time", m["wall_time"])
         log = out / "log.lammps"
         if engine == "lammps" and log.exists():
@@ -165,8 +193,10 @@ def _trajectory_error(a: Path, b: Path, diameter: float) -> float:
 
 
 def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=None,
-          workdir: Path | None = None, progress=None) -> list[Point]:
-    """Run every (law, engine, dt) case; returns the measured points."""
+          workdir: Path | None = None, progress=None,
+          integrators=("velocity-verlet",)) -> list[Point]:
+    """Run every (law, engine, integrator, dt) case; returns the measured points.  LAMMPS
+    runs velocity Verlet only, so other integrators are swept on the NumPy engine alone."""
     from lammpsgran.plan import make_plan
     points: list[Point] = []
     tmp = tempfile.TemporaryDirectory() if workdir is None else None
@@ -174,7 +204,8 @@ def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=N
     try:
         for law in laws:
             data = _scene_with_law(scene, law, overrides)
-            plan0 = make_plan(load_scene(data))
+            plan0 = make_plan(load_scene({**data, "run": {**data.get("run", {}),
+                                                          "dt": 1.0}}))
             unit = _time_unit(plan0)
             collision = _is_collision(plan0)
             diameter = 2 * float(np.mean(plan0.system.radius))
@@ -186,30 +217,97 @@ def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=N
                     n_ref = max(1, round(window / dt_ref))
                     ref = root / f"{law}-{engine}-ref"
                     _run(data, engine, ref, dt_ref, n_ref, n_ref)
-                for frac in fractions:
-                    dt = frac * unit
-                    steps = max(1, round(window / dt))
-                    tag = root / f"{law}-{engine}-{frac:.5f}"
-                    m, plan = _run(data, engine, tag, dt, steps, 1 if collision else steps)
-                    if m["status"] != "ok":
-                        points.append(Point(law, engine, dt, frac, math.nan, "unstable",
-                                            math.nan, math.nan, m["status"]))
-                        continue
-                    if collision:
-                        err, kind = _collision_error(plan, tag)
-                    else:
-                        err, kind = _trajectory_error(tag, ref, diameter), \
-                            "position difference vs dt/16 [diameters]"
-                    run_time = _timed(data, engine, root / f"{tag.name}-timing", dt, steps)
-                    points.append(Point(law, engine, dt, frac, err, kind,
-                                        run_time / (steps * dt),
-                                        1e9 * run_time / (steps * plan.system.n), m["status"]))
-                    if progress:
-                        progress(points[-1])
+                schemes = ("velocity-verlet",) if engine == "lammps" else tuple(integrators)
+                for integ in schemes:
+                    for frac in fractions:
+                        dt = frac * unit
+                        steps = max(1, round(window / dt))
+                        tag = root / f"{law}-{engine}-{integ}-{frac:.5f}"
+                        m, plan = _run(data, engine, tag, dt, steps,
+                                       1 if collision else steps, integ)
+                        if m["status"] != "ok":
+                            points.append(Point(law, engine, dt, frac, math.nan, "unstable",
+                                                math.nan, math.nan, m["status"], integ))
+                            if progress:
+                                progress(points[-1])
+                            continue
+                        if collision:
+                            err, kind = _collision_error(plan, tag)
+                        else:
+                            err, kind = _trajectory_error(tag, ref, diameter), \
+                                "position difference vs dt/16 [diameters]"
+                        run_time = _timed(data, engine, root / f"{tag.name}-timing", dt, steps,
+                                          integ)
+                        points.append(Point(law, engine, dt, frac, err, kind,
+                                            run_time / (steps * dt),
+                                            1e9 * run_time / (steps * plan.system.n),
+                                            m["status"], integ))
+                        if progress:
+                            progress(points[-1])
     finally:
         if tmp is not None:
             tmp.cleanup()
     return points
+
+
+def frontier(points: list[Point]) -> dict[str, list[Point]]:
+    """The accuracy/cost frontier of each law: the points no other point of that law beats
+    on both error and cost (sorted by cost)."""
+    out = {}
+    for law in sorted({p.law for p in points}):
+        pts = sorted((p for p in points if p.law == law and math.isfinite(p.error)
+                      and math.isfinite(p.wall_per_sim_s)), key=lambda p: (p.wall_per_sim_s,
+                                                                          p.error))
+        front, best = [], math.inf
+        for p in pts:
+            if p.error < best:
+                front.append(p)
+                best = p.error
+        out[law] = front
+    return out
+
+
+ACCURACY_LEVELS = (0.1, 0.03, 0.01, 0.003, 0.001, 1e-4)
+
+
+def winners(points: list[Point], levels=ACCURACY_LEVELS) -> list[dict]:
+    """Per law and accuracy level: the cheapest measured point whose error is within it,
+    and how much dearer the cheapest point of every other method is (None: no point of
+    that method reaches the level)."""
+    rows = []
+    methods = sorted({p.method for p in points})
+    for law in sorted({p.law for p in points}):
+        for level in levels:
+            ok = [p for p in points if p.law == law and math.isfinite(p.error)
+                  and p.error <= level and math.isfinite(p.wall_per_sim_s)]
+            if not ok:
+                continue
+            best = min(ok, key=lambda p: p.wall_per_sim_s)
+            others = {}
+            for m in methods:
+                mine = [p for p in ok if p.method == m]
+                others[m] = (min(p.wall_per_sim_s for p in mine) / best.wall_per_sim_s
+                             if mine else None)
+            rows.append({"law": law, "accuracy": level, "winner": best.method,
+                         "dt": best.dt, "error": best.error, "cost": best.wall_per_sim_s,
+                         "relative_cost": others})
+    return rows
+
+
+def winners_markdown(rows: list[dict]) -> str:
+    """:func:`winners` as a Markdown table (cost of each method relative to the winner)."""
+    if not rows:
+        return "no point met any accuracy level\n"
+    methods = sorted({m for r in rows for m in r["relative_cost"]})
+    head = "| law | error within | cheapest | dt [s] | cost [s/s] | " + \
+        " | ".join(methods) + " |"
+    lines = [head, "|" + "---|" * (5 + len(methods))]
+    for r in rows:
+        rel = [("-" if r["relative_cost"][m] is None else f"{r['relative_cost'][m]:.2g}x")
+               for m in methods]
+        lines.append(f"| {r['law']} | {r['accuracy']:g} | {r['winner']} | {r['dt']:.3g} | "
+                     f"{r['cost']:.3g} | " + " | ".join(rel) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def write_csv(points: list[Point], path: Path) -> Path:
@@ -228,15 +326,60 @@ def read_csv(path: Path) -> list[Point]:
     for r in rows:
         out.append(Point(r["law"], r["engine"], float(r["dt"]), float(r["dt_over_unit"]),
                          float(r["error"]), r["error_kind"], float(r["wall_per_sim_s"]),
-                         float(r["ns_per_atom_step"]), r["status"]))
+                         float(r["ns_per_atom_step"]), r["status"],
+                         r.get("integrator") or "velocity-verlet"))
     return out
 
 
 def chart(points: list[Point], path: Path, title: str = "") -> Path:
-    """Error against cost (wall seconds per simulated second), log-log, a curve per method."""
+    """Error against cost (wall seconds per simulated second), log-log, a curve per method.
+    With one integrator: one panel, a colour per law.  With several: a panel per law, a
+    colour per method (engine/integrator), and the law's accuracy/cost frontier in grey."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    if len({p.integrator for p in points}) <= 1:
+        return _chart_laws(points, path, title, plt)
+    laws = [l for l in LAWS if any(p.law == l for p in points)]
+    cols = min(2, len(laws))
+    rows = -(-len(laws) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.2 * cols, 4.4 * rows), squeeze=False)
+    methods = sorted({p.method for p in points})
+    color = {m: f"C{k}" for k, m in enumerate(methods)}
+    fronts = frontier(points)
+    for ax, law in zip(axes.flat, laws):
+        for m in methods:
+            pts = sorted((p for p in points if p.law == law and p.method == m
+                          and math.isfinite(p.error) and p.error > 0),
+                         key=lambda p: p.wall_per_sim_s)
+            if pts:
+                ax.loglog([p.wall_per_sim_s for p in pts], [p.error for p in pts], "o-",
+                          color=color[m], ms=4, lw=1.2, label=m)
+            bad = [p for p in points if p.law == law and p.method == m
+                   and not math.isfinite(p.error)]
+            if bad:
+                ax.plot([], [], "x", color=color[m], label=f"{m}: {len(bad)} unstable")
+        f = [p for p in fronts.get(law, []) if p.error > 0]
+        if f:
+            ax.step([p.wall_per_sim_s for p in f], [p.error for p in f], where="post",
+                    color="0.5", lw=4, alpha=0.35, zorder=0, label="frontier")
+        ax.set_title(law, fontsize=9)
+        ax.set_xlabel("cost: wall-clock seconds per simulated second", fontsize=8)
+        ax.set_ylabel("error", fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=6)
+    for ax in list(axes.flat)[len(laws):]:
+        ax.axis("off")
+    kinds = sorted({p.error_kind for p in points if p.error_kind != "unstable"})
+    fig.suptitle((title or "speed against accuracy") + "\nerror: " + "; ".join(kinds),
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _chart_laws(points: list[Point], path: Path, title: str, plt) -> Path:
     fig, ax = plt.subplots(figsize=(7.5, 5))
     colors = {"hooke": "C0", "ciamarra": "C1", "cundall-strack": "C2", "lennard-jones": "C3"}
     marks = {"lammps": ("o", "-"), "numpy": ("s", "--")}

@@ -1,8 +1,8 @@
 """Run a deck through real LAMMPS: in-process via the ``lammps`` module, or under ``mpiexec``.
 
 In-process, the deck runs exactly as written except for one added ``fix external
-pf/callback`` that applies a zero force and calls back every few hundred steps to drive the
-progress bar; adding ``0.0`` to a force changes no bit, so the trajectory is the one the plain
+pf/callback`` that applies a zero force and calls back every ~1% of the run (at least 1000
+steps) to drive the progress bar (:func:`progress_callback`); adding ``0.0`` to a force changes no bit, so the trajectory is the one the plain
 ``lmp -in in.lammps`` gives.  (Running in chunks of ``run N`` would not: every new ``run``
 recomputes forces in its setup with full-step velocities and skips a history update.)
 
@@ -62,6 +62,16 @@ def _classify(message: str, step: int | None) -> Exception:
     return LammpsError(message.strip())
 
 
+def progress_callback(progress):
+    """The ``fix external pf/callback`` hook: zero external force, then report the step.
+    Kept small and on its own: it runs inside LAMMPS's time loop."""
+    def callback(_caller, step, nlocal, _tag, _x, fext):
+        fext[:] = 0.0
+        if progress is not None:
+            progress(int(step))
+    return callback
+
+
 def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
     """Run ``deck`` in ``rundir``; returns timings.  Raises :class:`UnstableRun` or
     :class:`LammpsError`; every file LAMMPS wrote up to then stays."""
@@ -78,15 +88,14 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
                 lmp.commands_string(head)
             except Exception as exc:  # LAMMPS raises plain Exception with its message
                 raise _classify(str(exc), 0) from None
-            every = max(1000, steps // 100)   # ~100 progress updates; each costs a Python call
-            lmp.command(f"fix lammpsgran_progress all external pf/callback {every} 1")
-
-            def callback(_caller, step, nlocal, _tag, _x, fext):
-                fext[:] = 0.0
-                if progress is not None:
-                    progress(int(step))
-
-            lmp.set_fix_external_callback("lammpsgran_progress", callback, None)
+            # ~100 progress updates.  The fix's second number is how often it adds its
+            # (zero) forces to every atom: every step that loop cost 5% of the loop time on
+            # couette; adding them only when the callback runs makes the hook cost nothing
+            # measurable (bench/bench_lammps.py), and adding 0.0 changes no bit either way.
+            every = max(1000, steps // 100)
+            lmp.command(f"fix lammpsgran_progress all external pf/callback {every} {every}")
+            lmp.set_fix_external_callback("lammpsgran_progress", progress_callback(progress),
+                                          None)
             t1 = time.perf_counter()
             try:
                 lmp.commands_string(tail)
