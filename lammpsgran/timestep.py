@@ -220,7 +220,7 @@ def _integrate_1d(integrator: str, accel, gap, x, u, dt: float, n_max: int, stop
         return x, u, xp, up, n
     xp, up = x.copy(), u.copy()
     if integrator == "predictor-corrector":
-        q_prev, a_raw = gap(x), a
+        q_prev, d_prev = gap(x), a - accel(x, np.zeros_like(u))
     n = 0
     while n < n_max:
         n += 1
@@ -239,36 +239,41 @@ def _integrate_1d(integrator: str, accel, gap, x, u, dt: float, n_max: int, stop
             uh = u + 0.5 * dt * a
             x = x + dt * uh
             raw = accel(x, u + dt * a)
+            dis = raw - accel(x, np.zeros_like(u))      # the velocity-dependent part
             q = gap(x)
-            a = onset_exit_correction(raw, a_raw, q, q_prev)
-            q_prev, a_raw = q, raw
+            a = onset_exit_correction(raw, dis, d_prev, q, q_prev)
+            q_prev, d_prev = q, dis
             u = uh + 0.5 * dt * a
         if stop(x, u, xp, up):
             break
     return x, u, xp, up, n
 
 
-def onset_exit_correction(raw, raw_prev, q, q_prev):
+def onset_exit_correction(raw, dis, dis_prev, q, q_prev):
     """The predictor-corrector's impulse correction for a force that switches on or off
-    inside a step (a dashpot's jump at first contact, or at the end for ``gran/hooke``).
+    inside a step: a dashpot's jump at first contact (or at the end, for ``gran/hooke``).
 
     A force evaluated at step ``n`` is applied by the half kicks over ``[t_{n-1/2},
     t_{n+1/2}]``.  A contact that starts at ``t* = t_n - s h`` (``s = q_n / (q_n - q_{n-1})``
-    from the linear gap ``q``, exact in free flight) should act from ``t*``: its first force
-    is weighted by ``s + 1/2``.  A contact that ended at ``t* = t_{n-1} + s' h`` (``s' =
-    q_{n-1} / (q_{n-1} - q_n)``) acted over ``[t_{n-3/2}, t_{n-1/2}]`` instead of up to
-    ``t*``: the difference, ``raw_{n-1} (s' - 1/2)``, is added now.  Both errors are then
-    ``O(h^2)`` instead of ``O(h)``.  Arrays: ``raw``, ``raw_prev`` forces (or
-    accelerations), ``q``, ``q_prev`` gaps (``> 0`` inside), all of one shape."""
+    from the linear gap ``q``, exact in free flight) should act from ``t*``: the
+    velocity-dependent part ``dis`` of its first force is weighted by ``s + 1/2``.  A contact
+    that ended at ``t* = t_{n-1} + s' h`` (``s' = q_{n-1} / (q_{n-1} - q_n)``) had its last
+    dissipative force ``dis_prev`` applied up to ``t_{n-1/2}`` instead of ``t*``: the
+    difference ``dis_prev (s' - 1/2)`` is added now.  Both errors become ``O(h^2)``.  The
+    elastic part (continuous at contact, ``kn delta -> 0``) is left alone, so an undamped
+    contact is integrated exactly as velocity Verlet does.  Arrays of one shape (or
+    broadcasting): ``raw`` the force (or acceleration) as evaluated, ``dis`` / ``dis_prev``
+    its velocity-dependent part now / at the last evaluation, ``q`` / ``q_prev`` the gaps
+    (``> 0`` inside)."""
     onset = (q > 0) & (q_prev <= 0)
     gone = (q <= 0) & (q_prev > 0)
-    if not (onset.any() or gone.any()):
+    if not (np.any(onset) or np.any(gone)):
         return raw
     with np.errstate(divide="ignore", invalid="ignore"):
         s_on = np.where(onset, q / (q - q_prev), 0.0)
         s_off = np.where(gone, q_prev / (q_prev - q), 0.0)
-    return np.where(onset, raw * (s_on + 0.5), np.where(gone, raw + raw_prev * (s_off - 0.5),
-                                                         raw))
+    return np.where(onset, raw + dis * (s_on - 0.5),
+                    np.where(gone, raw + dis_prev * (s_off - 0.5), raw))
 
 
 def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *, phases: int = PHASES,

@@ -100,6 +100,16 @@ def test_engine_runs_the_collision_model_step_for_step(integrator, model, gamma)
         assert sorted(engine) == pytest.approx(sorted(want), rel=tol)
 
 
+def test_predictor_corrector_is_velocity_verlet_for_an_undamped_contact(tmp_path):
+    lw = law("hooke", 0.0)
+    for name in ("velocity-verlet", "predictor-corrector"):
+        simulate(two_disks(1.3e-6), lw, dt=5e-6, steps=400, dump_every=400,
+                 rundir=tmp_path / name, integrator=name)
+    a, b = (list(iter_frames(tmp_path / n))[-1] for n in ("velocity-verlet",
+                                                           "predictor-corrector"))
+    assert np.allclose(a.x, b.x, rtol=0, atol=1e-15) and np.allclose(a.v, b.v, rtol=1e-12)
+
+
 def test_velocity_verlet_is_the_default_and_unchanged(tmp_path):
     lw = law("hooke", 2000.0)
     for name, kw in (("default", {}), ("named", {"integrator": "velocity-verlet"})):
@@ -130,13 +140,15 @@ def order(lw, integrator: str, key: str) -> float:
 
 
 @pytest.mark.parametrize("integrator,damped,low,high", [
-    ("velocity-verlet", False, 1.8, 3.2), ("velocity-verlet", True, 0.8, 1.3),
+    ("velocity-verlet", False, 2.8, 3.2), ("velocity-verlet", True, 0.8, 1.3),
     ("leapfrog", True, 0.8, 1.3), ("midpoint", True, 0.8, 1.3),
-    ("predictor-corrector", False, 1.8, 2.4), ("predictor-corrector", True, 1.8, 2.4)])
+    ("predictor-corrector", False, 2.8, 3.2), ("predictor-corrector", True, 1.8, 2.4)])
 def test_error_order_of_restitution(integrator, damped, low, high):
     """Worst-phase restitution error against dt: velocity Verlet (and the seed's schemes)
     are first order once the contact is damped (the dashpot sees a lagging velocity and its
-    force jumps at onset); the predictor-corrector stays second order."""
+    force jumps at onset); the predictor-corrector stays second order.  Undamped, velocity
+    Verlet's restitution is third order (its error is the symmetric scheme's O(h^3) at the
+    contact's ends), and the predictor-corrector is velocity Verlet there."""
     lw = law("ciamarra", 1e4) if damped else law("hooke", 0.0)
     assert low <= order(lw, integrator, "restitution") <= high
 

@@ -202,6 +202,14 @@ class GranularLaw(ContactLaw):
         return self.lammps_pair(notes)[0].removeprefix("gran/")
 
     # ----------------------------------------------------------------- NumPy force
+    def elastic_ccel(self, overlap, rinv):
+        """The velocity-independent part of ``ccel`` (normal force / r [N/m]) for (M,)
+        ``overlap`` [m] and ``1/r`` [1/m]: the normal spring ``kn delta / r``.  The rest of
+        :meth:`pair_force`'s force is velocity-dependent (dashpot, viscous slip, the Coulomb
+        cap it implies) -- what the predictor-corrector's onset correction weights
+        (:func:`lammpsgran.timestep.onset_exit_correction`)."""
+        return self.kn * overlap * rinv
+
     def pair_force(self, k, history=None, dt: float = 0.0, update: bool = False):
         """The law on M touching pairs: ``k`` a :class:`lammpsgran.laws.granular.Kinematics`;
         ``history`` ``(shear1, shear2)`` (M,) [m] for laws with a slip history.  Returns

@@ -10,11 +10,15 @@ Velocity Verlet (LAMMPS) evaluates the dashpot with the half-step velocity ``v_{
    tangential slip, Coulomb) sees at ``x_{n+1}``;
 3. onset/exit correction (:func:`lammpsgran.timestep.onset_exit_correction`): a contact that
    started inside the step -- its gap ``q = (r_i + r_j)^2 - r^2`` changed sign -- had its force
-   for a fraction of the step only: its first force is weighted by ``s + 1/2`` with
-   ``s = q_{n+1} / (q_{n+1} - q_n)``; a contact that ended inside the step gets back (or
-   returns) the part of its last force beyond the instant it ended,
-   ``f_n (s' - 1/2)``, ``s' = q_n / (q_n - q_{n+1})``.  A dashpot's force jumps at contact,
-   so without this the *onset phase* alone makes any fixed-step scheme first order;
+   for a fraction of the step only: the velocity-dependent part of its first force (all but
+   the normal spring, :meth:`~lammpsgran.laws.base.GranularLaw.elastic_ccel`) is weighted by
+   ``s + 1/2`` with ``s = q_{n+1} / (q_{n+1} - q_n)``; a contact that ended inside the step
+   gets back (or returns) the part of its last dissipative force beyond the instant it
+   ended, ``f_n (s' - 1/2)``, ``s' = q_n / (q_n - q_{n+1})``.  A dashpot's force jumps at
+   contact, so without this the *onset phase* alone makes any fixed-step scheme first order;
+   the spring's force is continuous there and is left alone, so an undamped contact (and
+   Lennard-Jones, which has no velocity-dependent force) is integrated exactly as velocity
+   Verlet does;
 4. corrector: ``v_{n+1} = v_{n+1/2} + h/2 a_{n+1}``.
 
 Local errors: the predicted velocity is off by ``O(h^2)``, so the force by ``O(gamma h^2)``
@@ -37,7 +41,8 @@ import numpy as np
 from lammpsgran.engines.numpy import integrate
 from lammpsgran.timestep import onset_exit_correction, predictor_corrector_bound
 
-_FIELDS = (0, 1, 2, 9, 10, 11, 12)    # cc, i, j, fx, fy, tor, energy of integrate.PairTerms
+# cc, i, j, dx, dy, rsq, fx, fy, tor, energy of integrate.PairTerms
+_FIELDS = (0, 1, 2, 3, 4, 5, 9, 10, 11, 12)
 
 
 class PredictorCorrector:
@@ -76,29 +81,34 @@ class PredictorCorrector:
         n = model.n
         self._carry(state)
         q = self._gaps(state)
-        cc, i, j, fx, fy, tor, e = integrate._evaluate(state, model, model.law, not setup,
-                                                       energy, _FIELDS)
+        cc, i, j, dx, dy, rsq, fx, fy, tor, e = integrate._evaluate(
+            state, model, model.law, not setup, energy, _FIELDS)
         raw = np.vstack([fx, fy, tor if tor is not None else np.zeros(len(fx))])
+        rows, terms_i, terms_j = raw, i, j
         f_now = np.zeros((3, len(q)))
-        f_now[:, cc] = raw
-        if setup:
-            terms_i, terms_j, rows = i, j, raw
-        else:
-            touched = q > 0
-            gone = np.flatnonzero(~touched & (self.q_prev > 0))
-            onset = self.q_prev[cc] <= 0
-            rows = raw
-            if onset.any():
-                k = np.flatnonzero(onset)
-                rows = raw.copy()
-                rows[:, k] = onset_exit_correction(raw[:, k], 0.0, q[cc[k]], self.q_prev[cc[k]])
-            terms_i, terms_j = i, j
-            if len(gone):
-                corr = onset_exit_correction(np.zeros((3, len(gone))), self.f_prev[:, gone],
-                                             q[gone], self.q_prev[gone])
-                terms_i = np.concatenate([i, state.ij[0, gone]])
-                terms_j = np.concatenate([j, state.ij[1, gone]])
-                rows = np.concatenate([rows, corr], axis=1)
+        if model.granular:
+            # the velocity-dependent part: all but the normal spring (laws.elastic_ccel)
+            r = np.sqrt(rsq)
+            el = model.law.elastic_ccel(state.pair_radsum[cc] - r, 1.0 / r)
+            dis = raw.copy()
+            dis[0] -= dx * el
+            dis[1] -= dy * el
+            f_now[:, cc] = dis
+            if not setup:
+                onset = np.flatnonzero(self.q_prev[cc] <= 0)
+                gone = np.flatnonzero((q <= 0) & (self.q_prev > 0))
+                if len(onset):
+                    k = cc[onset]
+                    rows = raw.copy()
+                    rows[:, onset] = onset_exit_correction(raw[:, onset], dis[:, onset], 0.0,
+                                                           q[k], self.q_prev[k])
+                if len(gone):
+                    corr = onset_exit_correction(np.zeros((3, len(gone))), 0.0,
+                                                 self.f_prev[:, gone], q[gone],
+                                                 self.q_prev[gone])
+                    terms_i = np.concatenate([i, state.ij[0, gone]])
+                    terms_j = np.concatenate([j, state.ij[1, gone]])
+                    rows = np.concatenate([rows, corr], axis=1)
         self.q_prev, self.f_prev = q, f_now
         fx, fy, tor = rows
         if model.granular:
