@@ -116,7 +116,19 @@ def main() -> None:
     ap.add_argument("--seeds", default="3,4,5")
     ap.add_argument("--dts", default="3.3e-5,1.6e-5,8e-6,4e-6,2e-6,1e-6")
     ap.add_argument("--out", default="reference/figures")
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the chart from OUT/flow-dt-convergence.json, run nothing")
     args = ap.parse_args()
+    if args.replot:
+        data = json.loads((Path(args.out) / "flow-dt-convergence.json").read_text())
+        res = {}
+        for key, v in data["runs"].items():
+            s, dt = key.split(":")
+            res[(int(s), dt if dt == "baseline" else float(dt))] = v
+        args.window, args.preshear = data["window"], data["preshear"]
+        chart(res, data["seeds"], data["dts"], data["auto_dt"],
+              Path(args.out) / "flow-dt-convergence.png", args)
+        return
     seeds = [int(s) for s in args.seeds.split(",")]
     dts = sorted((float(x) for x in args.dts.split(",")), reverse=True)
     ref = dts[-1]
@@ -162,6 +174,7 @@ def chart(res, seeds, dts, auto, path: Path, args) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker  # noqa: F401
     ref = dts[-1]
     fig, axes = plt.subplots(1, 4, figsize=(17, 4))
     for ax, key, label in ((axes[0], "ke", "mean kinetic energy"),
@@ -177,6 +190,9 @@ def chart(res, seeds, dts, auto, path: Path, args) -> None:
         ax.axvline(auto, color="k", ls=":", lw=1, label=f"auto dt {auto:.2g} s")
         ax.plot([], [], "k--", lw=1, label="chaos baseline (1 ulp)")
         ax.set_xlabel("dt [s]")
+        ax.set_xticks(dts[:-1])
+        ax.set_xticklabels([f"{d:.2g}" for d in dts[:-1]], fontsize=7, rotation=30)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_ylabel(f"|deviation| from dt = {ref:g} s [%]")
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3, which="both")
