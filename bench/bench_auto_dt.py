@@ -7,8 +7,8 @@ Both runs are real LAMMPS, same scene, same initial state; they differ in dt onl
 is chaotic, so trajectories cannot be compared disk by disk; what is compared is what a
 Couette experiment measures:
 
-* the stated error measure of `run.accuracy` (collision energy error |<e^2> - e^2| of the
-  stiffest pair, from lammpsgran.timestep) at each dt;
+* the stated error measure of `run.accuracy` (worst-onset-phase relative error of the
+  stiffest pair's restitution and contact time, from lammpsgran.timestep) at each dt;
 * the azimuthal velocity profile v_theta / (Omega R_in), averaged over the second half;
 * the mean kinetic energy and contact count over the second half.
 """
@@ -85,7 +85,7 @@ def main() -> None:
     print(f"{'dt [s]':30s} {plan_a.dt:16.4g} {dt_c:16.4g}")
     print(f"{'steps per run':30s} {plan_a.steps:16d} {plan_c.steps:16d}")
     print(f"{'loop time, all runs [s]':30s} {loops['auto']:16.3f} {loops['fixed']:16.3f}")
-    print(f"{'collision energy error':30s} {ea:16.4f} {ec:16.4f}   (run.accuracy = {acc})")
+    print(f"{'worst-phase e / t_c error':30s} {ea:16.4f} {ec:16.4f}   (run.accuracy = {acc})")
     print(f"{'peak contact force error':30s} {pa:16.4f} {pc:16.4f}")
     for key, label in (("ke", "mean KE, 2nd half [J]"), ("v_wheel", "v/(Omega R), 1st bin"),
                        ("v_3", "v/(Omega R), 4th bin"), ("contacts", "contacts, 2nd half")):

@@ -104,11 +104,25 @@ def _two_rank_speedup(costs: dict, atoms: int) -> float:
     return float(np.interp(np.log(max(atoms, 1)), np.log(n), r))
 
 
-def auto_ranks(plan: Plan) -> tuple[int, dict]:
+def _idle_cores(load: float | None = None) -> float:
+    """Cores not busy with other work: ``cpu_count - load`` (the 1-minute load average,
+    which counts this process too, so one idle core beside ours reads as >= 1)."""
+    import os
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except OSError:
+            return float(os.cpu_count() or 1)
+    return float(os.cpu_count() or 1) - load
+
+
+def auto_ranks(plan: Plan, load: float | None = None) -> tuple[int, dict]:
     """``--np auto`` (the default of ``lammpsgran run``): 2 ranks when the scene is above the
-    measured crossover in atoms *and* the loop time they save (the measured 2-rank speedup at
-    this size applied to the predicted 1-rank loop) exceeds what starting ``mpiexec`` costs;
-    else 1 (in-process)."""
+    measured crossover in atoms, the loop time they save (the measured 2-rank speedup at this
+    size applied to the predicted 1-rank loop) exceeds what starting ``mpiexec`` costs, and a
+    second core is idle (on a machine shared with other work, measured here, 2 ranks run
+    *slower* than 1); else 1 (in-process).  ``load``: the load average to judge by (default:
+    the machine's, :func:`os.getloadavg`)."""
     costs = measured_costs()
     crossover = costs.get("np_auto_crossover_atoms", 2000)
     overhead = costs.get("mpi_start_overhead_s", MPI_START_OVERHEAD_S)
@@ -118,9 +132,13 @@ def auto_ranks(plan: Plan) -> tuple[int, dict]:
     ns1 = float(min(ns)) if ns else 50.0
     loop1 = 1e-9 * ns1 * atoms * plan.steps
     saving = loop1 * (1.0 - 1.0 / speedup) if speedup > 1 else 0.0
-    n = 2 if atoms >= crossover and saving > overhead else 1
+    idle = _idle_cores(load)
+    n = 2 if atoms >= crossover and saving > overhead and idle >= 0.7 else 1
     if atoms < crossover:
         why = f"{atoms} atoms < the measured crossover of {crossover} atoms"
+    elif saving > overhead and idle < 0.7:
+        why = (f"2 ranks would pay on an idle machine ({speedup:.2f}x at {atoms} atoms), but "
+               f"only {max(idle, 0.0):.1f} core is idle (load average)")
     else:
         why = (f"2 ranks measured {speedup:.2f}x faster at {atoms} atoms: they would save "
                f"~{saving:.2g} s of a ~{loop1:.2g} s loop, "

@@ -67,9 +67,8 @@ class Model:
     def wheel(self) -> slice:
         return slice(self.n_free + self.n_wall, self.n)
 
-    @property
-    def granular(self) -> bool:
-        return self.law.is_granular
+    #: the law's ``granular`` flag, kept as a plain field: it is read several times a step
+    granular: bool = True
 
 
 @dataclass
@@ -121,6 +120,7 @@ def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
                   radius=radius, mass=mass, frozen=role == WALL, fixed=role != FREE,
                   dtfm=dtfm, dtirot=dtirot, gacc=gacc, skin=float(skin), box=system.box)
     model.neg_radius = -radius
+    model.granular = bool(law.granular)
     model.gforce = (mass[:n_free] * gacc[0], mass[:n_free] * gacc[1])
     x = np.ascontiguousarray(system.x[perm].T)
     if n_free + n_wall < system.n:
@@ -190,7 +190,9 @@ def build_neighbors(state: State, model: Model) -> None:
 def needs_rebuild(state: State, model: Model) -> bool:
     d = np.subtract(state.x, state.x_build, out=_scratch(state)[:2])
     np.multiply(d, d, out=d)
-    return bool(np.max(np.add(d[0], d[1], out=d[0]), initial=0.0) > 0.25 * model.skin**2)
+    if not d.shape[1]:
+        return False
+    return bool(np.add(d[0], d[1], out=d[0]).max() > 0.25 * model.skin**2)
 
 
 def _scratch(state: State) -> np.ndarray:
@@ -261,11 +263,12 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     np.multiply(g[:2], g[:2], out=d)
     np.add(d[0], d[1], out=g[2])                      # rsq = dx dx + dy dy
     # (flatnonzero then take(mode="clip") is ~1.7x faster than compress, measured.)
-    cm = np.flatnonzero(np.less(g[2], state.pair_cut2[a:b]))
+    # (.nonzero()[0] is np.flatnonzero without its two Python wrappers.)
+    cm = np.less(g[2], state.pair_cut2[a:b]).nonzero()[0]
     dx, dy, rsq = g.take(cm, axis=1, mode=CLIP)
     ci, cj = pij.take(cm, axis=1, mode=CLIP)
     cc = cm + a if a else cm
-    if not law.is_granular:
+    if not law.granular:
         fpair, e = law.central_force(rsq, energy)
         z = np.zeros(len(rsq))
         return [cc, ci, cj, dx, dy, rsq, fpair, z, z, dx * fpair, dy * fpair, None, e, None]
@@ -297,13 +300,13 @@ def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
     blocks).  Cundall-Strack history is stored block by block: each block owns its slice of
     the neighbour list, whose pairs that do not touch lose their history (LAMMPS unsets
     them)."""
-    if law.is_granular:
+    if law.granular:
         state.rw = model.radius * state.omega
     store = law.has_history and update_history
     # compute_forces wants only (i, j, fx, fy, tor): the blocks write fx, fy, tor straight
     # into one (3, P) buffer, so nothing but i and j is concatenated afterwards (at 100,000
     # disks the concatenation cost 6 ns per atom-step).
-    direct = law.is_granular and tuple(fields) == _FORCE_FIELDS
+    direct = law.granular and tuple(fields) == _FORCE_FIELDS
     if direct and (state.out is None or state.out.shape[1] < len(state.nlist)):
         state.out = np.empty((3, len(state.nlist)))
     parts, m = [], 0
