@@ -137,12 +137,14 @@ def auto_ranks(plan: Plan, load: float | None = None) -> tuple[int, dict]:
     if atoms < crossover:
         why = f"{atoms} atoms < the measured crossover of {crossover} atoms"
     elif saving > overhead and idle < 0.7:
-        why = (f"2 ranks would pay on an idle machine ({speedup:.2f}x at {atoms} atoms), but "
-               f"only {max(idle, 0.0):.1f} core is idle (load average)")
+        why = (f"{atoms} atoms >= the measured crossover of {crossover} atoms and 2 ranks "
+               f"would pay on an idle machine ({speedup:.2f}x), but only "
+               f"{max(idle, 0.0):.1f} core is idle (load average)")
     else:
-        why = (f"2 ranks measured {speedup:.2f}x faster at {atoms} atoms: they would save "
-               f"~{saving:.2g} s of a ~{loop1:.2g} s loop, "
-               f"{'more' if n == 2 else 'less'} than the {overhead:g} s mpiexec start")
+        why = (f"{atoms} atoms >= the measured crossover of {crossover} atoms; 2 ranks "
+               f"measured {speedup:.2f}x faster here would save ~{saving:.2g} s of a "
+               f"~{loop1:.2g} s loop, {'more' if n == 2 else 'less'} than the {overhead:g} s "
+               "mpiexec start")
     return n, {"choice": f"{n} MPI rank{'s' if n > 1 else ''}", "key": "ranks", "reason": why}
 
 
