@@ -30,7 +30,10 @@ def cmd(args) -> int:
     if args.points < 2:
         error(f"--points = {args.points}: must be >= 2")
         return EXIT_INPUT
-    fracs = tuple(np.geomspace(FRACTIONS[0], FRACTIONS[-1], args.points))
+    if not 6.0 < args.finest <= 1e5:
+        error(f"--finest = {args.finest}: must be in (6, 100000] (steps per contact time)")
+        return EXIT_INPUT
+    fracs = tuple(np.geomspace(1.0 / args.finest, FRACTIONS[-1], args.points))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -66,7 +69,9 @@ def register(subparsers) -> None:
                         "velocity-verlet; LAMMPS always runs velocity Verlet): "
                         + ", ".join(INTEGRATORS))
     q.add_argument("--points", type=int, default=len(FRACTIONS),
-                   help="timesteps per curve, from t_c/200 to t_c/6")
+                   help="timesteps per curve, from t_c/FINEST to t_c/6")
+    q.add_argument("--finest", type=float, default=1.0 / FRACTIONS[0], metavar="FINEST",
+                   help=f"the smallest dt is t_c/FINEST (default {1 / FRACTIONS[0]:g})")
     q.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     q.add_argument("--out", default="tradeoff-out")
     q.add_argument("--keep", action="store_true", help="keep every run directory under OUT/runs")

@@ -6,6 +6,15 @@ it with the bound of the integrator the engines actually run (seed report sectio
 
 The integrator
 --------------
+``--engine numpy --set run.integrator=NAME`` sweeps any of the NumPy engine's integrators
+against its own bound (:mod:`lammpsgran.timestep`: ``leapfrog`` has velocity Verlet's map,
+``midpoint`` the seed's ``1/w`` undamped and no stable dt with damping,
+``predictor-corrector`` velocity Verlet's ``2/w`` undamped and a lower damped bound); when no
+dt is stable the range is relative to the undamped bound.  Measured (numpy): ``lj-pair``
+velocity Verlet, leapfrog and predictor-corrector 0.837 of 2/w, midpoint 0.811 of 1/w (the
+finite amplitude's resonances, as below); ``rest`` velocity Verlet and leapfrog 0.991 of the
+damped bound, predictor-corrector 0.917 of its own, midpoint unstable at every dt (0.2-3 x
+1/w).  LAMMPS runs velocity Verlet only.  By default:
 Both engines run velocity Verlet (LAMMPS ``fix nve`` / ``fix nve/sphere``; the NumPy engine
 mirrors it step for step, :mod:`lammpsgran.reference_engine.integrate`): ``v += h/2 a``,
 ``x += h v``, forces at ``x(t+h)`` *with the half-step velocity* ``v(t+h/2)`` (the dashpot
