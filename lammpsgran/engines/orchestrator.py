@@ -98,13 +98,67 @@ def measured_costs() -> dict:
     return _json.loads(path.read_text()) if path.is_file() else {}
 
 
-def auto_ranks(plan: Plan) -> tuple[int, dict]:
-    """``--np auto``: 2 ranks above the measured crossover in atoms, else 1."""
-    crossover = measured_costs().get("np_auto_crossover_atoms", 2000)
-    n = 2 if plan.system.n >= crossover else 1
-    return n, {"choice": f"{n} MPI rank{'s' if n > 1 else ''}", "key": "ranks",
-               "reason": f"{plan.system.n} atoms {'>=' if n > 1 else '<'} the measured "
-                         f"crossover of {crossover} atoms where 2 ranks start to pay off"}
+#: wall time [s] ``mpiexec -n 2 lmp`` costs beyond the in-process run before its loop starts
+#: (process start, MPI init, reading the deck), measured by ``bench/bench_lammps.py`` on
+#: the development machine; ``costs.json`` may override it (``mpi_start_overhead_s``).
+MPI_START_OVERHEAD_S = 0.6
+
+
+def _two_rank_speedup(costs: dict, atoms: int) -> float:
+    """2-rank speedup at ``atoms``, interpolated in log(atoms) between the sizes
+    ``bench/bench_choices.py`` measured (``ratios.two_ranks_<N>_atoms``); 1 if unmeasured."""
+    import re
+    pts = sorted((int(m.group(1)), float(v)) for k, v in costs.get("ratios", {}).items()
+                 if (m := re.fullmatch(r"two_ranks_(\d+)_atoms", k)))
+    if not pts:
+        return 1.0
+    import numpy as np
+    n, r = np.array([p[0] for p in pts], float), np.array([p[1] for p in pts])
+    return float(np.interp(np.log(max(atoms, 1)), np.log(n), r))
+
+
+def _idle_cores(load: float | None = None) -> float:
+    """Cores not busy with other work: ``cpu_count - load`` (the 1-minute load average,
+    which counts this process too, so one idle core beside ours reads as >= 1)."""
+    import os
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except OSError:
+            return float(os.cpu_count() or 1)
+    return float(os.cpu_count() or 1) - load
+
+
+def auto_ranks(plan: Plan, load: float | None = None) -> tuple[int, dict]:
+    """``--np auto`` (the default of ``lammpsgran run``): 2 ranks when the scene is above the
+    measured crossover in atoms, the loop time they save (the measured 2-rank speedup at this
+    size applied to the predicted 1-rank loop) exceeds what starting ``mpiexec`` costs, and a
+    second core is idle (on a machine shared with other work, measured here, 2 ranks run
+    *slower* than 1); else 1 (in-process).  ``load``: the load average to judge by (default:
+    the machine's, :func:`os.getloadavg`)."""
+    costs = measured_costs()
+    crossover = costs.get("np_auto_crossover_atoms", 2000)
+    overhead = costs.get("mpi_start_overhead_s", MPI_START_OVERHEAD_S)
+    atoms = plan.system.n
+    speedup = _two_rank_speedup(costs, atoms)
+    ns = [v for k, v in costs.get("ns_per_disk_step", {}).items() if "1 rank" in k]
+    ns1 = float(min(ns)) if ns else 50.0
+    loop1 = 1e-9 * ns1 * atoms * plan.steps
+    saving = loop1 * (1.0 - 1.0 / speedup) if speedup > 1 else 0.0
+    idle = _idle_cores(load)
+    n = 2 if atoms >= crossover and saving > overhead and idle >= 0.7 else 1
+    if atoms < crossover:
+        why = f"{atoms} atoms < the measured crossover of {crossover} atoms"
+    elif saving > overhead and idle < 0.7:
+        why = (f"{atoms} atoms >= the measured crossover of {crossover} atoms and 2 ranks "
+               f"would pay on an idle machine ({speedup:.2f}x), but only "
+               f"{max(idle, 0.0):.1f} core is idle (load average)")
+    else:
+        why = (f"{atoms} atoms >= the measured crossover of {crossover} atoms; 2 ranks "
+               f"measured {speedup:.2f}x faster here would save ~{saving:.2g} s of a "
+               f"~{loop1:.2g} s loop, {'more' if n == 2 else 'less'} than the {overhead:g} s "
+               "mpiexec start")
+    return n, {"choice": f"{n} MPI rank{'s' if n > 1 else ''}", "key": "ranks", "reason": why}
 
 
 def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "lammps",

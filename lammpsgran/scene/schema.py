@@ -35,6 +35,11 @@ from lammpsgran.laws import (GRANULAR_MODELS, MODELS, SEED_GAMMA_N, SEED_GAMMA_S
                              SEED_MU, law_class)
 
 
+#: the NumPy engine's time integrators (lammpsgran/engines/numpy/integrators/, one module
+#: each); LAMMPS runs only the first.  A test checks this list against the integrators.
+INTEGRATORS = ("velocity-verlet", "leapfrog", "midpoint", "predictor-corrector")
+
+
 # ============================================================================ the error
 class _Repr(reprlib.Repr):
     def repr_dict(self, x, level):   # keys in the order given, as the user wrote them
@@ -902,6 +907,9 @@ FIELDS: tuple[Field, ...] = (
           "gravitational acceleration [gx, gy]"),
     Field("run", "accuracy", in_range(0, 1, lo_open=True), 0.01, "",
           "the collision energy error `dt = \"auto\"` must meet"),
+    Field("run", "integrator", one_of(*INTEGRATORS), "velocity-verlet", "",
+          "the NumPy engine's time integrator (lammpsgran/engines/numpy/integrators/); LAMMPS "
+          "runs only `velocity-verlet`"),
     Field("run", "dump", Table("run.dump"), {}, "",
           "what the dumps hold: `[run.dump]` columns, precision, compress"),
     # ---- [run.dump]

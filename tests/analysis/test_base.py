@@ -10,6 +10,8 @@ from lammpsgran.analysis.base import BlockAccumulator, block_error
 
 from ._runs import COUETTE_START, couette_run
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 
 def _rundir(tmp_path, frames=20, dt=1e-3, every=10):
     """A hand-made run directory of ``frames`` frames: 3 free disks whose speed at frame k

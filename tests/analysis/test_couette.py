@@ -10,6 +10,8 @@ from lammpsgran.analysis.couette import FIT_X0, fit_exponential
 
 from ._runs import couette_analyses
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 
 def test_the_weighted_exponential_fit_recovers_a_known_decay():
     x = np.linspace(0.5, 8, 40)

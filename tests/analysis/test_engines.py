@@ -8,6 +8,8 @@ import lammpsgran
 from lammpsgran.analysis import ContactNetwork, CouetteProfiles, run_analyses
 from lammpsgran.analysis.summary import summarize
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 SCENE = ["contact.model=hooke", "contact.gamma_n=2000.0", "domain.outer_radius=0.09",
          "particles.packing_fraction=0.76",
          "run.steps=300", "run.dump_every=30"]

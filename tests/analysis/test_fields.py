@@ -9,6 +9,8 @@ from lammpsgran.elastic.packing import write_rundir
 
 from ._runs import box_run, couette_analyses, couette_run, radial_chains
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 R, F = 4e-3, 0.25
 
 

@@ -9,6 +9,8 @@ from lammpsgran.analysis.gsquared import gsquare_m, gsquared_image, render_snaps
 
 from ._runs import COUETTE_START, box_run, couette_run
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 
 def test_gsquared_of_a_ramp_and_a_plane_follows_gsquare_m():
     y, x = np.mgrid[0:20, 0:30].astype(float)

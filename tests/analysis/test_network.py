@@ -12,6 +12,8 @@ from lammpsgran.elastic.packing import synthetic_packing, write_rundir
 
 from ._runs import couette_analyses
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 R, F = 4e-3, 0.1
 
 

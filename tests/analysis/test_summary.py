@@ -10,6 +10,8 @@ from lammpsgran.analysis.summary import keys, summarize
 
 from ._runs import box_run, couette_run
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 START = 0.35     # s: a short window keeps these tests quick
 
 

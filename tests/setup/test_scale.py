@@ -21,6 +21,8 @@ from lammpsgran.setup import cache as packing_cache
 from lammpsgran.setup.packing import cache_fields
 from lammpsgran.setup import packing as P
 
+pytestmark = pytest.mark.lammps   # runs real LAMMPS
+
 REDUCED = 'run.dump.columns=["id","type","x","y","z","vx","vy","omegaz"]'
 
 
