@@ -46,6 +46,7 @@ def test_progress_hook_reports_steps_and_changes_no_bit(tmp_path):
     plain = tmp_path / "plain"
     plain.mkdir()
     (plain / "in.lammps").write_text(deck)
+    (plain / "atoms.data").write_bytes((out / "atoms.data").read_bytes())
     run_subprocess(plain / "in.lammps", plain, plan.steps, nprocs=0)
     a, b = list(iter_frames(out))[-1], list(iter_frames(plain))[-1]
     assert (a.x == b.x).all() and (a.v == b.v).all()

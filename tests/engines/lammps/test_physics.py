@@ -196,15 +196,23 @@ def test_np_auto_records_its_choice(cli, tmp_path):
     assert code == 0, err
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     ranks = [c for c in manifest["choices"] if c["key"] == "ranks"]
-    # auto follows the measured crossover: 2 ranks from there on, 1 below (two-disk)
-    from lammpsgran.engines.orchestrator import measured_costs
-    crossover = measured_costs().get("np_auto_crossover_atoms", 2000)
     assert len(ranks) == 1 and "crossover" in ranks[0]["reason"]
-    assert manifest["nprocs"] == (2 if manifest["n_atoms"] >= crossover else 1)
-    code, _, err = cli("run", "two-disk", "--np", "auto", "--quiet", "--out", tmp_path / "two",
-                       "--set", "run.steps=100")
-    small = json.loads((tmp_path / "two" / "manifest.json").read_text())
-    assert code == 0 and small["n_atoms"] < crossover and small["nprocs"] == 1
+    assert manifest["nprocs"] == int(ranks[0]["choice"].split()[0])
+    # the rule itself, with the machine's load given: 2 ranks only above the crossover, when
+    # they save more than mpiexec's start and a second core is idle
+    from lammpsgran.engines.orchestrator import auto_ranks, measured_costs
+    from lammpsgran.plan import make_plan
+    from lammpsgran.scene import load_scene
+    crossover = measured_costs().get("np_auto_crossover_atoms", 2000)
+    long_box = make_plan(load_scene("box", ["run.steps=2000000"]))
+    assert long_box.system.n >= crossover
+    assert auto_ranks(long_box, load=0.0)[0] == 2
+    assert auto_ranks(long_box, load=8.0)[0] == 1            # no idle core: in-process
+    short_box = make_plan(load_scene("box", ["run.steps=10"]))
+    assert auto_ranks(short_box, load=0.0)[0] == 1           # mpiexec's start would not pay
+    two = make_plan(load_scene("two-disk"))
+    n, choice = auto_ranks(two, load=0.0)
+    assert two.system.n < crossover and n == 1 and "< the measured crossover" in choice["reason"]
     code, _, err = cli("run", "box", "--np", "0", "--out", tmp_path / "x")
     assert code == 2 and "--np = 0" in err
 
