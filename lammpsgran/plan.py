@@ -19,6 +19,7 @@ from lammpsgran.scene.schema import check_run_length
 from lammpsgran.setup.system import FREE, WHEEL, System
 
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
+SETTLE_AUTO_CHUNKS = 100   # run.settle = "auto": this many quench chunks of t_c / 2 each
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up
 
 
@@ -34,6 +35,8 @@ class Plan:
     energy_limit: float
     notes: dict = field(default_factory=dict)
     dump: DumpSpec = field(default_factory=DumpSpec)   # what the dumps hold (run.dump)
+    settle_steps: int = 0      # steps of the settling stage before step 0 (run.settle)
+    settle_every: int = 0      # quench interval: free velocities and spins zeroed this often
 
     @property
     def duration(self) -> float:
@@ -118,6 +121,46 @@ def energy_scale(system: System, law: ContactLaw, gravity) -> float:
     return max(ke0, M * g * span, 0.5 * M * v_wheel**2, lj, 0.5 * M * 0.01**2, 1e-30)
 
 
+def settle_plan(scene: Scene, system: System, law: ContactLaw, dt: float) -> tuple[int, int,
+                                                                                dict]:
+    """``run.settle`` resolved: ``(steps, every, note)``.
+
+    The settling stage is a *quench* with the wheel still: the free disks are integrated with
+    the scene's own law and walls, and every ``every`` steps their velocities and spins are
+    set to zero (LAMMPS: ``run N every M "velocity ..." "set ..."``; the NumPy engine does the
+    same, chunk by chunk, each chunk starting with a run's setup).  ``every`` is half the
+    contact time of the typical pair (``t_c / 2``: an overlap released from rest turns its
+    spring energy into motion in about that time, so zeroing then removes most of it; the
+    contact damping takes the rest).  Without it a generated packing's residual overlaps
+    (up to ``setup.packing.TARGET_OVERLAP`` of a diameter) are released when the wheel
+    starts: a burst of kinetic energy larger than the sheared flow's, decaying over tenths of
+    a second.  Such a scene's packing is also relaxed further before the run
+    (:data:`lammpsgran.setup.packing.SETTLED_TARGET_OVERLAP`), so the stage has little left
+    to do except near jamming.  ``"auto"``: :data:`SETTLE_AUTO_CHUNKS` chunks for an annulus
+    whose wheel turns and whose disks are a generated packing at rest (the sheared scenes),
+    none otherwise; a number [s] is rounded to whole chunks (at least one when > 0)."""
+    from lammpsgran.setup.packing import relax_target, settled_start
+    want = scene.run.settle
+    if not settled_start(scene) or not np.any(system.role == FREE):
+        return 0, 0, {}
+    t_c = law.time_unit(reference_m_eff(system))
+    every = max(1, int(round(0.5 * t_c / dt)))
+    if want == "auto":
+        chunks = SETTLE_AUTO_CHUNKS
+        rule = (f"auto: {SETTLE_AUTO_CHUNKS} chunks of t_c/2 (a sheared annulus with a "
+                "generated packing at rest)")
+    else:
+        chunks = max(1, int(round(float(want) / (every * dt))))
+        rule = f"given: {float(want):.4g} s in whole chunks of t_c/2"
+    steps = chunks * every
+    return steps, every, {"steps": steps, "every": every, "chunks": chunks,
+                          "packing_target_overlap": relax_target(scene),
+                          "duration": steps * dt, "t_c": t_c, "rule": rule,
+                          "how": "quench with the wheel still: free-disk velocities and "
+                                 f"spins zeroed every {every} steps ({every * dt:.3g} s = "
+                                 "t_c/2), the scene's own law and walls; then t = 0"}
+
+
 def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     """Resolve a scene for ``engine`` (which matters only to ``dt = "auto"`` for ciamarra:
     the NumPy engine runs the exact law, LAMMPS its gran/hooke mapping)."""
@@ -134,6 +177,10 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     steps = check_run_length(scene, dt)   # duration / dt within one LAMMPS run
     dump_every = scene.run.dump_every or max(1, steps // 100)
     limit = ENERGY_LIMIT_FACTOR * energy_scale(system, law, scene.gravity)
+    settle_steps, settle_every, settle_note = settle_plan(scene, system, law, dt)
+    if settle_note:
+        notes["settle"] = settle_note
     return Plan(scene=scene, system=system, law=law, dt=dt, steps=steps, dump_every=dump_every,
                 gravity=tuple(scene.gravity), energy_limit=limit, notes=notes,
-                dump=DumpSpec.of(scene.run.dump))
+                dump=DumpSpec.of(scene.run.dump), settle_steps=settle_steps,
+                settle_every=settle_every)

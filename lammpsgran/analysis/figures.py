@@ -7,7 +7,8 @@ depends on the scene: annuli get the Couette profiles (velocity with the shear-b
 spin and fluctuations, packing fraction and pressure, mu against (R_i/r)^2, the wheel
 torque); boxes get maps of the packing fraction and the pressure; every granular run gets
 the force distribution, coordination and fabric, force chains and the G^2 calibration.
-Averages are over the steady part (:func:`.summary.default_start`: the second half).
+Averages are over the steady part (:func:`.summary.default_start`: from the steady-state
+start of :mod:`.steady`, at most half-way).
 """
 
 from __future__ import annotations
@@ -364,8 +365,8 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     """Write the granular-analysis figures of ``run`` (a Run or a path) into ``out_dir``;
     returns ``[{"src": png name, "caption": text, "csv": csv name or None}, ...]`` (names
     relative to ``out_dir``).  Nothing for a Lennard-Jones run (no contact network), a run
-    with fewer than 2 frames or fewer than ``MIN_DISKS`` free disks.  ``start`` [s]: the averaging window's start (default the
-    second half); ``tag``: file-name prefix (default the run directory's name);
+    with fewer than 2 frames or fewer than ``MIN_DISKS`` free disks.  ``start`` [s]: the averaging window's start (default
+    :func:`.summary.default_start`); ``tag``: file-name prefix (default the run directory's name);
     ``gsquared``: also render photoelastic images for the G^2 calibration."""
     from .base import as_run
     from .couette import CouetteProfiles
@@ -386,7 +387,9 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     first, last, n = frame_times(run)
     if n < 2:
         return []
-    start = first + 0.5 * (last - first) if start is None else start
+    if start is None:
+        from .summary import default_start
+        start = default_start(run)
     annulus = run.scene.get("domain", {}).get("shape") == "annulus"
     fields = CouetteProfiles() if annulus else CoarseGrainedFields()
     net = ContactNetwork()

@@ -27,8 +27,8 @@ The annulus keys (and their ``_err``) are present only for annulus runs.  Defini
 :mod:`.network` (coordination, rattlers, force tail), :mod:`.couette` (decay length, torque,
 slip); errors: :mod:`.base` (block averaging over time).
 
-The window starts at ``start`` [s] (default :func:`default_start`: the second half of the
-run) and ends with the last frame.  All quantities come from one pass over the frames.
+The window starts at ``start`` [s] (default :func:`default_start`: the steady-state start of
+:mod:`.steady`, at most half-way) and ends with the last frame.  All quantities come from one pass over the frames.
 """
 
 from __future__ import annotations
@@ -56,13 +56,16 @@ def keys(annulus: bool) -> list[str]:
 
 
 def default_start(run) -> float:
-    """Where the steady part starts when none is given [s]: half-way through the run.
-
-    The flow of a sheared run needs time to develop; until a steady-state criterion on the
-    torque or the kinetic energy is part of the run (the settled-start work), the second
-    half of the frames is the steady part."""
+    """Where the steady part starts when none is given [s]: the steady-state start of
+    :func:`lammpsgran.analysis.steady.steady_state` (a criterion on the kinetic energy of the
+    grains: the first block after which no block mean leaves the last half's mean by more
+    than 3 times its block spread) when that comes before half-way, else half-way through
+    the run (a run that never settled by the criterion: its second half)."""
+    from .steady import steady_state
     first, last, _ = frame_times(run)
-    return first + 0.5 * (last - first)
+    half = first + 0.5 * (last - first)
+    st = steady_state(run)
+    return min(st.t_steady, half) if st.reached else half
 
 
 def _f(x) -> float:
@@ -81,7 +84,7 @@ def summarize(run_or_path, start: float | None = None) -> dict:
     run = as_run(run_or_path)
     first, last, _ = frame_times(run)
     if start is None:
-        start = first + 0.5 * (last - first)
+        start = default_start(run)
     elif not (isinstance(start, (int, float)) and math.isfinite(start)
               and first <= start <= last):
         raise AnalysisInputError("start", start, f"a time in [{first:.6g}, {last:.6g}] s "

@@ -71,20 +71,22 @@ class CundallStrack(GranularLaw):
            ``shear = (fn/fs)(shear + m_eff gamma_t vtr / kt) - m_eff gamma_t vtr / kt``;
            when ``shrmag == 0`` the tangential force is zero.
 
-        ``update`` is False on the setup force evaluation of a run (LAMMPS's
-        ``update->setupflag``; step 0) and for the dump-time ``single()`` evaluation, which
-        also does not keep the rescaled history (use the returned history only when
-        ``update``).
+        ``update`` is ``"setup"`` on the setup force evaluation of a run (LAMMPS's
+        ``update->setupflag``; step 0): the history is not advanced (steps 1 and 3 skipped)
+        but the Coulomb rescale of step 5 is kept, as ``compute()`` does it outside ``if
+        (shearupdate)`` -- it matters when a run follows another (``run.settle``), whose
+        histories are not zero.  ``update`` is False for the dump-time ``single()``, which
+        keeps nothing (use the returned history only when ``update``).
         """
         kt, gamma_t, mu = self.kt, self.gamma_t, self.mu
         ccel = normal_force(k, self.kn, self.gamma_n, k.vnnr)
         s1 = np.array(history[0], dtype=float, copy=True)
         s2 = np.array(history[1], dtype=float, copy=True)
-        if update:
+        if update is True:
             s1 += k.vtr1 * dt
             s2 += k.vtr2 * dt
         shrmag = np.sqrt(s1 * s1 + s2 * s2)
-        if update:
+        if update is True:
             rsht = (s1 * k.dx + s2 * k.dy) * k.rsqinv
             s1 -= rsht * k.dx
             s2 -= rsht * k.dy

@@ -210,6 +210,7 @@ def _facts(run: Run) -> list[tuple[str, str]]:
     costs = _costs()
     for c in m.get("choices", []):
         facts.append((f"choice: {c['choice']}", f"{c['reason']}{_saving(c, costs)}"))
+    facts += start_facts(run)
     cm = m.get("notes", {}).get("ciamarra_mapping")
     if cm:
         facts.append(("ciamarra -> gran/hooke", (
@@ -217,6 +218,46 @@ def _facts(run: Run) -> list[tuple[str, str]]:
             f"restitution {cm['restitution']:.4f} at m_eff = {cm['reference_m_eff']:.3g} kg; "
             f"contact time {cm['ciamarra_contact_time']:.4g} s (exact) vs "
             f"{cm['hooke_contact_time']:.4g} s (mapped)")))
+    return facts
+
+
+def first_frame_overlap(run: Run) -> float | None:
+    """Largest overlap of the first frame's contacts [m] (None without a contact frame)."""
+    from lammpsgran.rundir.format import CONTACTS, TRAJ, dump_file
+    if not (dump_file(run.path, TRAJ).exists() and dump_file(run.path, CONTACTS).exists()):
+        return None
+    fr = next(run.frames(frames={0}), None)
+    cf = next(run.contacts(frames={0}), None)
+    if fr is None or cf is None or fr.radius is None:
+        return None
+    a = np.clip(np.searchsorted(fr.id, cf.id1), 0, fr.id.size - 1)
+    b = np.clip(np.searchsorted(fr.id, cf.id2), 0, fr.id.size - 1)
+    return float(np.max(fr.radius[a] + fr.radius[b] - cf.dist, initial=0.0))
+
+
+def start_facts(run: Run) -> list[tuple[str, str]]:
+    """How the start was prepared (``run.settle``) and when the flow reached steady state
+    (:mod:`lammpsgran.analysis.steady`), for granular runs with free disks."""
+    m = run.manifest
+    if not m.get("n_free") or m.get("law", {}).get("model") == "lennard-jones":
+        return []
+    st = m.get("notes", {}).get("settle")
+    d_min = 2 * min((t["radius"] for t in m.get("types", []) if t.get("role") == "free"),
+                    default=0.0)
+    ov = first_frame_overlap(run)
+    ov_text = (f"; largest overlap of the first frame {ov / d_min:.2g} of the smallest "
+               "diameter" if ov is not None and d_min > 0 else "")
+    if st:
+        how = (f"settled: packing relaxed to overlaps below {st['packing_target_overlap']:g} "
+               f"of a diameter, then {st['chunks']} chunks of {st['every']} steps "
+               f"({st['duration']:.3g} s) with the wheel still, the free disks' velocities "
+               f"and spins zeroed after each (run.settle, {st['rule']})")
+    else:
+        how = "as generated (run.settle = 0: no settling stage)"
+    facts = [("start", how + ov_text)]
+    if len(run.thermo.get("time", [])) > 1:
+        from lammpsgran.analysis.steady import steady_state
+        facts.append(("steady state", steady_state(run).describe()))
     return facts
 
 

@@ -902,6 +902,14 @@ FIELDS: tuple[Field, ...] = (
           "gravitational acceleration [gx, gy]"),
     Field("run", "accuracy", in_range(0, 1, lo_open=True), 0.01, "",
           "the collision energy error `dt = \"auto\"` must meet"),
+    Field("run", "settle", Either(Keyword(word="auto"), nonnegative_real(MAX_DURATION)), "auto",
+          "s", "a settling stage before the measured run, with the wheel still: free disks "
+          "integrated with their velocities and spins zeroed every half contact time (a "
+          "quench that drains the generated packing's overlaps); then t = 0, the wheel starts "
+          "and the dumps begin.  `\"auto\"`: 100 half contact times for an annulus whose wheel "
+          "turns and whose disks are a generated packing at rest (`particles.speed` = 0), "
+          "else 0 (none); a settled start also relaxes the packing to overlaps below 1e-5 "
+          "of a diameter"),
     Field("run", "dump", Table("run.dump"), {}, "",
           "what the dumps hold: `[run.dump]` columns, precision, compress"),
     # ---- [run.dump]

@@ -41,6 +41,13 @@ from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 ALGORITHM = "random-fire-cells/1"   # part of the cache key: change it when packings change
 MAX_OVERLAP = 0.01      # of the smallest diameter, after packing generation
 TARGET_OVERLAP = 0.5 * MAX_OVERLAP   # what relaxation aims for (the limit is then kept)
+# A scene with a settled start (run.settle, see settled_start) relaxes much further: a sheared
+# run must not start by releasing the packing's overlaps (their spring energy, up to
+# TARGET_OVERLAP of a diameter per contact, exceeds the kinetic energy of the sheared flow).
+# Measured on the couette cell (992 disks): 445 FIRE steps at 0.74 and 837 at 0.80 instead
+# of 226 and 401, a fraction of a second; near jamming (0.82) FIRE stalls at ~2e-3 d with
+# the overlaps nearly balanced, and the settling stage of the run does the rest.
+SETTLED_TARGET_OVERLAP = 1e-5
 PROGRESS_MIN_DISKS = 5000            # a progress bar on stderr from this many disks on
 MAX_STEPS = 20000                    # FIRE steps per attempt, whatever N
 STALL_WINDOW = 500                   # steps over which the largest overlap must fall by
@@ -307,12 +314,30 @@ class _Bar:
         self.tqdm.close()
 
 
+def settled_start(scene) -> bool:
+    """Whether the run starts settled (``run.settle``): a given settling time > 0, or
+    ``"auto"`` for the sheared scenes -- an annulus whose wheel turns, with a generated
+    packing at rest (``particles.speed = 0``).  Such a packing is relaxed to :data:`SETTLED_TARGET_OVERLAP`, and the run
+    settles it with the wheel still before t = 0 (:func:`lammpsgran.plan.settle_plan`)."""
+    want = getattr(scene.run, "settle", 0)
+    if want == "auto":
+        # a scene that gives its disks an initial speed wants them moving: not settled
+        return (scene.domain.shape == "annulus" and bool(scene.walls.inner_omega)
+                and not scene.particles.list and not scene.particles.speed)
+    return bool(want)
+
+
+def relax_target(scene) -> float:
+    """The largest overlap, in smallest diameters, the packing relaxation aims for."""
+    return SETTLED_TARGET_OVERLAP if settled_start(scene) else TARGET_OVERLAP
+
+
 def cache_fields(scene) -> dict:
     """What a packing depends on (and nothing else)."""
     d, p = scene.domain, scene.particles
     dims = ({"inner_radius": d.inner_radius, "outer_radius": d.outer_radius}
             if d.shape == "annulus" else {"width": d.width, "height": d.height})
-    return {"algorithm": ALGORITHM, "max_overlap": MAX_OVERLAP, "target": TARGET_OVERLAP,
+    return {"algorithm": ALGORITHM, "max_overlap": MAX_OVERLAP, "target": relax_target(scene),
             "shape": d.shape, **dims,
             "count": p.count, "packing_fraction": p.packing_fraction,
             "diameters": list(p.diameters), "fractions": list(p.fractions), "seed": p.seed}
@@ -404,9 +429,10 @@ def _pack_once(scene: Scene, rng, work: dict, show: bool) -> tuple[np.ndarray, n
     relax = _Relaxation(scene, radii, work)
     relax.confine(X, None)
     d_min = 2.0   # the smallest diameter, in units of the smallest radius
-    bar = _Bar(n, TARGET_OVERLAP * d_min) if show else None
+    target = relax_target(scene)
+    bar = _Bar(n, target * d_min) if show else None
     try:
-        X, _ = relax.fire(X, TARGET_OVERLAP * d_min, bar)
+        X, _ = relax.fire(X, target * d_min, bar)
     finally:
         if bar is not None:
             bar.close()

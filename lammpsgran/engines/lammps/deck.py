@@ -155,6 +155,23 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
         w = s.wheel_omega
         wheel = {"wheel_omega": _f(w), "wheel_center": [_f(c) for c in s.wheel_center],
                  "wheel_axis": "1.0" if w > 0 else "-1.0", "wheel_period": _f(2 * math.pi / abs(w))}
+    settle = None
+    if plan.settle_steps:
+        settle = {"steps": plan.settle_steps, "every": plan.settle_every,
+                  "chunks": plan.settle_steps // plan.settle_every,
+                  "duration": f"{plan.settle_steps * plan.dt:.4g}",
+                  "chunk_time": f"{plan.settle_every * plan.dt:.4g}",
+                  # between chunks (and after the last): the quench
+                  "commands": '"velocity free set 0.0 0.0 0.0"' + (
+                      ' "set group free omega 0.0 0.0 0.0"' if granular else "")}
+        if by_role[WHEEL]:
+            # restored after the stage exactly as the System has them: v = w (-(y-cy), x-cx)
+            # (LAMMPS parses "-w*(...)" as (-w)*(...), the same double as w*(-(...)))
+            w, (cx, cy) = s.wheel_omega, s.wheel_center
+            settle["wheel_vx"] = f"-{_f(w)}*(y-({_f(cy)}))" if w >= 0 else \
+                f"{_f(-w)}*(y-({_f(cy)}))"
+            settle["wheel_vy"] = f"{_f(w)}*(x-({_f(cx)}))"
+            settle["wheel_spin"] = f" omega 0.0 0.0 {_f(w)}" if granular else ""
     ps, comment = law.lammps_pair(plan.notes) if granular else ("", "")
     radius_expr = "+".join(f"(type=={t['type']})*{_f(t['radius'])}" for t in table)
     return {
@@ -182,6 +199,7 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
         "radius_expr": radius_expr,
         "rotation": law.has_torque, "no_torque_reason": law.no_torque_reason(),
         "flat_walls": flat,
+        "settle": settle,
         **wheel,
     }
 

@@ -140,12 +140,50 @@ def _problem(state: State, model: Model, energy_limit: float) -> str | None:
     return None
 
 
+def settle(state: State, model: Model, steps: int, every: int, energy_limit: float) -> str | None:
+    """The deck's settling stage (``run.settle``; :func:`lammpsgran.plan.settle_plan`):
+    ``steps / every`` chunks of ``every`` steps with the wheel still, each chunk a LAMMPS
+    ``run`` (its setup: a fresh neighbour list and forces with the history not advanced),
+    the free disks' velocities and spins zeroed after every chunk (``run N every M
+    "velocity free set 0 0 0" "set group free omega 0 0 0"``).  Then, as the deck's
+    ``reset_timestep 0`` and ``set group wheel vx ... vy ... omega ...``: step 0 again and
+    the wheel's initial velocities back (``fix move`` is defined only now, so its time
+    origin is the new step 0).  Returns why the stage had to stop, or None."""
+    w = model.wheel
+    rate = model.wheel_rate
+    v_wheel, om_wheel = state.v[:, w].copy(), state.omega[w].copy()
+    model.wheel_rate = 0.0          # still: place_wheel keeps x0, v = 0, spin 0
+    state.v[:, w] = 0.0             # velocity wheel set 0 0 0; set group wheel omega 0 0 0
+    state.omega[w] = 0.0
+    nf = model.n_free
+    problem = None
+    try:
+        for _ in range(steps // every):
+            integrate.setup(state, model)
+            for _ in range(every):
+                integrate.step(state, model)
+            problem = _problem(state, model, energy_limit)
+            if problem is not None:
+                return "settling stage: " + problem
+            state.v[:, :nf] = 0.0
+            if model.granular:
+                state.omega[:nf] = 0.0
+    finally:
+        model.wheel_rate = rate
+        state.step = 0
+        state.v[:, w] = v_wheel
+        state.omega[w] = om_wheel
+    return problem
+
+
 def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, steps: int,
              dump_every: int, rundir: Path, progress=None, energy_limit: float = math.inf,
-             skin: float | None = None, dump=None) -> dict:
+             skin: float | None = None, dump=None, settle_steps: int = 0,
+             settle_every: int = 0) -> dict:
     """Integrate a copy of ``system`` for ``steps`` steps and write the run directory.
     ``dump``: the scene's ``run.dump`` (columns, digits, compression; None: the default
-    full dumps), written as the deck's dumps would be.
+    full dumps), written as the deck's dumps would be.  ``settle_steps`` in chunks of
+    ``settle_every``: the settling stage before step 0 (:func:`settle`; nothing written).
 
     Returns ``{"status": "ok"|"unstable", "message", "steps_done", "wall_time" [s],
     "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
@@ -164,9 +202,13 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     t_loop = t0
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            problem = None
+            if settle_steps:
+                problem = settle(state, model, settle_steps, max(1, settle_every),
+                                 energy_limit)
             integrate.setup(state, model)
             writer.frame(state)
-            problem = _problem(state, model, energy_limit)
+            problem = problem or _problem(state, model, energy_limit)
             t_loop = time.perf_counter()
             while problem is None and state.step < steps:
                 want_e = (state.step + 1) % dump_every == 0 and not model.granular
@@ -212,7 +254,8 @@ class NumpyEngine(Engine):
         timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                            steps=plan.steps, dump_every=plan.dump_every, rundir=rundir,
                            progress=progress, energy_limit=plan.energy_limit,
-                           dump=plan.dump)
+                           dump=plan.dump, settle_steps=plan.settle_steps,
+                           settle_every=plan.settle_every)
         status = timings.pop("status", "ok")
         message = timings.pop("message", "")
         return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),

@@ -344,8 +344,10 @@ def compute_forces(state: State, model: Model, *, setup: bool = False,
     """Pair forces and torques, then gravity on free disks and the freeze of wall disks."""
     n = model.n
     # only what the accumulation needs is gathered from the blocks: i, j, fx, fy, tor, energy
-    i, j, fx, fy, tor, e = _evaluate(state, model, model.law, not setup, energy,
-                                     _FORCE_FIELDS)
+    # a run's setup keeps the history's Coulomb rescale but does not advance it (see
+    # CundallStrack.pair_force): "setup", not False
+    i, j, fx, fy, tor, e = _evaluate(state, model, model.law, "setup" if setup else True,
+                                     energy, _FORCE_FIELDS)
     if model.granular:
         np.add(np.bincount(i, tor, n), np.bincount(j, tor, n), out=state.torque)
         state.torque *= model.neg_radius
