@@ -10,7 +10,11 @@ from lammpsgran.analysis.summary import summarize
 
 SCENE = ["contact.model=hooke", "contact.gamma_n=2000.0", "domain.outer_radius=0.09",
          "particles.packing_fraction=0.76",
-         "run.steps=300", "run.dump_every=30"]
+         "run.steps=300", "run.dump_every=30",
+         # unsettled: 300 steps after a settled start (the default) the unjammed packing at
+         # 0.76 has hardly a contact left to compare (tests/studies/test_settle.py compares
+         # the engines on a settled start)
+         "run.settle=0"]
 
 
 @pytest.fixture(scope="module")
