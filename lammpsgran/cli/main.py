@@ -15,7 +15,7 @@ from lammpsgran.scene import SceneError
 
 # One module per subcommand, in the order ``--help`` lists them.
 COMMANDS = ("demo", "scenes", "deck", "run", "report", "analyze", "lmp", "compare",
-            "stability", "tradeoff", "photoelastic", "stress")
+            "stability", "tradeoff", "photoelastic", "stress", "study")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,79 @@
+"""``lammpsgran study couette``: the Couette study of Howell & Behringer
+(:mod:`lammpsgran.studies.couette_study`).
+
+    lammpsgran study couette [--out DIR] [--fractions 0.74:0.82:7] [--omegas 1,2]
+                             [--duration S] [--workers N | --scheduler ADDR]
+                             [--engine lammps|numpy] [--set KEY=VALUE ...] [--quick]
+
+Exit status 0 when the report is written; 2 for invalid options (the message names the flag,
+the value and what is allowed); 1 when runs fail (their messages are printed).
+"""
+
+from __future__ import annotations
+
+from lammpsgran.cli.common import EXIT_ERROR, EXIT_INPUT, EXIT_OK, error
+
+
+def register(sub) -> None:
+    """Add ``study`` to an argparse ``add_subparsers()`` object."""
+    p = sub.add_parser("study", help="studies that sweep scenes and write a study report "
+                                     "(couette: the jamming transition of a Couette cell)",
+                       description="Run a study: many runs through the Dask sweep machinery, "
+                                   "then one report.")
+    kinds = p.add_subparsers(dest="study", required=True, metavar="STUDY")
+    c = kinds.add_parser(
+        "couette", help="packing fraction x wheel speed in the built-in couette cell",
+        description="Sweep the packing fraction across the jamming transition and the "
+                    "wheel speed in the built-in couette cell (~1000 disks), each run from "
+                    "a settled start to steady state; writes DIR/report.html with the "
+                    "transition, the shear band, rate independence, force distributions, "
+                    "G^2 and mu(r) (Howell, Behringer & Veje 1999; Kamrin & Koval 2012).")
+    c.add_argument("--out", default="couette-study", metavar="DIR",
+                   help="study directory (default: couette-study); re-running resumes it")
+    c.add_argument("--fractions", default=None, metavar="START:STOP:COUNT",
+                   help="packing fractions, START:STOP:COUNT or a comma list "
+                        "(default 0.74:0.82:7; --quick: 0.76,0.8)")
+    c.add_argument("--omegas", default=None, metavar="A,B",
+                   help="wheel speeds [rad/s] (default 1,2)")
+    c.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="seconds of shear per run (default 4; --quick: 0.3)")
+    c.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local Dask worker processes (default: one per core)")
+    c.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="address of a running Dask scheduler (tcp://host:8786): runs go to "
+                        "its workers, on as many machines as it has")
+    c.add_argument("--engine", default="lammps", choices=("lammps", "numpy"))
+    c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="an override for every run (repeatable), e.g. contact.mu=0.5")
+    c.add_argument("--quick", action="store_true",
+                   help="a small, short study (2 fractions x 2 speeds, ~300 disks, 0.3 s)")
+    c.set_defaults(func=cmd)
+
+
+def cmd(args) -> int:
+    from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.studies.couette_study import define, run_study
+    if args.workers is not None and args.workers < 1:
+        error(f"study couette: --workers = {args.workers}: must be a whole number >= 1")
+        return EXIT_INPUT
+    if args.workers is not None and args.scheduler:
+        error("study couette: --workers and --scheduler: give one (the scheduler has its "
+              "own workers)")
+        return EXIT_INPUT
+    try:
+        spec = define(args.fractions, args.omegas, args.duration, set=args.set,
+                      engine=args.engine, quick=args.quick)
+    except AnalysisInputError as exc:
+        error(f"study couette: {exc.name} = {exc.value!r}: {exc.allowed}")
+        return EXIT_INPUT
+    from lammpsgran.studies.sweep import SweepError
+    try:
+        run_study(args.out, spec, workers=args.workers, scheduler=args.scheduler,
+                  progress=True, log=print)
+    except SweepError as exc:
+        error(f"study couette: {exc}")
+        return EXIT_INPUT
+    except RuntimeError as exc:
+        error(str(exc))
+        return EXIT_ERROR
+    return EXIT_OK
