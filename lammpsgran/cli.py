@@ -20,7 +20,8 @@ DEMO_SCENE = "couette"
 # Subcommands contributed by other modules: (module, attribute) with register(subparsers).
 PLUGINS = [("lammpsgran.elastic.commands", "register"), ("lammpsgran.compare", "register"),
            ("lammpsgran.analysis.stability", "register"), ("lammpsgran.analysis.tradeoff",
-                                                          "register")]
+                                                          "register"),
+           ("lammpsgran.studies.sweep_commands", "register")]
 
 
 def _err(msg: str) -> None:
@@ -69,6 +70,11 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
+    if len(args.rundirs) == 1 and not args.compare:
+        from .studies.sweep_report import is_sweep_dir, sweep_report
+        if is_sweep_dir(args.rundirs[0]):
+            print(f"report: {sweep_report(args.rundirs[0], args.out)}")
+            return EXIT_OK
     if args.compare:
         if args.rundirs:
             _err("report: give RUNDIR... or --compare SCENE, not both")

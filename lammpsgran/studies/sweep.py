@@ -1,0 +1,1004 @@
+"""Sweeps and seed ensembles on Dask distributed: one run directory per point.
+
+::
+
+    lammpsgran sweep box --grid contact.mu=0.1,0.3,0.5 --seeds 3 --set run.duration=0.1 --out sw
+
+A sweep is a scene, fixed overrides (``--set``), a grid of keys (their product, or paired with
+``--zip``) and a number of packing seeds per point.  Its directory holds::
+
+    sweep.toml        the definition (scene data, set, grid, zip, seeds, engine, np) and the points
+    p000_mu=0.1/ ...  one run directory per run (``lammpsgran.run``), named from its point
+    results.csv       one row per run; results.parquet too when pyarrow is installed
+
+Each run is one Dask task calling :func:`lammpsgran.run` in a worker process (in-process LAMMPS,
+or ``mpiexec`` with ``np`` ranks), so the GIL never matters and the same code runs on a
+``LocalCluster``, an existing scheduler or a dask-jobqueue cluster (SLURM, PBS, LSF).
+
+Faults: a run that fails or goes unstable is a row with its status and message, and the sweep
+goes on; a task whose worker dies is rescheduled up to ``retries`` times (the scheduler's
+``allowed-failures``; task exceptions use Dask's ``retries=``); re-running the same sweep skips
+finished runs and restarts interrupted ones.  The run directory is the only state: a run is
+finished when its ``manifest.json`` says ``ok`` with every step done (or ``unstable``: the same
+scene goes unstable at the same step again) and its ``scene.toml`` is the point's resolved
+scene.  The sweep directory must be on a file system every worker sees.
+
+The API: :func:`define` (validate a sweep), :func:`sweep` (run it, blocking, returning the
+table) and :class:`SweepExecutor` (submit it to a Dask client you own).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import sys
+import threading
+import time
+import tomllib
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..scene import SceneError
+
+SWEEP_FILE, RESULTS_CSV, RESULTS_PARQUET = "sweep.toml", "results.csv", "results.parquet"
+FORMAT = 1
+SEED_KEY = "particles.seed"
+MANIFEST_COLUMNS = ("status", "message", "wall_time", "ns_per_atom_step", "steps_done", "steps")
+DEFAULT_RETRIES = 2
+CLUSTERS = ("slurm", "pbs", "lsf")
+EXIT_OK, EXIT_FAILED, EXIT_UNSTABLE = 0, 1, 3
+
+
+class SweepError(ValueError):
+    """An invalid sweep (grid, options) or a sweep directory that holds another sweep.
+    ``key`` names the option, ``value`` the offending value; the CLI exits 2."""
+
+    def __init__(self, key: str, value: Any, allowed: str):
+        self.key, self.value, self.allowed = key, value, allowed
+        super().__init__(f"{key} = {value!r}: {allowed}")
+
+
+class PointError(SceneError):
+    """One point of the grid is not a valid scene: ``point`` is its run name, ``keys`` its
+    values, ``key``/``value``/``allowed`` as in :class:`SceneError`."""
+
+    def __init__(self, point: str, keys: dict, err: SceneError):
+        super().__init__(err.key, err.value, err.allowed)
+        self.point, self.keys = point, dict(keys)
+        where = ", ".join(f"{k}={v!r}" for k, v in keys.items())
+        self.args = (f"point {point}" + (f" ({where})" if where else "") + f": {err}",)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM stopped the sweep: ``finished`` of ``total`` runs are in the table."""
+
+    def __init__(self, finished: int, total: int, out: Path):
+        super().__init__(f"interrupted: {finished} of {total} runs finished and kept in {out}; "
+                         "run the same command again to complete the sweep")
+        self.finished, self.total, self.out = finished, total, out
+
+
+# ------------------------------------------------------------------------------ values
+def _split_top(text: str) -> list[str]:
+    """Split on commas outside brackets and quotes: ``[0,-9.81],[0,-5]`` -> two items."""
+    items, depth, quote, cur = [], 0, None, []
+    for ch in text:
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            items.append("".join(cur))
+            cur = []
+            continue
+        cur.append(ch)
+    items.append("".join(cur))
+    return [s.strip() for s in items]
+
+
+def _toml_scalar(raw: str) -> Any:
+    """A value as ``--set`` reads it: TOML, or a bare word taken as a string."""
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def parse_values(key: str, text: str) -> list:
+    """The values of one ``--grid KEY=VALUES``.
+
+    ``0.76,0.78,0.8`` is a list (each item TOML, or a bare word: ``gap,tangent``);
+    ``START:STOP:COUNT`` is COUNT evenly spaced values from START to STOP inclusive
+    (``0.74:0.82:9``), whole numbers when START, STOP and the spacing are whole.
+    """
+    text = text.strip()
+    parts = text.split(":")
+    if len(parts) == 3 and "[" not in text and '"' not in text:
+        lo, hi, n = (_toml_scalar(p.strip()) for p in parts)
+        if not (_is_number(lo) and _is_number(hi)) or isinstance(n, bool) \
+                or not isinstance(n, int) or n < 1:
+            raise SweepError(f"--grid {key}", text, "a range is START:STOP:COUNT with numbers "
+                             "START, STOP and a whole COUNT >= 1, e.g. 0.74:0.82:9")
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise SweepError(f"--grid {key}", text, "START and STOP must be finite")
+        if n == 1:
+            return [lo]
+        step = (hi - lo) / (n - 1)
+        vals = [lo + i * step for i in range(n - 1)] + [hi]
+        if all(isinstance(v, int) for v in (lo, hi)) and float(step).is_integer():
+            return [int(round(v)) for v in vals]
+        # 12 significant digits: 0.74 + 0.01 * 5 is 0.79, not 0.7900000000000001
+        return [float(f"{v:.12g}") for v in vals]
+    items = _split_top(text)
+    if not text or any(not s for s in items):
+        raise SweepError(f"--grid {key}", text, "give a list of values, e.g. 0.76,0.78,0.8, "
+                         "or a range START:STOP:COUNT, e.g. 0.74:0.82:9")
+    return [_toml_scalar(s) for s in items]
+
+
+def parse_grid_item(item: str) -> tuple[str, list]:
+    """``contact.mu=0.1,0.3`` -> ("contact.mu", [0.1, 0.3])."""
+    if "=" not in item:
+        raise SweepError("--grid", item, "must be KEY=VALUES, e.g. contact.mu=0.1,0.3,0.5 or "
+                         "particles.packing_fraction=0.74:0.82:9")
+    key, text = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not p for p in key.split(".")):
+        raise SweepError("--grid", item, "KEY must be a dotted scene key like contact.mu")
+    return key, parse_values(key, text)
+
+
+def toml_value(value: Any) -> str:
+    """A value written as ``--set`` reads it back exactly (floats round-trip)."""
+    import tomli_w
+    return tomli_w.dumps({"v": value}).split("=", 1)[1].strip()
+
+
+def _label(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)):
+        return ",".join(_label(v) for v in value)
+    return str(value)
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._=+,-]+")
+
+
+# -------------------------------------------------------------------------- definition
+@dataclass(frozen=True)
+class Point:
+    """One run of a sweep: ``keys`` (dotted key -> value, the seed included when the sweep
+    has seeds) and the ``overrides`` that make it from the base scene (after ``--set``)."""
+
+    index: int
+    name: str
+    keys: dict
+    overrides: tuple
+
+    def as_job(self) -> dict:
+        return {"index": self.index, "name": self.name, "keys": dict(self.keys),
+                "overrides": list(self.overrides)}
+
+
+@dataclass
+class SweepSpec:
+    """A validated sweep definition.  ``data`` is the scene as parsed TOML (before ``set``);
+    ``grid`` maps dotted keys to their values, in order; ``seeds`` > 1 repeats every point
+    with ``particles.seed`` = the scene's seed + 0, 1, ..."""
+
+    scene: str
+    data: dict
+    set: list = field(default_factory=list)
+    grid: dict = field(default_factory=dict)
+    zip: bool = False
+    seeds: int = 1
+    engine: str = "lammps"
+    np: int = 1
+    base_seed: int = 1
+    points: list = field(default_factory=list)
+    resolved: dict = field(default_factory=dict)   # point name -> resolved scene dict
+
+    @property
+    def keys(self) -> list[str]:
+        """The columns that identify a point: the grid keys, then the seed when seeded."""
+        return list(self.grid) + ([SEED_KEY] if self.seeds > 1 else [])
+
+    @property
+    def group_keys(self) -> list[str]:
+        """The keys whose values make one point of an ensemble (the seed excluded)."""
+        return list(self.grid)
+
+    def definition(self) -> dict:
+        """What must match for a sweep directory to be resumed (execution options such as
+        the number of workers or the scheduler may change)."""
+        return {"format": FORMAT, "scene": self.data, "set": list(self.set),
+                "grid": {k: list(v) for k, v in self.grid.items()}, "zip": self.zip,
+                "seeds": self.seeds, "engine": self.engine, "np": self.np}
+
+    def to_toml(self) -> str:
+        import tomli_w
+        doc = {"sweep": {"format": FORMAT, "scene_given": self.scene, "engine": self.engine,
+                         "np": self.np, "zip": self.zip, "seeds": self.seeds,
+                         "set": list(self.set), "keys": self.keys,
+                         "grid": {k: list(v) for k, v in self.grid.items()}},
+               "scene": self.data,
+               "points": [{"name": p.name, "overrides": list(p.overrides), "keys": p.keys}
+                          for p in self.points]}
+        head = ("# lammpsgran sweep definition: re-running the same sweep into this directory "
+                "resumes it;\n# a different definition is refused unless --force.\n")
+        return head + tomli_w.dumps(doc)
+
+
+def _point_names(keys: list[str], combos: list[dict]) -> list[str]:
+    leaves = [k.rsplit(".", 1)[-1] for k in keys]
+    short = {k: (leaf if leaves.count(leaf) == 1 else k) for k, leaf in zip(keys, leaves)}
+    width = max(3, len(str(len(combos) - 1)))
+    names = []
+    for i, combo in enumerate(combos):
+        text = "_".join(f"{short[k]}={_label(v)}" for k, v in combo.items())
+        text = _UNSAFE.sub("_", text)[:96]   # the index keeps names unique; this keeps them read
+        names.append(f"p{i:0{width}d}" + (f"_{text}" if text else ""))
+    return names
+
+
+def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine="lammps",
+           np=1) -> SweepSpec:
+    """Validate a sweep and every one of its points (nothing runs).
+
+    ``scene``: built-in name, TOML path, dict or Scene; ``grid``: {dotted key: list of values
+    or a ``--grid`` string such as ``"0.74:0.82:9"``} (a dict keeps its order) or a list of
+    ``KEY=VALUES`` strings; ``set``: ``KEY=VALUE`` overrides for every point; ``zip``: pair the
+    grid keys' values instead of taking their product; ``seeds``: runs per point with
+    ``particles.seed`` = scene seed + 0 .. seeds-1.  Raises :class:`SweepError` for a bad grid
+    and :class:`PointError` (a :class:`SceneError`) naming the point and key of the first
+    invalid point.
+    """
+    from ..scene import Scene, load_scene, scene_data
+    if engine not in ("lammps", "numpy"):
+        raise SweepError("--engine", engine, "must be one of 'lammps', 'numpy'")
+    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
+        raise SweepError("--np", np, "must be a whole number >= 1 (MPI ranks per run)")
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise SweepError("--seeds", seeds, "must be a whole number >= 1")
+    items = list(grid.items()) if isinstance(grid, dict) else [parse_grid_item(g)
+                                                                for g in (grid or [])]
+    g: dict[str, list] = {}
+    for key, values in items:
+        if isinstance(values, str):
+            key, values = parse_grid_item(f"{key}={values}")
+        values = list(values) if isinstance(values, (list, tuple, range)) else [values]
+        if key in g:
+            raise SweepError("--grid", key, "is given twice; give each key once")
+        if not values:
+            raise SweepError(f"--grid {key}", values, "needs at least one value")
+        g[key] = values
+    if seeds > 1 and SEED_KEY in g:
+        raise SweepError("--seeds", seeds, f"cannot be combined with --grid {SEED_KEY}: "
+                         "give the seeds in the grid, or --seeds N, not both")
+    if zip and len({len(v) for v in g.values()}) > 1:
+        raise SweepError("--zip", {k: len(v) for k, v in g.items()},
+                         "every --grid key needs the same number of values to be paired")
+    label = scene.name if isinstance(scene, Scene) else str(scene)
+    data = scene_data(scene)
+    fixed = [str(s) for s in (set or [])]
+    base = load_scene(data, fixed)
+    spec = SweepSpec(scene=label, data=data, set=fixed, grid=g, zip=bool(zip), seeds=seeds,
+                     engine=engine, np=np, base_seed=base.particles.seed)
+    keys = list(g)
+    if not keys:
+        grid_combos = [{}]
+    elif zip:
+        grid_combos = [dict(builtins_zip(keys, vals)) for vals in builtins_zip(*g.values())]
+    else:
+        grid_combos = [dict(builtins_zip(keys, vals)) for vals in itertools.product(*g.values())]
+    combos = []
+    for c in grid_combos:
+        for r in range(seeds):
+            combos.append({**c, SEED_KEY: spec.base_seed + r} if seeds > 1 else dict(c))
+    for i, (name, combo) in enumerate(builtins_zip(_point_names(spec.keys, combos), combos)):
+        overrides = tuple(f"{k}={toml_value(v)}" for k, v in combo.items())
+        try:
+            sc = load_scene(data, fixed + list(overrides))
+        except SceneError as exc:
+            raise PointError(name, combo, exc) from None
+        spec.points.append(Point(i, name, combo, overrides))
+        spec.resolved[name] = tomllib.loads(sc.to_toml())
+    return spec
+
+
+builtins_zip = zip   # ``define`` has a parameter named zip
+
+
+def load_spec(sweepdir) -> SweepSpec:
+    """The sweep defined in ``SWEEPDIR/sweep.toml``, validated again."""
+    path = Path(sweepdir) / SWEEP_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{sweepdir} is not a sweep directory (no {SWEEP_FILE})")
+    doc = tomllib.loads(path.read_text())
+    s = doc["sweep"]
+    return define(doc["scene"], dict(s.get("grid", {})), set=s.get("set", []),
+                  zip=s.get("zip", False), seeds=s.get("seeds", 1), engine=s["engine"],
+                  np=s.get("np", 1))
+
+
+def _saved_definition(sweepdir: Path) -> dict | None:
+    path = sweepdir / SWEEP_FILE
+    if not path.is_file():
+        return None
+    doc = tomllib.loads(path.read_text())
+    s = doc.get("sweep", {})
+    return {"format": s.get("format"), "scene": doc.get("scene"), "set": s.get("set", []),
+            "grid": s.get("grid", {}), "zip": s.get("zip", False), "seeds": s.get("seeds", 1),
+            "engine": s.get("engine"), "np": s.get("np", 1)}
+
+
+# ------------------------------------------------------------------- run-directory state
+def run_state(rundir: Path, resolved: dict) -> str:
+    """``new`` (nothing there), ``done`` (ok with every step, or unstable: a result), or
+    ``interrupted`` (a killed run: manifest still ``running``, or none), ``failed``
+    (status error) and ``changed`` (scene.toml is not this point's scene): these three run
+    again."""
+    rundir = Path(rundir)
+    if not rundir.is_dir() or not any(rundir.iterdir()):
+        return "new"
+    scene_file, manifest_file = rundir / "scene.toml", rundir / "manifest.json"
+    try:
+        if tomllib.loads(scene_file.read_text()) != resolved:
+            return "changed"
+    except (OSError, tomllib.TOMLDecodeError):
+        return "interrupted"
+    try:
+        m = json.loads(manifest_file.read_text())
+    except (OSError, ValueError):
+        return "interrupted"
+    status = m.get("status")
+    if status == "ok" and m.get("steps_done") == m.get("steps"):
+        return "done"
+    if status == "unstable":
+        return "done"
+    if status == "running":
+        return "interrupted"
+    return "failed"
+
+
+# ----------------------------------------------------------------------------- the task
+_RUN_LOCK = threading.Lock()   # one run per process: LAMMPS runs chdir into its run dir
+
+
+def _summary(rundir: Path) -> tuple[dict, str]:
+    """``lammpsgran.analysis.summary.summarize(rundir)`` when that module exists: a flat dict
+    of floats (``packing_fraction``, ``coordination``, ``pressure``, ... and ``<name>_err``)."""
+    try:
+        from lammpsgran.analysis.summary import summarize
+    except ImportError as exc:
+        return {}, f"lammpsgran.analysis.summary is not available: {exc}"
+    try:
+        values = summarize(rundir)
+        return {str(k): (float(v) if _is_number(v) else v) for k, v in values.items()}, ""
+    except Exception as exc:  # noqa: BLE001 - one analysis failing must not lose the row
+        return {}, f"{type(exc).__name__}: {exc}"
+
+
+def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = "") -> dict:
+    """The results-table row of one run: the point's keys, the manifest columns and the
+    summary observables (or ``summary_error``)."""
+    rundir = Path(rundir)
+    row = {"run": job["name"], **job["keys"]}
+    if manifest is None and (rundir / "manifest.json").is_file():
+        try:
+            manifest = json.loads((rundir / "manifest.json").read_text())
+        except (OSError, ValueError):
+            manifest = None
+    m = manifest or {}
+    status = "error" if error else m.get("status", "error")
+    row.update(status=status, message=error or m.get("message", ""),
+               wall_time=m.get("wall_time"), ns_per_atom_step=m.get("ns_per_atom_step"),
+               steps_done=m.get("steps_done"), steps=m.get("steps"))
+    if status in ("ok", "unstable"):
+        values, err = _summary(rundir)
+        row.update(values)
+        if err:
+            row["summary_error"] = err
+    return row
+
+
+def _call_resume(resume, rundir: Path, job: dict):
+    import inspect
+    kwargs = {"np": job["np"], "progress": False}
+    try:
+        params = inspect.signature(resume).parameters
+        if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+            kwargs = {k: v for k, v in kwargs.items() if k in params}
+    except (TypeError, ValueError):
+        pass
+    return resume(rundir, **kwargs)
+
+
+def run_point(job: dict) -> dict:
+    """Run one point on a worker and return its row.
+
+    ``job``: ``name``, ``keys``, ``overrides`` (with the sweep's ``set`` first), ``scene``
+    (parsed TOML), ``resolved`` (the point's resolved scene), ``rundir``, ``engine``, ``np``.
+    A run directory left by a killed attempt is resumed by ``lammpsgran.resume`` when the
+    package has it, else cleared and run again.  A run's own failure is a row (status
+    ``error``/``unstable``), never an exception, so Dask retries only what the worker did not
+    survive.
+    """
+    import lammpsgran
+    rundir = Path(job["rundir"])
+    with _RUN_LOCK:
+        state = run_state(rundir, job["resolved"])
+        resume = getattr(lammpsgran, "resume", None)
+        manifest, error = None, ""
+        if state == "interrupted" and resume is not None:
+            try:
+                manifest = _call_resume(resume, rundir, job)
+            except Exception:  # noqa: BLE001 - a resume that cannot resume restarts instead
+                manifest = None
+        if manifest is None:
+            if state != "new" and rundir.exists():
+                shutil.rmtree(rundir)
+            try:
+                manifest = lammpsgran.run(job["scene"], rundir, engine=job["engine"],
+                                          overrides=job["overrides"], np=job["np"],
+                                          progress=False)
+            except Exception as exc:  # noqa: BLE001 - recorded in the table, the sweep goes on
+                error = f"{type(exc).__name__}: {exc}"
+        return collect_row(job, rundir, None if error else manifest, error)
+
+
+# --------------------------------------------------------------------------- the table
+def _columns(rows: list[dict], keys: list[str]) -> list[str]:
+    fixed = ["run", *keys, *MANIFEST_COLUMNS]
+    extra = sorted({c for r in rows for c in r} - set(fixed) - {"summary_error"},
+                   key=lambda c: (c[:-4] if c.endswith("_err") else c, c.endswith("_err")))
+    tail = ["summary_error"] if any("summary_error" in r for r in rows) else []
+    return fixed + extra + tail
+
+
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple, dict)):
+        return json.dumps(v)
+    return str(v)
+
+
+def parse_cell(text: str):
+    """A results.csv cell back to a value: numbers, lists, booleans; else the text."""
+    if text == "":
+        return None
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def write_table(rows: list[dict], out, keys: list[str]) -> list[Path]:
+    """``results.csv`` (always) and ``results.parquet`` (when pyarrow is installed)."""
+    out = Path(out)
+    cols = _columns(rows, keys)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in cols])
+    _write_atomic(out / RESULTS_CSV, buf.getvalue().encode())
+    written = [out / RESULTS_CSV]
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return written
+    data = {}
+    for c in cols:
+        vals = [r.get(c) for r in rows]
+        kinds = {type(v) for v in vals if v is not None}
+        if kinds <= {int, float} and kinds:
+            vals = [None if v is None else (float(v) if float in kinds else v) for v in vals]
+        elif len(kinds) > 1 or kinds & {dict}:
+            vals = [None if v is None else _cell(v) for v in vals]   # mixed: as written in CSV
+        data[c] = vals
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.table(data), sink)
+    _write_atomic(out / RESULTS_PARQUET, sink.getvalue().to_pybytes())
+    written.append(out / RESULTS_PARQUET)
+    return written
+
+
+def read_table(sweepdir) -> list[dict]:
+    """``SWEEPDIR/results.csv`` as a list of dicts (values parsed back)."""
+    with open(Path(sweepdir) / RESULTS_CSV, newline="") as f:
+        return [{k: parse_cell(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def as_table(rows: list[dict], keys: list[str]):
+    """A pandas DataFrame when pandas is installed, else the list of dicts."""
+    try:
+        import pandas as pd
+    except ImportError:
+        return rows
+    return pd.DataFrame(rows, columns=_columns(rows, keys))
+
+
+def exit_status(rows: list[dict]) -> int:
+    """0 every run ok; 1 some run failed (error); 3 some went unstable and none failed."""
+    statuses = {r.get("status") for r in rows}
+    if statuses - {"ok", "unstable"}:
+        return EXIT_FAILED
+    return EXIT_UNSTABLE if "unstable" in statuses else EXIT_OK
+
+
+# --------------------------------------------------------------------- sweep directory
+@dataclass
+class Plan:
+    """What a sweep directory needs: every point's job, and which of them run."""
+
+    spec: SweepSpec
+    out: Path
+    jobs: list          # every point, in order
+    todo: list          # the jobs to run
+    states: dict        # name -> run_state before the sweep started
+
+
+def prepare(spec: SweepSpec, out, *, force: bool = False) -> Plan:
+    """Check ``out`` against ``spec`` (refusing another sweep's directory unless ``force``),
+    write ``sweep.toml``, and sort the points into finished and to run."""
+    out = Path(out).resolve()
+    saved = _saved_definition(out)
+    if saved is not None and saved != spec.definition() and not force:
+        now = spec.definition()
+        differ = [k for k in now if saved.get(k) != now[k]]
+        raise SweepError("--out", str(out), "holds a different sweep (its sweep.toml differs "
+                         f"in: {', '.join(differ)}); give another --out, or --force to replace "
+                         "the definition (runs whose scene is unchanged are kept)")
+    if saved is None and out.is_dir() and any(p.name != SWEEP_FILE for p in out.iterdir()):
+        if not force:
+            raise SweepError("--out", str(out), "exists and is not a sweep directory (no "
+                             f"{SWEEP_FILE}); give a new or empty directory, or --force")
+    out.mkdir(parents=True, exist_ok=True)
+    _write_atomic(out / SWEEP_FILE, spec.to_toml().encode())
+    jobs, todo, states = [], [], {}
+    for p in spec.points:
+        job = {**p.as_job(), "scene": spec.data, "overrides": spec.set + list(p.overrides),
+               "resolved": spec.resolved[p.name], "rundir": str(out / p.name),
+               "engine": spec.engine, "np": spec.np}
+        jobs.append(job)
+        states[p.name] = run_state(out / p.name, job["resolved"])
+        if states[p.name] != "done":
+            todo.append(job)
+    return Plan(spec, out, jobs, todo, states)
+
+
+# --------------------------------------------------------------------- the executor
+def _is_dask_client(obj) -> bool:
+    try:
+        from distributed import Client
+    except ImportError:
+        return False
+    return isinstance(obj, Client)
+
+
+class SweepExecutor:
+    """Submit sweeps to an executor you own: a ``distributed.Client`` (tasks get a unique
+    key, ``pure=False`` and ``retries``), or any ``concurrent.futures.Executor``.
+
+    >>> from distributed import Client, LocalCluster
+    >>> client = Client(LocalCluster(n_workers=2, threads_per_worker=1))
+    >>> job = SweepExecutor(client).submit("box", {"contact.mu": [0.1, 0.5]}, "sw",
+    ...                                    set=["run.steps=500"])
+    >>> table = job.result()            # blocks; results.csv is written as runs finish
+
+    Workers must run one task per process at a time (``threads_per_worker=1``): a LAMMPS
+    run changes the process's working directory.  Runs in one process are serialised.
+    """
+
+    def __init__(self, client, *, retries: int = DEFAULT_RETRIES):
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+            raise SweepError("--retries", retries, "must be a whole number >= 0")
+        self.client, self.retries = client, retries
+        self._dask = _is_dask_client(client)
+
+    def submit(self, scene, grid=None, out="sweep", *, force: bool = False, **define_kw):
+        """Validate the sweep, prepare ``out`` and submit every unfinished run; returns a
+        :class:`SweepJob`.  ``scene`` may be a :class:`SweepSpec` (then ``grid`` is unused)."""
+        spec = scene if isinstance(scene, SweepSpec) else define(scene, grid, **define_kw)
+        plan = prepare(spec, out, force=force)
+        return SweepJob(self, plan)
+
+    def _submit(self, job: dict, token: str):
+        if self._dask:
+            return self.client.submit(run_point, job, key=f"lammpsgran-run-{job['name']}-{token}",
+                                      pure=False, retries=self.retries)
+        return self.client.submit(run_point, job)
+
+
+class SweepJob:
+    """A submitted sweep: ``futures`` (run name -> future), ``done()``, ``result()``,
+    ``cancel()``.  Finished runs that were skipped are collected by the driver."""
+
+    def __init__(self, executor: SweepExecutor, plan: Plan):
+        self.executor, self.plan = executor, plan
+        self.token = uuid.uuid4().hex[:8]
+        self.rows: dict[str, dict] = {}
+        self.futures = {j["name"]: executor._submit(j, self.token) for j in plan.todo}
+        self.skipped = [j for j in plan.jobs if j["name"] not in self.futures]
+        self.failed = 0
+
+    @property
+    def out(self) -> Path:
+        return self.plan.out
+
+    @property
+    def total(self) -> int:
+        return len(self.plan.jobs)
+
+    def done(self) -> bool:
+        return all(f.done() for f in self.futures.values())
+
+    def running(self) -> int:
+        """How many runs are executing now (Dask: tasks a worker processes; at most its
+        threads)."""
+        pending = [f for f in self.futures.values() if not f.done()]
+        if not pending:
+            return 0
+        if self.executor._dask:
+            try:
+                mine = {f.key for f in pending}
+                client = self.executor.client
+                busy = sum(len(mine.intersection(keys)) for keys in client.processing().values())
+                return min(busy, sum(client.nthreads().values()))
+            except Exception:  # noqa: BLE001 - a progress figure, never fatal
+                return 0
+        return sum(1 for f in pending if getattr(f, "running", lambda: False)())
+
+    def cancel(self) -> None:
+        for f in self.futures.values():
+            f.cancel()
+
+    def _row_of(self, name: str, fut) -> dict:
+        job = next(j for j in self.plan.jobs if j["name"] == name)
+        try:
+            exc = fut.exception()
+        except Exception as e:  # noqa: BLE001 - a cancelled future raises here
+            exc = e
+        if exc is None:
+            return fut.result()
+        kind = type(exc).__name__
+        why = (f"the worker running this point died too often ({exc})" if kind == "KilledWorker"
+               else f"{kind}: {exc}")
+        return collect_row(job, job["rundir"], None, why)
+
+    def table_rows(self) -> list[dict]:
+        """Every point's row in order; runs not finished yet have status ``pending``."""
+        rows = []
+        for j in self.plan.jobs:
+            rows.append(self.rows.get(j["name"]) or {
+                "run": j["name"], **j["keys"], "status": "pending", "message": "not run yet"})
+        return rows
+
+    def write(self) -> list[Path]:
+        return write_table(self.table_rows(), self.out, self.plan.spec.keys)
+
+    def result(self, timeout: float | None = None, progress: bool = False, poll: float = 0.25):
+        """Wait for every run, writing ``results.csv`` as they finish; returns the table
+        (pandas DataFrame, or a list of dicts without pandas)."""
+        t0 = time.monotonic()
+        bar = _Bar(self.total, len(self.skipped), progress)
+        try:
+            for j in self.skipped:
+                self.rows[j["name"]] = collect_row(j, j["rundir"])
+                self.failed += self.rows[j["name"]]["status"] not in ("ok", "unstable")
+            pending = dict(self.futures)
+            last_write, last_running = 0.0, 0.0
+            while pending:
+                finished = [n for n, f in pending.items() if f.done()]
+                for name in finished:
+                    row = self._row_of(name, pending.pop(name))
+                    self.rows[name] = row
+                    self.failed += row["status"] not in ("ok", "unstable")
+                    bar.update(1)
+                now = time.monotonic()
+                if finished and now - last_write > 2.0:
+                    self.write()
+                    last_write = now
+                if now - last_running > 1.0:
+                    bar.postfix(self.running(), self.failed)
+                    last_running = now
+                if timeout is not None and now - t0 > timeout:
+                    raise TimeoutError(f"sweep not finished after {timeout} s "
+                                       f"({len(pending)} runs pending)")
+                if pending and not finished:
+                    time.sleep(poll)
+            bar.postfix(0, self.failed)
+        finally:
+            bar.close()
+            self.write()
+        return as_table(self.table_rows(), self.plan.spec.keys)
+
+
+class _Bar:
+    """One tqdm bar on stderr over runs: done (skipped runs count as done), running, failed
+    and tqdm's time left."""
+
+    def __init__(self, total: int, initial: int, enabled: bool):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, initial=initial, desc="sweep", unit="run",
+                            file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+            self.postfix(0, 0)
+
+    def update(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def postfix(self, running: int, failed: int) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"running {running}, failed {failed}")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# --------------------------------------------------------------------- clusters
+def local_workers(np: int = 1, cores: int | None = None) -> int:
+    """Workers that fit: the usable cores over each run's MPI ranks (at least 1)."""
+    if cores is None:
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except AttributeError:
+            cores = os.cpu_count() or 1
+    return max(1, cores // max(1, np))
+
+
+def _require_distributed():
+    try:
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        raise SweepError("sweep", "dask.distributed", "is not installed: pip install "
+                         "'dask[distributed]' (the sweep runs its points as Dask tasks)") \
+            from exc
+
+
+def jobqueue_cluster(kind: str, *, np: int = 1, workers_per_job: int = 1,
+                     queue: str | None = None, account: str | None = None,
+                     walltime: str | None = None, memory: str = "4GB",
+                     prologue=(), directives=(), interface: str | None = None,
+                     local_directory: str | None = None, python: str | None = None,
+                     retries: int = DEFAULT_RETRIES, **extra):
+    """A dask-jobqueue cluster (``slurm``, ``pbs``, ``lsf``) whose jobs each hold
+    ``workers_per_job`` single-threaded workers and ``workers_per_job * np`` cores (each
+    run has ``np`` MPI ranks).  Nothing is submitted until ``cluster.scale(jobs=N)``;
+    ``cluster.job_script()`` shows what would be.  ``extra`` goes to the cluster class
+    unchanged (e.g. ``job_extra_directives``, ``log_directory``)."""
+    try:
+        import dask_jobqueue
+    except ImportError as exc:
+        raise SweepError("--cluster", kind, "needs dask-jobqueue, which is not installed: "
+                         "pip install 'lammpsgran[cluster]' (or pip install dask-jobqueue)") \
+            from exc
+    import dask
+    classes = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "lsf": "LSFCluster",
+               "local": "LocalCluster"}
+    if kind not in classes:
+        raise SweepError("--cluster", kind, "must be one of " + ", ".join(CLUSTERS))
+    cls = getattr(dask_jobqueue, classes[kind])
+    cpus = workers_per_job * np
+    kw: dict = dict(cores=workers_per_job, processes=workers_per_job, memory=memory,
+                    job_script_prologue=list(prologue),
+                    job_extra_directives=list(directives) + list(extra.pop(
+                        "job_extra_directives", [])),
+                    scheduler_options={"dashboard_address": ":0"}, **extra)
+    if walltime:
+        kw["walltime"] = walltime
+    if queue:
+        kw["queue"] = queue
+    if interface:
+        kw["interface"] = interface
+    if local_directory:
+        kw["local_directory"] = local_directory
+    if python:
+        kw["python"] = python
+    if kind == "slurm":
+        kw["job_cpu"] = cpus
+        if account:
+            kw["account"] = account
+    elif kind == "pbs":
+        kw["resource_spec"] = f"select=1:ncpus={cpus}:mem={memory}"
+        if account:
+            kw["account"] = account
+    elif kind == "lsf":
+        kw["ncpus"] = cpus
+        if account:
+            kw["project"] = account
+    elif kind == "local":     # dask-jobqueue's stand-in: jobs are local subprocesses
+        kw.pop("job_script_prologue")
+        kw.pop("job_extra_directives")
+    with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        return cls(**kw)
+
+
+@dataclass
+class _Session:
+    client: Any
+    cluster: Any
+    description: str
+    owns_cluster: bool
+
+    def dashboard(self) -> str | None:
+        """The dashboard's address, or None.  Without bokeh a scheduler still serves the
+        address, with a page asking for bokeh: for a scheduler of ours, say so instead."""
+        try:
+            info = self.client.scheduler_info()
+            if "dashboard" not in info.get("services", {}):
+                return None
+        except Exception:  # noqa: BLE001 - informative only
+            return None
+        if self.owns_cluster:
+            import importlib.util
+            if importlib.util.find_spec("bokeh") is None:
+                return None
+        return self.client.dashboard_link
+
+    def close(self) -> None:
+        try:
+            self.client.close()
+        finally:
+            if self.owns_cluster and self.cluster is not None:
+                self.cluster.close()
+
+
+def start_session(*, workers: int | None = None, scheduler: str | None = None,
+                  cluster: str | None = None, cluster_options: dict | None = None,
+                  np: int = 1, runs: int | None = None,
+                  retries: int = DEFAULT_RETRIES) -> _Session:
+    """A Dask client: on ``scheduler`` (an address), on a dask-jobqueue ``cluster`` scaled to
+    ``cluster_options['jobs']`` jobs, or on a new LocalCluster of ``workers`` processes
+    (default: the cores over ``np``, at most ``runs``), one thread each."""
+    _require_distributed()
+    import dask
+    from distributed import Client, LocalCluster
+    if sum(x is not None for x in (scheduler, cluster)) > 1:
+        raise SweepError("--scheduler", scheduler, "give --scheduler or --cluster, not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise SweepError("--workers", workers, "must be a whole number >= 1")
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except OSError as exc:
+            raise SweepError("--scheduler", scheduler, f"no Dask scheduler answers there ({exc})"
+                             ) from None
+        n = len(client.scheduler_info().get("workers", {}))
+        return _Session(client, None, f"scheduler {scheduler} ({n} workers now)", False)
+    if cluster is not None:
+        opts = dict(cluster_options or {})
+        jobs = int(opts.pop("jobs", 0) or (workers or 1))
+        c = jobqueue_cluster(cluster, np=np, retries=retries, **opts)
+        c.scale(jobs=jobs)
+        return _Session(Client(c), c, f"{cluster} cluster, {jobs} job(s) of "
+                                      f"{opts.get('workers_per_job', 1)} worker(s)", True)
+    n = workers or min(local_workers(np), max(1, runs or 1))
+    # allowed-failures bounds how often a task whose worker died is rescheduled; saturation
+    # 1.0 keeps each single-threaded worker to one task, so a dying worker takes only its
+    # running run with it and queued runs stay free for the others
+    with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        c = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                         dashboard_address=":0", host="127.0.0.1")
+    client = Client(c)
+    from ._worker_plugins import DieWithDriver
+    client.register_plugin(DieWithDriver())
+    return _Session(client, c, f"{n} local worker process{'es' if n > 1 else ''}", True)
+
+
+@contextmanager
+def _interrupt_on_sigterm():
+    """SIGTERM raises KeyboardInterrupt like Ctrl-C, so one path stops the cluster."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine="lammps",
+          np=1, workers=None, scheduler=None, cluster=None, cluster_options=None,
+          client=None, retries=DEFAULT_RETRIES, force=False, progress=False, log=None):
+    """Run a sweep to completion and return its table (a pandas DataFrame if pandas is
+    installed, else a list of dicts; one row per run, also in ``OUT/results.csv``).
+
+    ``scene``, ``grid``, ``set``, ``zip``, ``seeds``: see :func:`define`.  ``engine`` and
+    ``np`` (MPI ranks per run) as in :func:`lammpsgran.run`.  Where it runs: ``client`` (your
+    own ``distributed.Client``), else ``scheduler`` (an address), else ``cluster`` (``slurm``,
+    ``pbs``, ``lsf`` with ``cluster_options`` for :func:`jobqueue_cluster` plus ``jobs``),
+    else a LocalCluster of ``workers`` processes.  ``retries`` bounds the re-runs of a task
+    whose worker died.  Re-running the same sweep into ``out`` resumes it; another sweep's
+    ``out`` is refused unless ``force``.  ``log`` (a callable taking a line) gets the
+    start-up lines (the CLI prints them).  Ctrl-C or SIGTERM stop the workers, keep the
+    finished runs and raise :class:`SweepInterrupted`.
+    """
+    say = log or (lambda line: None)
+    spec = define(scene, grid, set=set, zip=zip, seeds=seeds, engine=engine, np=np)
+    plan = prepare(spec, out, force=force)
+    n_done = len(plan.jobs) - len(plan.todo)
+    say(f"sweep: {len(plan.jobs)} runs in {plan.out}: {n_done} finished, "
+        f"{len(plan.todo)} to run")
+    session = None
+    job = None
+    with _interrupt_on_sigterm():
+        try:
+            if plan.todo:
+                if client is not None:
+                    session = _Session(client, None, "your client", False)
+                else:
+                    session = start_session(workers=workers, scheduler=scheduler,
+                                            cluster=cluster, cluster_options=cluster_options,
+                                            np=np, runs=len(plan.todo), retries=retries)
+                say(f"sweep: running on {session.description}")
+                link = session.dashboard()
+                say(f"sweep: Dask dashboard at {link}" if link else
+                    "sweep: no Dask dashboard (pip install 'bokeh>=3.1' for one)")
+            executor = SweepExecutor(session.client if session else _Inline(), retries=retries)
+            job = SweepJob(executor, plan)
+            return job.result(progress=progress)
+        except KeyboardInterrupt:
+            if job is not None:
+                job.cancel()
+            finished = 0
+            if job is not None:
+                finished = sum(1 for r in job.rows.values() if r["status"] != "pending")
+            raise SweepInterrupted(finished, len(plan.jobs), plan.out) from None
+        finally:
+            if session is not None and client is None:
+                session.close()
+            elif session is not None:
+                for f in (job.futures.values() if job else []):
+                    if not f.done():
+                        f.cancel()
+
+
+class _Inline:
+    """The executor when nothing is left to run (no cluster is started)."""
+
+    def submit(self, fn, *args):
+        raise RuntimeError("nothing to run")   # pragma: no cover - never called: todo is empty
