@@ -398,9 +398,10 @@ def _summary(rundir: Path) -> tuple[dict, str]:
         return {}, f"{type(exc).__name__}: {exc}"
 
 
-def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = "") -> dict:
+def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = "",
+                summary: bool = True) -> dict:
     """The results-table row of one run: the point's keys, the manifest columns and the
-    summary observables (or ``summary_error``)."""
+    summary observables (or ``summary_error``; none at all with ``summary=False``)."""
     rundir = Path(rundir)
     row = {"run": job["name"], **job["keys"]}
     if manifest is None and (rundir / "manifest.json").is_file():
@@ -413,7 +414,7 @@ def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = ""
     row.update(status=status, message=error or m.get("message", ""),
                wall_time=m.get("wall_time"), ns_per_atom_step=m.get("ns_per_atom_step"),
                steps_done=m.get("steps_done"), steps=m.get("steps"))
-    if status in ("ok", "unstable"):
+    if status in ("ok", "unstable") and summary:
         values, err = _summary(rundir)
         row.update(values)
         if err:
@@ -439,14 +440,17 @@ def run_point(job: dict) -> dict:
     ``job``: ``name``, ``keys``, ``overrides`` (with the sweep's ``set`` first), ``scene``
     (parsed TOML), ``resolved`` (the point's resolved scene), ``rundir``, ``engine``, ``np``.
     A run directory left by a killed attempt is resumed by ``lammpsgran.resume`` when the
-    package has it, else cleared and run again.  A run's own failure is a row (status
-    ``error``/``unstable``), never an exception, so Dask retries only what the worker did not
-    survive.
+    package has it, else cleared and run again; a finished one is only read (the task is
+    idempotent: Dask may recompute a task whose result a dead worker held).  A run's own
+    failure is a row (status ``error``/``unstable``), never an exception, so Dask retries
+    only what the worker did not survive.
     """
     import lammpsgran
     rundir = Path(job["rundir"])
     with _RUN_LOCK:
         state = run_state(rundir, job["resolved"])
+        if state == "done":   # a task recomputed after its result was lost: nothing to redo
+            return collect_row(job, rundir)
         resume = getattr(lammpsgran, "resume", None)
         manifest, error = None, ""
         if state == "interrupted" and resume is not None:
@@ -723,7 +727,10 @@ class SweepJob:
             while pending:
                 finished = [n for n, f in pending.items() if f.done()]
                 for name in finished:
-                    row = self._row_of(name, pending.pop(name))
+                    fut = pending.pop(name)
+                    row = self._row_of(name, fut)
+                    if hasattr(fut, "release"):   # the row is kept here; the worker's copy can go
+                        fut.release()
                     self.rows[name] = row
                     self.failed += row["status"] not in ("ok", "unstable")
                     bar.update(1)
@@ -740,6 +747,13 @@ class SweepJob:
                 if pending and not finished:
                     time.sleep(poll)
             bar.postfix(0, self.failed)
+        except KeyboardInterrupt:
+            # runs that finished after the last poll are in their directories: put them in
+            # the table from their manifests (no analysis: stopping must be quick)
+            for j in self.plan.jobs:
+                if j["name"] not in self.rows and run_state(j["rundir"], j["resolved"]) == "done":
+                    self.rows[j["name"]] = collect_row(j, j["rundir"], summary=False)
+            raise
         finally:
             bar.close()
             self.write()
@@ -813,7 +827,10 @@ def jobqueue_cluster(kind: str, *, np: int = 1, workers_per_job: int = 1,
                "local": "LocalCluster"}
     if kind not in classes:
         raise SweepError("--cluster", kind, "must be one of " + ", ".join(CLUSTERS))
-    cls = getattr(dask_jobqueue, classes[kind])
+    if kind == "local":
+        from dask_jobqueue.local import LocalCluster as cls
+    else:
+        cls = getattr(dask_jobqueue, classes[kind])
     cpus = workers_per_job * np
     kw: dict = dict(cores=workers_per_job, processes=workers_per_job, memory=memory,
                     job_script_prologue=list(prologue),
