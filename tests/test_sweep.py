@@ -115,6 +115,7 @@ def test_invalid_point_exits_2_naming_point_and_key_before_anything_runs(tmp_pat
 
 
 # ------------------------------------------------------------------ a sweep end to end
+@pytest.mark.slow
 def test_cli_sweep_table_resume_and_changed_definition(tmp_path):
     out = tmp_path / "sw"
     sets = sum([["--set", s] for s in SMALL], [])
@@ -205,6 +206,16 @@ def test_executor_on_own_client_and_scheduler_address(tmp_path, cluster, client,
     code, out, err = cli("sweep", "box", "--out", tmp_path / "nos", "--set", "run.steps=10",
                          "--scheduler", "tcp://127.0.0.1:9", "--quiet")
     assert code == 2 and "no Dask scheduler answers" in err
+
+
+def test_executor_takes_a_plain_process_pool(tmp_path):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        table = SweepExecutor(pool).submit("box", {"contact.mu": [0.2, 0.4]}, tmp_path / "pp",
+                                           set=SMALL).result(timeout=120)
+    assert list(table["status"]) == ["ok", "ok"]
+    assert [_manifest(tmp_path / "pp" / r)["law"]["mu"] for r in table["run"]] == [0.2, 0.4]
 
 
 @pytest.mark.slow

@@ -897,6 +897,24 @@ class _Session:
                 self.cluster.close()
 
 
+def _probe(address: str) -> None:
+    """Fail at once when nothing listens at a tcp:// address (Dask's client would retry for
+    its whole timeout)."""
+    import socket
+    m = re.fullmatch(r"(?:tcp://)?\[?([^\]/]+?)\]?:(\d+)/?", address.strip())
+    if not m:
+        if address.startswith(("tcp://", "tls://", "ucx://", "inproc://", "ws://", "wss://")) \
+                or "://" in address:
+            return                      # other protocols: let Dask try
+        raise SweepError("--scheduler", address, "must be an address like "
+                         "tcp://10.0.0.5:8786 (host:port)")
+    try:
+        socket.create_connection((m.group(1), int(m.group(2))), timeout=10).close()
+    except OSError as exc:
+        raise SweepError("--scheduler", address, f"no Dask scheduler answers there ({exc})"
+                         ) from None
+
+
 def start_session(*, workers: int | None = None, scheduler: str | None = None,
                   cluster: str | None = None, cluster_options: dict | None = None,
                   np: int = 1, runs: int | None = None,
@@ -913,8 +931,9 @@ def start_session(*, workers: int | None = None, scheduler: str | None = None,
                                 or workers < 1):
         raise SweepError("--workers", workers, "must be a whole number >= 1")
     if scheduler is not None:
+        _probe(scheduler)
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout="30s")
         except OSError as exc:
             raise SweepError("--scheduler", scheduler, f"no Dask scheduler answers there ({exc})"
                              ) from None
@@ -976,10 +995,16 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
     """
     say = log or (lambda line: None)
     spec = define(scene, grid, set=set, zip=zip, seeds=seeds, engine=engine, np=np)
+    if client is None and scheduler is not None:
+        if cluster is not None:
+            raise SweepError("--scheduler", scheduler, "give --scheduler or --cluster, not both")
+        _probe(scheduler)             # before the sweep directory is touched
+    if client is None and cluster is not None and cluster not in CLUSTERS + ("local",):
+        raise SweepError("--cluster", cluster, "must be one of " + ", ".join(CLUSTERS))
     plan = prepare(spec, out, force=force)
     n_done = len(plan.jobs) - len(plan.todo)
-    say(f"sweep: {len(plan.jobs)} runs in {plan.out}: {n_done} finished, "
-        f"{len(plan.todo)} to run")
+    say(f"sweep: {len(plan.jobs)} run{'s' if len(plan.jobs) != 1 else ''} in {plan.out}: "
+        f"{n_done} finished, {len(plan.todo)} to run")
     session = None
     job = None
     with _interrupt_on_sigterm():

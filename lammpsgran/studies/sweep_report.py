@@ -111,8 +111,13 @@ def observable_figure(rows: list[dict], name: str, xkey: str, line_keys: list[st
         pts.sort()
         label = ", ".join(f"{k.rsplit('.', 1)[-1]} = {_fmt(v)}" for k, v in
                           zip(line_keys, combo)) or None
-        ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
-                    marker="o", ms=4, capsize=3, lw=1.2, label=label)
+        line = ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
+                           yerr=[p[2] for p in pts], marker="o", ms=4, capsize=3, lw=1.2,
+                           label=label)
+        if any(p[3] > 1 for p in pts):   # every seed's own value, faint, behind the mean
+            ax.plot([position[_hashable(r.get(xkey))] for r in members],
+                    [float(r[name]) for r in members], ".", ms=4, alpha=0.35,
+                    color=line.lines[0].get_color())
     if not numeric_x:
         ax.set_xticks(range(len(xs_all)), [_fmt(x) for x in xs_all])
     ax.set_xlabel(xkey)
@@ -122,7 +127,8 @@ def observable_figure(rows: list[dict], name: str, xkey: str, line_keys: list[st
         ax.legend(fontsize=7)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
-    bars = ("error bars: standard error of the mean across seeds" if any_seeds else
+    bars = ("error bars: standard error of the mean across seeds (dots: each seed)"
+            if any_seeds else
             f"error bars: the run's own {name}_err" if any_own else "one run per point")
     dropped = len([r for r in rows if r.get("status") != "ok"])
     return (f"{name} against {xkey}" + (f", one line per {', '.join(line_keys)}"
