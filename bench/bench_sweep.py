@@ -65,19 +65,39 @@ def parallel(out: Path, runs: int, duration: float) -> float:
     return wall
 
 
+SPIN = "import time\nt = time.perf_counter()\nn = 0\nwhile n < 10_000_000: n += 1\n" \
+       "print(time.perf_counter() - t)"
+
+
+def capacity() -> float:
+    """How many cores two CPU-bound processes get right now: 2 t(one alone) / t(two at
+    once), 2.0 on an idle 2-core machine (the machine is shared with other jobs)."""
+    def spin(n):
+        procs = [subprocess.Popen([sys.executable, "-c", SPIN], stdout=subprocess.PIPE,
+                                  text=True) for _ in range(n)]
+        return max(float(p.communicate()[0]) for p in procs)
+    one = spin(1)
+    two = spin(2)
+    return 2 * one / two
+
+
 def bench_speedup(tmp: Path, runs: int, duration: float, pairs: int) -> None:
     print(f"speedup: {runs} runs of box, run.duration = {duration} s, 2 cores "
           f"(os.getloadavg before: {os.getloadavg()[0]:.2f})")
     ratios = []
     for k in range(pairs):
+        cap = capacity()
         ts = sequential(tmp / f"seq{k}", runs, duration)
         tp = parallel(tmp / f"par{k}", runs, duration)
         ratios.append(ts / tp)
         per_run = [json.loads((tmp / f"seq{k}" / f"seed{s}" / "manifest.json").read_text())
                    ["wall_time"] for s in range(1, runs + 1)]
+        par_run = [r["wall_time"] for r in _table(tmp / f"par{k}")]
         print(f"  pair {k}: one after another {ts:6.1f} s (runs {min(per_run):.2f}-"
-              f"{max(per_run):.2f} s), sweep on 2 workers {tp:6.1f} s, ratio {ts / tp:.2f}x "
-              f"(load {os.getloadavg()[0]:.2f})")
+              f"{max(per_run):.2f} s, sum {sum(per_run):.1f}), sweep on 2 workers {tp:6.1f} s "
+              f"(runs {min(par_run):.2f}-{max(par_run):.2f} s, sum {sum(par_run):.1f}), "
+              f"ratio {ts / tp:.2f}x (load {os.getloadavg()[0]:.2f}; two processes got "
+              f"{cap:.2f} cores just before)")
     print(f"  ratio: {', '.join(f'{r:.2f}x' for r in ratios)} (best {max(ratios):.2f}x)")
 
 

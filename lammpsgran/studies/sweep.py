@@ -434,6 +434,29 @@ def _call_resume(resume, rundir: Path, job: dict):
     return resume(rundir, **kwargs)
 
 
+def _stop_leftovers(rundir: Path) -> list[int]:
+    """Kill the ``mpiexec``/``lmp`` processes of an earlier attempt still working in
+    ``rundir`` (a killed worker leaves its ``--np`` children running: they would write into
+    the directory this attempt is about to clear).  Returns their pids."""
+    try:
+        import psutil
+    except ImportError:
+        return []
+    target = str(Path(rundir).resolve())
+    killed = []
+    for proc in psutil.process_iter(["pid", "cwd", "cmdline"]):
+        try:
+            cmd = " ".join(proc.info["cmdline"] or [])
+            if proc.info["cwd"] == target and proc.info["pid"] != os.getpid() and \
+                    any(w in cmd for w in ("lmp", "mpiexec", "hydra_pmi_proxy")):
+                proc.kill()
+                killed.append(proc)
+        except (psutil.Error, OSError):
+            continue
+    psutil.wait_procs(killed, timeout=5)
+    return [p.pid for p in killed]
+
+
 def run_point(job: dict) -> dict:
     """Run one point on a worker and return its row.
 
@@ -460,6 +483,7 @@ def run_point(job: dict) -> dict:
                 manifest = None
         if manifest is None:
             if state != "new" and rundir.exists():
+                _stop_leftovers(rundir)
                 shutil.rmtree(rundir)
             try:
                 manifest = lammpsgran.run(job["scene"], rundir, engine=job["engine"],
