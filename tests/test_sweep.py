@@ -275,26 +275,30 @@ def _wait_for_ok(out: Path, n: int, proc, timeout=120) -> int:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_driver_stopped_then_the_same_command_completes_only_the_missing_runs(tmp_path, sig):
     out = tmp_path / "sw"
     args = [sys.executable, "-m", "lammpsgran.cli", "sweep", "box", "--grid",
             "particles.seed=1:6:6", "--set", "run.duration=0.6", "--out", str(out),
             "--workers", "2", "--quiet"]
     proc = subprocess.Popen(args, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, start_new_session=True)
     _wait_for_ok(out, 2, proc)
     children = _descendants(proc.pid)
     assert len(children) >= 2             # the worker processes
-    proc.send_signal(sig)
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)          # Ctrl-C: the terminal signals the whole group
+    else:
+        proc.send_signal(sig)
     rc = proc.wait(timeout=60)
     _, err = proc.communicate()
     deadline = time.monotonic() + 20
     while _alive(children) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not _alive(children), "workers outlived their driver"
-    if sig == signal.SIGTERM:
+    if sig != signal.SIGKILL:
         assert rc == 1 and "interrupted" in err
+        assert "Traceback" not in err      # the workers do not die one traceback each
         statuses = [r["status"] for r in read_table(out)]
         assert "pending" in statuses and "ok" in statuses, (statuses, err)
     else:

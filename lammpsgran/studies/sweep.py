@@ -741,6 +741,7 @@ class SweepJob:
         """Wait for every run, writing ``results.csv`` as they finish; returns the table
         (pandas DataFrame, or a list of dicts without pandas)."""
         t0 = time.monotonic()
+        _optional_imports()
         bar = _Bar(self.total, len(self.skipped), progress)
         try:
             for j in self.skipped:
@@ -749,6 +750,8 @@ class SweepJob:
             pending = dict(self.futures)
             last_write, last_running = 0.0, 0.0
             while pending:
+                if _STOP.is_set():
+                    raise KeyboardInterrupt
                 finished = [n for n, f in pending.items() if f.done()]
                 for name in finished:
                     fut = pending.pop(name)
@@ -782,6 +785,16 @@ class SweepJob:
             bar.close()
             self.write()
         return as_table(self.table_rows(), self.plan.spec.keys)
+
+
+def _optional_imports() -> None:
+    """Import pyarrow and pandas (when installed) before the long wait, not in the middle
+    of writing a table after an interrupt."""
+    for name in ("pyarrow.parquet", "pandas"):
+        try:
+            __import__(name)
+        except ImportError:
+            pass
 
 
 class _Bar:
@@ -913,6 +926,20 @@ class _Session:
                 return None
         return self.client.dashboard_link
 
+    def stop_workers(self) -> None:
+        """Kill our LocalCluster's worker processes at once (on Ctrl-C / SIGTERM): a
+        graceful close would wait for runs that are to be thrown away anyway."""
+        workers = getattr(self.cluster, "workers", {}) if self.owns_cluster else {}
+        for w in list(workers.values()):
+            pid = getattr(w, "pid", None)
+            if hasattr(w, "close_gracefully"):
+                w.close_gracefully(reason="lammpsgran-sweep-interrupted")   # no restart
+            if pid:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except OSError:
+                    pass
+
     def close(self) -> None:
         try:
             self.client.close()
@@ -984,21 +1011,31 @@ def start_session(*, workers: int | None = None, scheduler: str | None = None,
     return _Session(client, c, f"{n} local worker process{'es' if n > 1 else ''}", True)
 
 
+_STOP = threading.Event()   # set by Ctrl-C / SIGTERM while sweep() runs
+
+
 @contextmanager
-def _interrupt_on_sigterm():
-    """SIGTERM raises KeyboardInterrupt like Ctrl-C, so one path stops the cluster."""
+def _stop_on_signals():
+    """Ctrl-C and SIGTERM set :data:`_STOP`; the sweep's wait loop sees it at its next poll
+    and stops there, never inside an import, a Dask call or a table write.  A second signal
+    interrupts at once."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum, frame):
-        raise KeyboardInterrupt
+        if _STOP.is_set():
+            raise KeyboardInterrupt
+        _STOP.set()
 
-    old = signal.signal(signal.SIGTERM, handler)
+    _STOP.clear()
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        _STOP.clear()
 
 
 def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine="lammps",
@@ -1031,7 +1068,7 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
         f"{n_done} finished, {len(plan.todo)} to run")
     session = None
     job = None
-    with _interrupt_on_sigterm():
+    with _stop_on_signals():
         try:
             if plan.todo:
                 if client is not None:
@@ -1048,7 +1085,9 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
             job = SweepJob(executor, plan)
             return job.result(progress=progress)
         except KeyboardInterrupt:
-            if job is not None:
+            if session is not None and session.owns_cluster:
+                session.stop_workers()
+            elif job is not None:
                 job.cancel()
             finished = 0
             if job is not None:
