@@ -10,10 +10,11 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 
 class DieWithDriver(WorkerPlugin):
-    """For the sweep's own LocalCluster: the worker ignores Ctrl-C (the driver stops it) and
-    gets SIGKILL when its parent dies (Linux ``PR_SET_PDEATHSIG``).  The nannies live in the driver process, so a driver killed by
-    SIGKILL takes its workers and their half-done runs with it, instead of leaving them
-    writing into run directories that the next sweep is about to clear and run again."""
+    """For the sweep's own LocalCluster: the worker ignores Ctrl-C (the driver stops it)
+    and gets SIGKILL when its parent dies (Linux ``PR_SET_PDEATHSIG``).  The nannies live in
+    the driver process, so a driver killed by SIGKILL takes its workers and their half-done
+    runs with it, instead of leaving them writing into run directories that the next sweep
+    is about to clear and run again."""
 
     name = "lammpsgran-die-with-driver"
 

@@ -1081,7 +1081,8 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
                 link = session.dashboard()
                 say(f"sweep: Dask dashboard at {link}" if link else
                     "sweep: no Dask dashboard (pip install 'bokeh>=3.1' for one)")
-            executor = SweepExecutor(session.client if session else _Inline(), retries=retries)
+            # with nothing to run no cluster is started and the executor is never asked
+            executor = SweepExecutor(session.client if session else None, retries=retries)
             job = SweepJob(executor, plan)
             return job.result(progress=progress)
         except KeyboardInterrupt:
@@ -1101,9 +1102,3 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
                     if not f.done():
                         f.cancel()
 
-
-class _Inline:
-    """The executor when nothing is left to run (no cluster is started)."""
-
-    def submit(self, fn, *args):
-        raise RuntimeError("nothing to run")   # pragma: no cover - never called: todo is empty
