@@ -170,7 +170,9 @@ def sweep_report(sweepdir, out=None, *, run_reports: bool = True) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig_dir = out.parent / "figures"
     fig_dir.mkdir(exist_ok=True)
-    if grid_keys:
+    if grid_keys and s.get("zip"):
+        xkey, line_keys = grid_keys[0], []    # paired keys move together: one line
+    elif grid_keys:
         xkey, line_keys = grid_keys[0], grid_keys[1:]
     else:
         xkey, line_keys = (SEED_KEY if SEED_KEY in keys else "run"), []
@@ -178,6 +180,8 @@ def sweep_report(sweepdir, out=None, *, run_reports: bool = True) -> Path:
     for name in observables(rows, keys):
         p = fig_dir / f"sweep-{name}.png"
         caption = observable_figure(rows, name, xkey, line_keys, p)
+        if s.get("zip") and len(grid_keys) > 1:
+            caption += f" {', '.join(grid_keys[1:])} paired with {xkey} (--zip)."
         figures.append({"src": os.path.relpath(p, out.parent), "caption": caption})
     columns = [c for c in observables(rows, keys) if c not in COST_COLUMNS]
     table = []
