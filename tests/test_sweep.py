@@ -114,6 +114,49 @@ def test_invalid_point_exits_2_naming_point_and_key_before_anything_runs(tmp_pat
     assert r.returncode == 2 and "contact.mux" in r.stderr and "allowed keys" in r.stderr
 
 
+# --------------------------------------------------------- run state and the task itself
+def test_run_state_and_run_point_on_real_runs(tmp_path, monkeypatch):
+    import lammpsgran
+    from lammpsgran.studies.sweep import prepare, run_point
+    spec = define("box", {"contact.mu": [0.3]}, set=SMALL)
+    plan = prepare(spec, tmp_path / "sw")
+    job = plan.jobs[0]
+    rundir = Path(job["rundir"])
+    assert plan.states == {job["name"]: "new"} and plan.todo == [job]
+    row = run_point(job)                      # in this process: real LAMMPS
+    assert row["status"] == "ok" and run_state(rundir, job["resolved"]) == "done"
+    first = (rundir / "manifest.json").stat().st_mtime_ns
+    assert run_point(job)["status"] == "ok"   # idempotent: a finished run is only read
+    assert (rundir / "manifest.json").stat().st_mtime_ns == first
+    other = define("box", {"contact.mu": [0.4]}, set=SMALL)
+    assert run_state(rundir, other.resolved[other.points[0].name]) == "changed"
+    m = _manifest(rundir)
+    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
+    assert run_state(rundir, job["resolved"]) == "interrupted"
+    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "error"}))
+    assert run_state(rundir, job["resolved"]) == "failed"
+    (rundir / "manifest.json").unlink()
+    assert run_state(rundir, job["resolved"]) == "interrupted"
+    # an interrupted run is resumed by lammpsgran.resume once the package has one; until
+    # then it is cleared and run again.  Here a resume that finishes the run from its own
+    # scene.toml, as the real one will from a checkpoint.
+    calls = []
+
+    def resume(path, np=1, progress=True):
+        calls.append((Path(path), np, progress))
+        return lammpsgran.run(Path(path) / "scene.toml", Path(path), np=np, progress=progress)
+
+    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
+    monkeypatch.setattr(lammpsgran, "resume", resume, raising=False)
+    assert run_point(job)["status"] == "ok"
+    assert calls == [(rundir, 1, False)]
+    monkeypatch.delattr(lammpsgran, "resume")
+    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
+    (rundir / "stale.txt").write_text("left by a killed attempt")
+    assert run_point(job)["status"] == "ok"
+    assert not (rundir / "stale.txt").exists()          # restarted from a clean directory
+
+
 # ------------------------------------------------------------------ a sweep end to end
 @pytest.mark.slow
 def test_cli_sweep_table_resume_and_changed_definition(tmp_path):
