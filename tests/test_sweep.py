@@ -227,9 +227,12 @@ def test_failed_and_unstable_runs_are_recorded_and_the_sweep_goes_on(tmp_path, c
 
 
 def test_results_without_pandas_are_a_list_of_dicts(tmp_path, client, monkeypatch):
+    import pyarrow as pa
+    pa.table({"a": [1.0]}).to_pylist()   # pyarrow looks for pandas once, on first use
     monkeypatch.setitem(sys.modules, "pandas", None)     # as if pandas were not installed
     rows = sweep("box", {"contact.mu": [0.2]}, tmp_path / "np", set=SMALL, client=client)
     assert isinstance(rows, list) and rows[0]["status"] == "ok" and rows[0]["contact.mu"] == 0.2
+    assert (tmp_path / "np" / "results.parquet").is_file()   # pyarrow needs no pandas
 
 
 # ---------------------------------------------------------------- own client, faults

@@ -556,8 +556,14 @@ def write_table(rows: list[dict], out, keys: list[str]) -> list[Path]:
         elif len(kinds) > 1 or kinds & {dict}:
             vals = [None if v is None else _cell(v) for v in vals]   # mixed: as written in CSV
         data[c] = vals
-    sink = pa.BufferOutputStream()
-    pq.write_table(pa.table(data), sink)
+    try:
+        sink = pa.BufferOutputStream()
+        pq.write_table(pa.table(data), sink)
+    except Exception as exc:  # noqa: BLE001 - results.csv is written; Parquet is a bonus
+        import warnings
+        warnings.warn(f"results.parquet not written ({type(exc).__name__}: {exc}); "
+                      f"{RESULTS_CSV} has the table", stacklevel=2)
+        return written
     _write_atomic(out / RESULTS_PARQUET, sink.getvalue().to_pybytes())
     written.append(out / RESULTS_PARQUET)
     return written
