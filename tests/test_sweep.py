@@ -100,6 +100,26 @@ def test_product_zip_seeds_and_names():
         define("box", ["particles.seed=1,2"], seeds=3)
 
 
+def test_a_definition_reads_back_equal_from_sweep_toml(tmp_path):
+    import numpy as np
+    from lammpsgran import load_scene
+    from lammpsgran.studies.sweep import load_spec, prepare
+    spec = define(load_scene("box", SMALL), {"contact.mu": np.linspace(0.1, 0.3, 3),
+                                             "run.gravity": [(0.0, -9.81), (0.0, -1.62)]})
+    prepare(spec, tmp_path / "sw")
+    prepare(spec, tmp_path / "sw")             # the same sweep again: accepted
+    again = load_spec(tmp_path / "sw")
+    assert again.definition() == spec.definition()
+    assert [p.name for p in again.points] == [p.name for p in spec.points]
+    assert again.resolved == spec.resolved
+    with pytest.raises(SweepError, match="different sweep"):
+        prepare(define(load_scene("box", SMALL), {"contact.mu": [0.1]}), tmp_path / "sw")
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "notes.txt").write_text("someone's files")
+    with pytest.raises(SweepError, match="not a sweep directory"):
+        prepare(spec, tmp_path / "busy")
+
+
 def test_invalid_point_exits_2_naming_point_and_key_before_anything_runs(tmp_path):
     with pytest.raises(PointError) as err:
         define("box", ["contact.mu=0.2,-0.3"], set=SMALL)

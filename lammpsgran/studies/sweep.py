@@ -285,7 +285,8 @@ def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine="lammps",
     for key, values in items:
         if isinstance(values, str):
             key, values = parse_grid_item(f"{key}={values}")
-        values = list(values) if isinstance(values, (list, tuple, range)) else [values]
+        values = list(values) if hasattr(values, "__iter__") else [values]
+        values = _plain(key, [v.item() if hasattr(v, "item") else v for v in values])
         if key in g:
             raise SweepError("--grid", key, "is given twice; give each key once")
         if not values:
@@ -298,7 +299,7 @@ def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine="lammps",
         raise SweepError("--zip", {k: len(v) for k, v in g.items()},
                          "every --grid key needs the same number of values to be paired")
     label = scene.name if isinstance(scene, Scene) else str(scene)
-    data = scene_data(scene)
+    data = _plain("SCENE", scene_data(scene))
     fixed = [str(s) for s in (set or [])]
     base = load_scene(data, fixed)
     spec = SweepSpec(scene=label, data=data, set=fixed, grid=g, zip=bool(zip), seeds=seeds,
@@ -326,6 +327,17 @@ def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine="lammps",
 
 
 builtins_zip = zip   # ``define`` has a parameter named zip
+
+
+def _plain(key: str, value):
+    """``value`` as it reads back from sweep.toml (tuples become lists, numpy scalars plain
+    numbers), so a resumed sweep compares equal to the one that wrote the file."""
+    import tomli_w
+    try:
+        return tomllib.loads(tomli_w.dumps({"v": value}))["v"]
+    except (TypeError, ValueError) as exc:
+        raise SweepError(key, value, f"must be TOML values (numbers, strings, booleans, "
+                         f"lists, tables): {exc}") from None
 
 
 def load_spec(sweepdir) -> SweepSpec:
