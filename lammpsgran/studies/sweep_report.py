@@ -90,7 +90,7 @@ def _fmt(v) -> str:
 
 
 def observable_figure(rows: list[dict], name: str, xkey: str, line_keys: list[str],
-                      path: Path) -> str:
+                      path: Path, xlabel: str | None = None) -> str:
     """``name`` against ``xkey`` (mean over seeds, error bars), one line per combination of
     ``line_keys``; returns the caption."""
     plt = _plt()
@@ -120,7 +120,7 @@ def observable_figure(rows: list[dict], name: str, xkey: str, line_keys: list[st
                     color=line.lines[0].get_color())
     if not numeric_x:
         ax.set_xticks(range(len(xs_all)), [_fmt(x) for x in xs_all])
-    ax.set_xlabel(xkey)
+    ax.set_xlabel(xlabel or xkey)
     ax.set_ylabel(UNITS.get(name, name))
     ax.grid(alpha=0.3)
     if line_keys:
@@ -179,8 +179,10 @@ def sweep_report(sweepdir, out=None, *, run_reports: bool = True) -> Path:
     figures = []
     for name in observables(rows, keys):
         p = fig_dir / f"sweep-{name}.png"
-        caption = observable_figure(rows, name, xkey, line_keys, p)
-        if s.get("zip") and len(grid_keys) > 1:
+        paired = s.get("zip") and len(grid_keys) > 1
+        caption = observable_figure(rows, name, xkey, line_keys, p, xlabel=(
+            f"{xkey} (paired with {', '.join(grid_keys[1:])})" if paired else None))
+        if paired:
             caption += f" {', '.join(grid_keys[1:])} paired with {xkey} (--zip)."
         figures.append({"src": os.path.relpath(p, out.parent), "caption": caption})
     columns = [c for c in observables(rows, keys) if c not in COST_COLUMNS]
