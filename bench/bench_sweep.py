@@ -2,12 +2,14 @@
 killed mid-run.
 
     .venv/bin/python bench/bench_sweep.py [--runs 8] [--duration 5] [--pairs 2]
-                                          [--only speedup,resume,worker]
+                                          [--only speedup,overhead,resume,worker]
 
 * speedup: the same RUNS runs of the box scene (seeds 1..RUNS, ``run.duration`` DURATION s)
   one after another in this process with ``lammpsgran.run``, against the whole command
   ``lammpsgran sweep box --grid particles.seed=1:RUNS:RUNS --workers 2`` (its Python start,
   LocalCluster start and shutdown included).  PAIRS interleaved pairs; each pair's ratio.
+* overhead: one run in this process against the same run as a task on a 1-worker
+  LocalCluster, interleaved; and the time a LocalCluster takes to start.
 * resume: the sweep's driver gets SIGKILL once half the runs are finished; the same command
   then runs only the missing ones (counted from its own report and from the manifests it
   rewrote), and its table equals that of an uninterrupted sweep in every deterministic column
@@ -190,19 +192,48 @@ def bench_worker(tmp: Path, duration: float) -> None:
               f"of {m['steps']}")
 
 
+def _one_run(rundir: str, seed: int, duration: float) -> float:
+    import lammpsgran
+    m = lammpsgran.run("box", rundir, overrides=[f"run.duration={duration}",
+                                                 f"particles.seed={seed}"], progress=False)
+    return m["wall_time"]
+
+
+def bench_overhead(tmp: Path, duration: float, pairs: int) -> None:
+    """What Dask adds to one run: the same run in this process and as a task on a 1-worker
+    LocalCluster, interleaved (one core busy either way, so load affects both alike)."""
+    from distributed import Client, LocalCluster
+    print(f"overhead: one box run (run.duration = {duration} s) in-process vs a task on a "
+          "1-worker LocalCluster")
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=":0") as lc, Client(lc) as cl:
+        start = time.perf_counter() - t0
+        for k in range(pairs):
+            a = _one_run(str(tmp / f"oh-in{k}"), 1, duration)
+            t1 = time.perf_counter()
+            b = cl.submit(_one_run, str(tmp / f"oh-dask{k}"), 1, duration, pure=False).result()
+            task = time.perf_counter() - t1
+            print(f"  pair {k}: in-process {a:.2f} s, on the worker {b:.2f} s "
+                  f"(task round trip {task:.2f} s), ratio {b / a:.2f}")
+    print(f"  LocalCluster start (1 worker): {start:.1f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--duration", type=float, default=5.0, help="run.duration of the "
                     "speed-up runs [s] (resume and worker use a fifth of it)")
     ap.add_argument("--pairs", type=int, default=2)
-    ap.add_argument("--only", default="speedup,resume,worker")
+    ap.add_argument("--only", default="speedup,overhead,resume,worker")
     args = ap.parse_args()
     parts = args.only.split(",")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
         if "speedup" in parts:
             bench_speedup(tmp, args.runs, args.duration, args.pairs)
+        if "overhead" in parts:
+            bench_overhead(tmp, args.duration / 2, 3)
         if "resume" in parts:
             bench_resume(tmp, args.runs, args.duration / 5)
         if "worker" in parts:
