@@ -12,8 +12,9 @@ blocks of it (block length ``L`` frames, ``block_time`` [s]).  The whole series 
 consecutive blocks of the same ``L`` frames, aligned on the last frame.  A block *deviates*
 when its mean differs from ``E_ref`` by more than ``Z = 3`` times ``s`` (a block of the
 steady flow deviates with probability ~0.3%: the scatter of a block mean is ``s``).  The
-steady state starts with the first block after the last deviating one: ``t_steady`` [s]
-(the first frame's time when none deviates).  The reference must itself be stationary: a
+steady state starts with the first block after the last deviating one, and no earlier than
+the first frame whose own value lies within ``Z s`` of ``E_ref`` (a block straddling the
+start-up can pass on its mean): ``t_steady`` [s].  The reference must itself be stationary: a
 straight line fitted to its 8 block means must not have a slope beyond ``Z`` times the
 slope's standard error (a drift, which would also widen ``s``).  When the reference drifts,
 or ``t_steady`` falls in the last half, the run never settled by this criterion:
@@ -123,6 +124,11 @@ def steady_from_series(t: np.ndarray, e: np.ndarray) -> SteadyState:
         t_steady = float(t0[k]) if k < nb else last
     else:
         t_steady = first
+    # a block that straddles the start-up can pass on its mean: the series must also have
+    # reached the reference band itself by then
+    inside = np.flatnonzero(np.abs(e - m_ref) <= Z * s)
+    if inside.size:
+        t_steady = max(t_steady, float(t[inside[0]]))
     interval = (last - first) / max(n - 1, 1)
     return SteadyState(t_steady, t_steady <= half and not drifts, m_ref, s, L * interval, L,
                        t, e, t0, means, dev, first, last, drifts)

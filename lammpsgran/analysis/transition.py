@@ -10,7 +10,9 @@ uncertainty is the range of ``phi_c`` with ``chi^2 <= chi^2_min + s`` (``s = max
 chi^2_min / (n - 2))``: the Delta chi^2 = 1 interval, widened by the reduced chi^2 when the
 hinge does not describe the points to their errors).  A hinge is the simplest continuous
 onset (Howell et al. fitted a power law; with 7-9 points the exponent is not constrained);
-``phi_c`` is where the stress leaves zero.  A second, independent marker:
+``phi_c`` is where the stress leaves zero.  Model-free beside it, ``bracket``: the two grid
+points between which the pressure rises above ``BRACKET = 5%`` of its largest value for good.
+A second, independent marker:
 :func:`crossing`, where the coordination of the non-rattlers first reaches a level (3, the
 isostatic coordination of frictional disks in the limit of infinite friction; 4 without
 friction) by linear interpolation.
@@ -32,6 +34,7 @@ import numpy as np
 
 ERR_FLOOR = 0.02
 GRID = 2001
+BRACKET = 0.05       # the stress "rises" above this fraction of the grid's largest
 
 
 def hinge_fit(phi, p, err, phi_c: float) -> tuple[float, float]:
@@ -53,7 +56,7 @@ def locate_transition(phi, pressure, pressure_err) -> dict:
     phi, p, e = phi[ok], p[ok], e[ok]
     out = {"phi_c": math.nan, "phi_c_lo": math.nan, "phi_c_hi": math.nan, "slope": math.nan,
            "chi2": math.nan, "dof": max(0, phi.size - 2), "n": int(phi.size),
-           "model": "P = a max(0, phi - phi_c)"}
+           "model": "P = a max(0, phi - phi_c)", "bracket": (math.nan, math.nan)}
     if phi.size < 3 or not np.any(p > 0):
         return out
     floor = ERR_FLOOR * float(np.max(np.abs(p)))
@@ -68,6 +71,13 @@ def locate_transition(phi, pressure, pressure_err) -> dict:
     inside = grid[chi2 <= chi2[k] + s]
     out.update(phi_c=float(grid[k]), phi_c_lo=float(inside.min()), phi_c_hi=float(inside.max()),
                slope=fits[k][0], chi2=float(chi2[k]), dof=dof)
+    # model-free: the grid step across which the stress rises above BRACKET of its largest
+    # value for good (the hinge's phi_c depends on its linear shape, this does not)
+    order = np.argsort(phi)
+    up = p[order] > BRACKET * float(np.max(p))
+    k_up = int(np.flatnonzero(~up)[-1]) + 1 if (~up).any() else 0
+    if 0 < k_up < phi.size:
+        out["bracket"] = (float(phi[order][k_up - 1]), float(phi[order][k_up]))
     return out
 
 

@@ -1,9 +1,10 @@
 """``lammpsgran study couette``: the Couette study of Howell & Behringer
 (:mod:`lammpsgran.studies.couette_study`).
 
-    lammpsgran study couette [--out DIR] [--fractions 0.74:0.82:7] [--omegas 1,2]
+    lammpsgran study couette [--out DIR] [--fractions 0.74:0.82:9] [--omegas 1,2]
                              [--duration S] [--workers N | --scheduler ADDR]
                              [--engine lammps|numpy] [--set KEY=VALUE ...] [--quick]
+                             [--report-only]
 
 Exit status 0 when the report is written; 2 for invalid options (the message names the flag,
 the value and what is allowed); 1 when runs fail (their messages are printed).
@@ -32,11 +33,11 @@ def register(sub) -> None:
                    help="study directory (default: couette-study); re-running resumes it")
     c.add_argument("--fractions", default=None, metavar="START:STOP:COUNT",
                    help="packing fractions, START:STOP:COUNT or a comma list "
-                        "(default 0.74:0.82:7; --quick: 0.76,0.8)")
+                        "(default 0.74:0.82:9; --quick: 0.76,0.8)")
     c.add_argument("--omegas", default=None, metavar="A,B",
                    help="wheel speeds [rad/s] (default 1,2)")
     c.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="seconds of shear per run (default 4; --quick: 0.3)")
+                   help="seconds of shear per run (default 5; --quick: 0.3)")
     c.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local Dask worker processes (default: one per core)")
     c.add_argument("--scheduler", default=None, metavar="ADDR",
@@ -47,12 +48,18 @@ def register(sub) -> None:
                    help="an override for every run (repeatable), e.g. contact.mu=0.5")
     c.add_argument("--quick", action="store_true",
                    help="a small, short study (2 fractions x 2 speeds, ~300 disks, 0.3 s)")
+    c.add_argument("--report-only", action="store_true",
+                   help="only rewrite DIR/report.html and its figures from DIR/study.json")
     c.set_defaults(func=cmd)
 
 
 def cmd(args) -> int:
     from lammpsgran.analysis.base import AnalysisInputError
     from lammpsgran.studies.couette_study import define, run_study
+    if args.report_only:
+        from lammpsgran.studies.couette_study_report import rewrite_report
+        print(f"study couette: {rewrite_report(args.out)}")
+        return EXIT_OK
     if args.workers is not None and args.workers < 1:
         error(f"study couette: --workers = {args.workers}: must be a whole number >= 1")
         return EXIT_INPUT

@@ -3,7 +3,7 @@
 ``lammpsgran study couette`` runs the built-in couette cell (an annulus of bidisperse
 disks, 0.0074 / 0.0089 m, between a wheel of radius 0.05 m and a ring of 0.15 m, ~1000 free
 disks; the seed's Ciamarra law) at every packing fraction of ``fractions`` (default
-``0.74:0.82:7``) and every wheel speed of ``omegas`` [rad/s] (default ``1,2``), each from a
+``0.74:0.82:9``) and every wheel speed of ``omegas`` [rad/s] (default ``1,2``), each from a
 settled start (``run.settle``) for ``duration`` seconds, and writes a study report: mean
 pressure and coordination against packing fraction with the transition located
 (:func:`lammpsgran.analysis.transition.locate_transition`, compared with Howell et al.'s
@@ -38,9 +38,9 @@ import numpy as np
 from lammpsgran.analysis.base import AnalysisInputError
 
 SCENE = "couette"
-DEFAULT_FRACTIONS = "0.74:0.82:7"
+DEFAULT_FRACTIONS = "0.74:0.82:9"   # steps of 0.01
 DEFAULT_OMEGAS = "1,2"
-DEFAULT_DURATION = 4.0         # s of sheared flow per run
+DEFAULT_DURATION = 5.0         # s of sheared flow per run
 G2_FRAMES = 3                  # frames rendered per run for G^2 (each a full elastic solve)
 HOWELL_PHI_C = 0.776           # Howell, Behringer & Veje, PRL 82, 5241 (1999)
 Z_LEVEL = 3.0                  # isostatic coordination of frictional disks (mu -> infinity)
@@ -183,6 +183,7 @@ def analyze_point(rundir) -> dict:
         prof[k], prof[f"{k}_err"] = r[k][sel], r[f"{k}_err"][sel]
     out["profile"] = {k: _plain(v) for k, v in prof.items()}
     out["forces"] = {k: _plain(n[k]) for k in ("force_centers", "pdf", "pdf_err")}
+    out["n_forces"] = int(np.sum(N._acc.total["ftot"])) if N._acc.total else 0
     out["fluidity"] = {k: _plain(v) for k, v in fl.items()}
     th = run.thermo
     out["energy"] = {"time": _plain(th["time"]), "ke": _plain(th["ke_trans"] + th["ke_rot"])}

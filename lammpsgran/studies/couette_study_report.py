@@ -20,6 +20,7 @@ from lammpsgran.analysis.base import plt_module
 
 HOWELL_PHI_C = 0.776
 Z_LEVEL = 3.0
+MIN_FORCES = 500     # contact forces a run needs in its window for a force distribution
 
 
 def _csv(path: Path, columns: dict) -> str:
@@ -127,8 +128,11 @@ def fig_transition(points, tr, fig_dir: Path) -> dict:
     a1.legend(fontsize=7)
     a2.legend(fontsize=7)
     name = "transition"
-    reading = (f"the mean stress leaves zero at phi_c = {t['phi_c']:.4f} "
-               f"({t['phi_c_lo']:.4f}-{t['phi_c_hi']:.4f}), against 0.776 in the experiment"
+    b = t.get("bracket", (math.nan, math.nan))
+    reading = (f"the mean stress leaves zero at phi_c = {t['phi_c']:.4f} (hinge fit; "
+               f"Delta chi^2 interval {t['phi_c_lo']:.4f}-{t['phi_c_hi']:.4f}) and rises above "
+               f"5% of its largest value between phi = {_f(b[0]):.3f} and {_f(b[1]):.3f}, "
+               f"against 0.776 in the experiment"
                if math.isfinite(t["phi_c"]) else "no run carries a measurable stress")
     return {"src": _save(fig, fig_dir / f"{name}.png"), "csv": _csv(fig_dir / f"{name}.csv",
                                                                   cols),
@@ -248,8 +252,12 @@ def fig_forces(points, fig_dir: Path) -> dict:
     phis = sorted({p["phi_nominal"] for p in points})
     cols = {"omega_rad_s": [], "phi": [], "f_over_mean": [], "pdf": [], "pdf_err": []}
     tails = []
+    skipped = set()
     for ax, (w, ps) in zip(axes[0], rates.items()):
         for p in ps:
+            if p.get("n_forces", MIN_FORCES) < MIN_FORCES:
+                skipped.add(p["phi_nominal"])
+                continue
             c = cmap(phis.index(p["phi_nominal"]) / max(1, len(phis) - 1))
             x, y, e = (_arr(p["forces"][k]) for k in ("force_centers", "pdf", "pdf_err"))
             ok = y > 0
@@ -288,8 +296,12 @@ def fig_forces(points, fig_dir: Path) -> dict:
             "caption": ("Distribution of the normal contact forces (wall contacts included), "
                         "normalised by each frame's mean, over the steady part of each run, "
                         "with the exponential tail fitted on f/<f> in [1, 4] as the "
-                        "photoelastic experiments do (Howell et al. 1999). Error bars: block "
-                        f"averages. Reading: {reading}."), "tails": tails}
+                        "photoelastic experiments do (Howell et al. 1999)"
+                        + (f"; not drawn: runs with fewer than {MIN_FORCES} contact forces in "
+                           f"their window (phi = {', '.join(f'{v:.3f}' for v in sorted(skipped))})"
+                           if skipped else "")
+                        + f". Error bars: block averages. Reading: {reading}."),
+            "tails": tails}
 
 
 def fig_g2(points, g2, stress_optic, fig_dir: Path) -> dict:
@@ -371,11 +383,14 @@ def fig_mu(points, fig_dir: Path) -> dict:
         with np.errstate(divide="ignore", invalid="ignore"):
             g = np.abs(pr["strain_rate"]) / mu
             ge = np.abs(pr["strain_rate_err"]) / mu
-        ok = inner & np.isfinite(g) & (g > 0)
+        fl = p["fluidity"]
+        lo_w, hi_w = (_f(v) for v in fl["window"])
+        shown = (x >= (lo_w if math.isfinite(lo_w) else 3 * w_d)) & \
+            (x <= max(hi_w if math.isfinite(hi_w) else 0.0, x_max - 3 * w_d))
+        ok = shown & np.isfinite(g) & (g > 0)
         sub = np.flatnonzero(ok)[::2]
         a2.errorbar(x[sub], g[sub], yerr=ge[sub], fmt="os"[k % 2], ms=3, capsize=1.5,
                     color=f"C{k}", label=f"Omega = {p['omega']:g} rad/s")
-        fl = p["fluidity"]
         xi, xie = _f(fl["xi_d"]), _f(fl["xi_d_err"])
         if math.isfinite(xi):
             lo, hi = fl["window"]
@@ -394,6 +409,7 @@ def fig_mu(points, fig_dir: Path) -> dict:
         cols["distance_d"] += x[inner].tolist()
         cols["fluidity_per_s"] += g[inner].tolist()
         cols["fluidity_err"] += ge[inner].tolist()
+        cols.setdefault("fit_window_d", []).extend([f"{lo_w:.3g}-{hi_w:.3g}"] * n)
     a1.set_xlabel("(R_i / r)^2")
     a1.set_ylabel("stress ratio |mu| = |tau| / P")
     a1.grid(alpha=0.3)
@@ -414,7 +430,8 @@ def fig_mu(points, fig_dir: Path) -> dict:
             "caption": ("Left: stress ratio against (R_i/r)^2 more than 3 kernel widths from "
                         "either wall; torque balance makes r^2 tau constant, so mu = mu_w "
                         "(R_i/r)^2 where the pressure is uniform (Kamrin & Koval, PRL 108, "
-                        "178301 (2012)). Right: the fluidity g = gamma_dot / mu, whose decay "
+                        "178301 (2012)). Right: the fluidity g = gamma_dot / mu from the shear band's "
+                        "fit window outwards, whose decay "
                         "away from the wheel the nonlocal model sets by the cooperativity "
                         "length xi = A d / sqrt|mu - mu_s|; fitted as exp(-x/xi) over the "
                         "shear band's window. Error bars: block averages. Reading: "
@@ -518,7 +535,9 @@ def write_report(study: dict, out) -> Path:
                       f"(analysis, G^2, figures) {timing['total_s']:.0f} s wall"),
         ("transition", (f"hinge fit to the mean pressure of all runs: phi_c = "
                         f"{t['phi_c']:.4f} (interval {t['phi_c_lo']:.4f}-{t['phi_c_hi']:.4f},"
-                        f" chi^2 = {t['chi2']:.3g} for {t['dof']} dof); per speed: "
+                        f" chi^2 = {t['chi2']:.3g} for {t['dof']} dof); the pressure rises "
+                        f"above 5% of its largest value between phi = "
+                        f"{_f(t['bracket'][0]):.3f} and {_f(t['bracket'][1]):.3f}; per speed: "
                         + ", ".join(f"Omega = {k}: {tr[k]['phi_c']:.4f}, Z = 3 at "
                                     f"{tr[k]['z_crossing']:.4f}" for k in tr if k != "all"))
          if math.isfinite(t["phi_c"]) else "no stress rise in the grid"),
@@ -537,6 +556,17 @@ def write_report(study: dict, out) -> Path:
     page = out / "report.html"
     page.write_text(html)
     return page
+
+
+def rewrite_report(out) -> Path:
+    """Rewrite the figures and ``report.html`` of a finished study from its ``study.json``
+    (no run, no analysis): after a change to the report only."""
+    path = Path(out) / "study.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no study here (run `lammpsgran study couette --out "
+                                f"{out}` first)")
+    study = json.loads(path.read_text())
+    return write_report({k: v for k, v in study.items() if k not in ("fits", "figures")}, out)
 
 
 def _json_default(o):
