@@ -13,8 +13,8 @@ consecutive blocks of the same ``L`` frames, aligned on the last frame.  A block
 when its mean differs from ``E_ref`` by more than ``Z = 3`` times ``s`` (a block of the
 steady flow deviates with probability ~0.3%: the scatter of a block mean is ``s``).  The
 steady state starts with the first block after the last deviating one, and no earlier than
-the first frame whose own value lies within ``Z s`` of ``E_ref`` (a block straddling the
-start-up can pass on its mean): ``t_steady`` [s].  The reference must itself be stationary: a
+the first frame at which ``E`` itself reaches ``E_ref`` (a block straddling the start-up can
+pass on its mean when the flow fluctuates strongly): ``t_steady`` [s].  The reference must itself be stationary: a
 straight line fitted to its 8 block means must not have a slope beyond ``Z`` times the
 slope's standard error (a drift, which would also widen ``s``).  When the reference drifts,
 or ``t_steady`` falls in the last half, the run never settled by this criterion:
@@ -124,11 +124,12 @@ def steady_from_series(t: np.ndarray, e: np.ndarray) -> SteadyState:
         t_steady = float(t0[k]) if k < nb else last
     else:
         t_steady = first
-    # a block that straddles the start-up can pass on its mean: the series must also have
-    # reached the reference band itself by then
-    inside = np.flatnonzero(np.abs(e - m_ref) <= Z * s)
-    if inside.size:
-        t_steady = max(t_steady, float(t[inside[0]]))
+    # a block that straddles the start-up can pass on its mean when the flow fluctuates
+    # strongly: the series itself must also have reached the reference mean by then
+    # (from below for a flow building up from rest, from above for a decaying burst)
+    crossed = np.flatnonzero((e >= m_ref) if e[0] <= m_ref else (e <= m_ref))
+    if crossed.size:
+        t_steady = max(t_steady, float(t[crossed[0]]))
     interval = (last - first) / max(n - 1, 1)
     return SteadyState(t_steady, t_steady <= half and not drifts, m_ref, s, L * interval, L,
                        t, e, t0, means, dev, first, last, drifts)

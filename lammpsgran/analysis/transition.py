@@ -11,7 +11,8 @@ chi^2_min / (n - 2))``: the Delta chi^2 = 1 interval, widened by the reduced chi
 hinge does not describe the points to their errors).  A hinge is the simplest continuous
 onset (Howell et al. fitted a power law; with 7-9 points the exponent is not constrained);
 ``phi_c`` is where the stress leaves zero.  Model-free beside it, ``bracket``: the two grid
-points between which the pressure rises above ``BRACKET = 5%`` of its largest value for good.
+points between which the pressure (averaged over the runs at one packing fraction) rises
+above ``BRACKET = 5%`` of its largest value for good.
 A second, independent marker:
 :func:`crossing`, where the coordination of the non-rattlers first reaches a level (3, the
 isostatic coordination of frictional disks in the limit of infinite friction; 4 without
@@ -73,11 +74,13 @@ def locate_transition(phi, pressure, pressure_err) -> dict:
                slope=fits[k][0], chi2=float(chi2[k]), dof=dof)
     # model-free: the grid step across which the stress rises above BRACKET of its largest
     # value for good (the hinge's phi_c depends on its linear shape, this does not)
-    order = np.argsort(phi)
-    up = p[order] > BRACKET * float(np.max(p))
+    # (runs at the same packing fraction -- several wheel speeds -- are averaged first)
+    u, inv = np.unique(np.round(phi, 9), return_inverse=True)
+    pu = np.bincount(inv, p) / np.bincount(inv)
+    up = pu > BRACKET * float(np.max(pu))
     k_up = int(np.flatnonzero(~up)[-1]) + 1 if (~up).any() else 0
-    if 0 < k_up < phi.size:
-        out["bracket"] = (float(phi[order][k_up - 1]), float(phi[order][k_up]))
+    if 0 < k_up < u.size:
+        out["bracket"] = (float(u[k_up - 1]), float(u[k_up]))
     return out
 
 

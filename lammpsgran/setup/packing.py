@@ -317,7 +317,8 @@ class _Bar:
 def settled_start(scene) -> bool:
     """Whether the run starts settled (``run.settle``): a given settling time > 0, or
     ``"auto"`` for the sheared scenes -- an annulus whose wheel turns, with a generated
-    packing at rest (``particles.speed = 0``).  Such a packing is relaxed to :data:`SETTLED_TARGET_OVERLAP`, and the run
+    packing at rest (``particles.speed = 0``).  Such a packing is relaxed to
+    :data:`SETTLED_TARGET_OVERLAP`, and the run
     settles it with the wheel still before t = 0 (:func:`lammpsgran.plan.settle_plan`)."""
     want = getattr(scene.run, "settle", 0)
     if want == "auto":

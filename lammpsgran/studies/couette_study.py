@@ -172,7 +172,11 @@ def analyze_point(rundir) -> dict:
            "width": C.width}
     for k in ("mean_packing_fraction", "mean_pressure", "mean_pressure_kinetic",
               "wheel_torque", "outer_torque", "wheel_slip", "decay_length_d"):
-        out[k], out[f"{k}_err"] = _plain(r.get(k)), _plain(r.get(f"{k}_err"))
+        v, e = _plain(r.get(k)), _plain(r.get(f"{k}_err"))
+        # a constant (the packing fraction of a closed cell) has a block spread of rounding
+        if isinstance(v, float) and isinstance(e, float) and abs(e) <= 1e-12 * abs(v):
+            e = 0.0
+        out[k], out[f"{k}_err"] = v, e
     out["fit_window_d"] = _plain(r["fit_window_d"])
     out["decay_amplitude"] = _plain(r["decay_amplitude"])
     for k in ("coordination", "rattler_fraction", "force_tail", "tail_amplitude",
@@ -245,6 +249,9 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_runs = len(spec.fractions) * len(spec.omegas)
+    # runs a previous pass finished are reused by the sweep: say so beside the timing
+    reused = sum(1 for m in (out / "runs").glob("*/manifest.json")
+                 if json.loads(m.read_text()).get("status") == "ok")
     t0 = time.perf_counter()
     session = sw.start_session(workers=workers, scheduler=scheduler, runs=n_runs)
     say(f"study couette: {n_runs} runs ({len(spec.fractions)} packing fractions x "
@@ -273,7 +280,7 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
     from lammpsgran.studies.couette_study_report import write_report
     study = {"spec": asdict(spec), "points": points, "g2": g2, "stress_optic": C,
              "timing": {"runs_s": t_runs, "total_s": t_total, "cluster": session.description,
-                        "n_runs": n_runs}}
+                        "n_runs": n_runs, "reused_runs": reused}}
     write_report(study, out)
     say(f"study couette: report at {out / 'report.html'} ({t_total:.0f} s in all)")
     return study

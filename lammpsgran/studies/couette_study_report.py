@@ -150,7 +150,8 @@ def fig_decay(points, fig_dir: Path) -> dict:
     cols = {}
     for k, (w, ps) in enumerate(_by_rate(points).items()):
         phi = _arr([p["mean_packing_fraction"] for p in ps])
-        lam, le = _arr([p["decay_length_d"] for p in ps]), _arr([p["decay_length_d_err"] for p in ps])
+        lam = _arr([p["decay_length_d"] for p in ps])
+        le = _arr([p["decay_length_d_err"] for p in ps])
         ax.errorbar(phi, lam, yerr=le, fmt="os"[k % 2] + "-", ms=5, capsize=3, lw=1,
                     label=f"Omega = {w:g} rad/s")
         cols.setdefault("omega_rad_s", []).extend([w] * len(ps))
@@ -264,7 +265,8 @@ def fig_forces(points, fig_dir: Path) -> dict:
             beta, amp = _f(p["force_tail"]), _f(p["tail_amplitude"])
             ax.errorbar(x[ok], y[ok], yerr=e[ok], fmt="o", ms=3, capsize=1.5, color=c,
                         elinewidth=0.6,
-                        label=f"phi = {p['phi_nominal']:.3f}: beta = {_fmt(beta, p['force_tail_err'])}")
+                        label=f"phi = {p['phi_nominal']:.3f}: beta = "
+                              f"{_fmt(beta, p['force_tail_err'])}")
             if math.isfinite(beta):
                 xx = np.linspace(1, 4, 20)
                 ax.plot(xx, amp * np.exp(-beta * xx), "-", color=c, lw=1)
@@ -430,8 +432,8 @@ def fig_mu(points, fig_dir: Path) -> dict:
             "caption": ("Left: stress ratio against (R_i/r)^2 more than 3 kernel widths from "
                         "either wall; torque balance makes r^2 tau constant, so mu = mu_w "
                         "(R_i/r)^2 where the pressure is uniform (Kamrin & Koval, PRL 108, "
-                        "178301 (2012)). Right: the fluidity g = gamma_dot / mu from the shear band's "
-                        "fit window outwards, whose decay "
+                        "178301 (2012)). Right: the fluidity g = gamma_dot / mu from the "
+                        "shear band's fit window outwards, whose decay "
                         "away from the wheel the nonlocal model sets by the cooperativity "
                         "length xi = A d / sqrt|mu - mu_s|; fitted as exp(-x/xi) over the "
                         "shear band's window. Error bars: block averages. Reading: "
@@ -497,6 +499,29 @@ def _table(points, tr) -> list[list[str]]:
     return rows
 
 
+def _summary_csv(points, path: Path) -> str:
+    """The study's table, one row per run, every number with its error."""
+    keys = ("mean_packing_fraction", "mean_pressure", "mean_pressure_kinetic", "coordination",
+            "rattler_fraction", "decay_length_d", "wheel_slip", "wheel_torque",
+            "outer_torque", "force_tail")
+    cols = {"run": [], "phi_scene": [], "omega_rad_s": [], "n_free": []}
+    for w, ps in _by_rate(points).items():
+        for p in ps:
+            cols["run"].append(p["name"])
+            cols["phi_scene"].append(p["phi_nominal"])
+            cols["omega_rad_s"].append(w)
+            cols["n_free"].append(p["n_free"])
+            for k in keys:
+                cols.setdefault(k, []).append(_f(p[k]))
+                cols.setdefault(f"{k}_err", []).append(_f(p.get(f"{k}_err")))
+            for k in ("t_steady", "t_start", "t_end", "wall_time"):
+                cols.setdefault(k, []).append(_f(p[k]))
+            cols.setdefault("steady_reached", []).append(bool(p["steady_reached"]))
+            cols.setdefault("fluidity_length_d", []).append(_f(p["fluidity"]["xi_d"]))
+            cols.setdefault("fluidity_length_d_err", []).append(_f(p["fluidity"]["xi_d_err"]))
+    return _csv(path, cols)
+
+
 def write_report(study: dict, out) -> Path:
     """Figures, CSVs, ``study.json`` and ``report.html`` of a finished study into ``out``."""
     from lammpsgran._version import __version__
@@ -532,27 +557,34 @@ def write_report(study: dict, out) -> Path:
                   if p0["settle"] else "as generated (no settling stage)"),
         ("execution", f"{timing['n_runs']} runs through the Dask sweep on "
                       f"{timing['cluster']}: runs {timing['runs_s']:.0f} s, everything "
-                      f"(analysis, G^2, figures) {timing['total_s']:.0f} s wall"),
+                      f"(analysis, G^2, figures) {timing['total_s']:.0f} s wall"
+                      + (f" ({timing['reused_runs']} runs reused from an earlier pass)"
+                         if timing.get("reused_runs") else "")),
         ("transition", (f"hinge fit to the mean pressure of all runs: phi_c = "
                         f"{t['phi_c']:.4f} (interval {t['phi_c_lo']:.4f}-{t['phi_c_hi']:.4f},"
                         f" chi^2 = {t['chi2']:.3g} for {t['dof']} dof); the pressure rises "
                         f"above 5% of its largest value between phi = "
                         f"{_f(t['bracket'][0]):.3f} and {_f(t['bracket'][1]):.3f}; per speed: "
-                        + ", ".join(f"Omega = {k}: {tr[k]['phi_c']:.4f}, Z = 3 at "
-                                    f"{tr[k]['z_crossing']:.4f}" for k in tr if k != "all"))
+                        + ", ".join(f"Omega = {k} rad/s: {tr[k]['phi_c']:.4f}, " + (
+                            f"Z reaches 3 at {tr[k]['z_crossing']:.4f}"
+                            if math.isfinite(tr[k]["z_crossing"]) else "Z stays below 3")
+                            for k in tr if k != "all"))
          if math.isfinite(t["phi_c"]) else "no stress rise in the grid"),
         ("Howell et al. (1999)", f"phi_c = {HOWELL_PHI_C} in the experiment"),
     ]
     (out / "study.json").write_text(json.dumps(study, indent=1, default=_json_default,
                                                allow_nan=True))
+    table_csv = _summary_csv(points, fig_dir / "table.csv")
     html = render("couette_study.html.j2", version=__version__, facts=facts,
                   header=["phi (scene)", "Omega [rad/s]", "phi (measured)", "P [N/m]",
                           "Z", "rattlers", "lambda / d", "wheel slip", "force tail beta",
                           "window [s]"],
-                  rows=_table(points, tr), figures=[{"src": f"figures/{f['src']}",
+                  rows=_table(points, tr), table_csv=f"figures/{table_csv}", figures=[{"src": f"figures/{f['src']}",
                                                      "csv": f"figures/{f['csv']}",
                                                      "caption": f["caption"]} for f in figs],
-                  howell=HOWELL_PHI_C, phi_c=t["phi_c"])
+                  howell=HOWELL_PHI_C, phi_c=t["phi_c"], n_fractions=len(spec["fractions"]),
+                  spacing=(f"{np.min(np.diff(sorted(spec['fractions']))):.3g}"
+                           if len(spec["fractions"]) > 1 else "one point"))
     page = out / "report.html"
     page.write_text(html)
     return page
