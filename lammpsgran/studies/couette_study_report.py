@@ -21,6 +21,7 @@ from lammpsgran.analysis.base import plt_module
 HOWELL_PHI_C = 0.776
 Z_LEVEL = 3.0
 MIN_FORCES = 500     # contact forces a run needs in its window for a force distribution
+DRAGGED = 0.05       # first-layer v_theta / (Omega R_i) above which the wheel drags the grains
 
 
 def _csv(path: Path, columns: dict) -> str:
@@ -213,8 +214,10 @@ def fig_profiles(points, fig_dir: Path) -> dict:
             band = (x >= 0.5) & (x <= 4) & (v1 > 0.01) & (v2 > 0.01)
             if band.any():
                 z = np.abs(v1 - v2)[band] / np.hypot(e1, e2)[band]
+                near = (x >= 0.5) & (x <= 1.0)
+                dragged = bool(np.nanmin([np.nanmax(v1[near]), np.nanmax(v2[near])]) > DRAGGED)
                 diffs.append((phi, float(np.nanmedian(np.abs(np.log(v1[band] / v2[band])))),
-                              float(np.nanmedian(z))))
+                              float(np.nanmedian(z)), dragged))
         ax.set_yscale("log")
         ax.set_ylim(1e-3, 1.5)
         ax.set_title(f"phi = {phi:.3f}", fontsize=9)
@@ -228,11 +231,19 @@ def fig_profiles(points, fig_dir: Path) -> dict:
     axes.flat[0].legend(fontsize=7)
     name = "rate-independence"
     if diffs:
-        worst = max(diffs, key=lambda d: d[1])
-        reading = (f"within 4 d of the wheel the two speeds' profiles differ by a median "
-                   f"{100 * np.median([d[1] for d in diffs]):.0f}% (largest at phi = "
-                   f"{worst[0]:.3f}: {100 * worst[1]:.0f}%), a median of "
-                   f"{np.median([d[2] for d in diffs]):.1f} combined error bars")
+        moving = [d for d in diffs if d[3]]
+        creeping = [d for d in diffs if not d[3]]
+        parts = []
+        if moving:
+            parts.append("where the wheel drags the grains (first layer above "
+                         f"{DRAGGED:.0%} of the rim speed) the two speeds' profiles differ "
+                         "within 4 d of the wheel by a median of " + ", ".join(
+                             f"{100 * d[1]:.0f}% ({d[2]:.1f} error bars) at phi = {d[0]:.3f}"
+                             for d in moving))
+        if creeping:
+            parts.append(f"below that, where the grains creep at a few per cent of the rim "
+                         f"speed, by up to {100 * max(d[1] for d in creeping):.0f}%")
+        reading = "; ".join(parts)
     else:
         reading = "no packing fraction has both profiles above 1% of the wheel speed"
     return {"src": _save(fig, fig_dir / f"{name}.png"), "csv": _csv(fig_dir / f"{name}.csv",
