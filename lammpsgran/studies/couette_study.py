@@ -139,12 +139,11 @@ def analyze_point(rundir) -> dict:
     """Everything the study needs from one run directory, as plain numbers and arrays
     (picklable: it runs on a Dask worker): the steady state, the Couette profiles and the
     contact network over the steady part, the fluidity fit."""
-    from lammpsgran import open_run
     from lammpsgran.analysis import ContactNetwork, CouetteProfiles, run_analyses
     from lammpsgran.analysis.steady import steady_state
     from lammpsgran.analysis.summary import default_start
     from lammpsgran.analysis.transition import fluidity_length
-    run = open_run(rundir)
+    run = _run(rundir)
     st = steady_state(run)
     start = default_start(run)
     C, N = CouetteProfiles(), ContactNetwork()
@@ -206,8 +205,8 @@ def stress_optic_for(rundir, start: float | None = None) -> float:
 
 
 def _run(rundir):
-    from lammpsgran import open_run
-    return open_run(rundir)
+    from lammpsgran.rundir.reader import Run
+    return Run(rundir)
 
 
 def g2_point(rundir, stress_optic: float, frames: int = G2_FRAMES) -> dict:
