@@ -28,4 +28,11 @@ def open_run(path):
     return Run(path)
 
 
-__all__ = ["Scene", "SceneError", "load_scene", "run", "open_run", "__version__"]
+def sweep(scene, grid=None, out="sweep", **kw):
+    """A grid of a scene's keys run as Dask tasks into ``out``; returns the results table
+    (see :func:`lammpsgran.studies.sweep.sweep`)."""
+    from lammpsgran.studies.sweep import sweep as _sweep
+    return _sweep(scene, grid, out, **kw)
+
+
+__all__ = ["Scene", "SceneError", "load_scene", "run", "open_run", "sweep", "__version__"]

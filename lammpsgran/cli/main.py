@@ -14,8 +14,8 @@ from lammpsgran.cli.common import EXIT_ERROR, EXIT_INPUT, EXIT_OK, error
 from lammpsgran.scene import SceneError
 
 # One module per subcommand, in the order ``--help`` lists them.
-COMMANDS = ("demo", "scenes", "deck", "run", "report", "analyze", "lmp", "compare",
-            "stability", "tradeoff", "photoelastic", "stress")
+COMMANDS = ("demo", "scenes", "deck", "run", "report", "analyze", "sweep", "study", "lmp",
+            "compare", "stability", "tradeoff", "photoelastic", "stress")
 
 
 def build_parser() -> argparse.ArgumentParser:

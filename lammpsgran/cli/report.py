@@ -8,6 +8,11 @@ from lammpsgran.cli.common import EXIT_INPUT, EXIT_OK, error, set_arg
 
 
 def cmd(args) -> int:
+    if len(args.rundirs) == 1 and not args.compare:
+        from lammpsgran.studies.sweep_report import is_sweep_dir, sweep_report
+        if is_sweep_dir(args.rundirs[0]):
+            print(f"report: {sweep_report(args.rundirs[0], args.out)}")
+            return EXIT_OK
     if args.compare:
         if args.rundirs:
             error("report: give RUNDIR... or --compare SCENE, not both")
