@@ -139,7 +139,7 @@ def _run_report(rundir: Path) -> Path | None:
     if page.is_file():
         return page
     try:
-        from lammpsgran.report import write_report
+        from lammpsgran.report.run_report import write_report
         return write_report([rundir], page)
     except Exception:  # noqa: BLE001 - the sweep page links what exists
         return None

@@ -200,7 +200,7 @@ def test_cli_sweep_table_resume_and_changed_definition(tmp_path):
         assert m["law"]["mu"] == row["contact.mu"] and m["seed"] == row["particles.seed"]
         assert row["steps_done"] == row["steps"] == 300 == m["steps_done"]
         assert row["wall_time"] == m["wall_time"] and row["ns_per_atom_step"] > 0
-        assert row["summary_error"] or "packing_fraction" in row   # summary module or why not
+        assert row.get("summary_error") or "packing_fraction" in row   # summary module or why not
     # different seeds give different packings, so different runs
     a, b = (tomllib.loads((out / rows[i]["run"] / "scene.toml").read_text()) for i in (0, 1))
     assert a["particles"]["seed"] != b["particles"]["seed"]
