@@ -81,11 +81,11 @@ def main() -> None:
         n = base.system.n
         print(f"box 0.4 m: {n} atoms ({int(base.system.free.sum())} free), {args.steps} steps, "
               f"best of {args.repeat}")
-        cs = measure("cundall-strack (history, rotation, ghost walls, 1 rank)", render(base))
+        cs = measure("cundall-strack (history, rotation, ghost walls, 1 rank)", render(base, inline_atoms=True))
         hk = measure("hooke, mu = 0.28 (no history)",
-                     render(scene(0.4, args.steps, "contact.model='hooke'")))
+                     render(scene(0.4, args.steps, "contact.model='hooke'"), inline_atoms=True))
         mu0 = scene(0.4, args.steps, "contact.mu=0")     # deck picks gran/hooke + nve
-        cheap = render(mu0)
+        cheap = render(mu0, inline_atoms=True)
         hist_mu0 = re.sub(r"pair_style      gran/hooke (\S+) NULL (\S+) (\S+) 0.0 1",
                           lambda m: f"pair_style      gran/hooke/history {m.group(1)} "
                           f"{mu0.law.kt!r} {m.group(2)} {m.group(3)} 0.0 1", cheap)
@@ -100,9 +100,9 @@ def main() -> None:
         for width in (0.15, 0.25, 0.4, 0.8):
             p = scene(width, args.steps) if width != 0.4 else base
             one = measure(f"cundall-strack, {width} m box ({p.system.n} atoms), 1 rank",
-                          render(p), plan=p)
+                          render(p, inline_atoms=True), plan=p)
             two = measure(f"cundall-strack, {width} m box ({p.system.n} atoms), 2 ranks",
-                          render(p), nprocs=2, plan=p)
+                          render(p, inline_atoms=True), nprocs=2, plan=p)
             speedups.append((p.system.n, one / two))
     print("\nratios (cost of the choice):")
     ratios = {

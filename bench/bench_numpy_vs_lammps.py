@@ -150,7 +150,7 @@ def time_lammps(system: System, dt: float, steps: int) -> tuple[float, dict]:
     from lammpsgran.engines.lammps.runner import run_inprocess
     plan = lammps_plan(system, dt, steps)
     with tempfile.TemporaryDirectory() as tmp:
-        run_inprocess(render(plan), Path(tmp), steps)
+        run_inprocess(render(plan, inline_atoms=True), Path(tmp), steps)
         log = (Path(tmp) / "log.lammps").read_text()
     m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms",
                   log)
