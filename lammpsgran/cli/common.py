@@ -1,8 +1,9 @@
 """What every subcommand shares: exit codes, the error line, common options.
 
 Exit status: 0 done; 2 invalid input (the message names the key, the value and what is
-allowed); 3 the run went unstable (the message says when and suggests a timestep); 1 anything
-else.
+allowed); 3 the run went unstable (the message says when and suggests a timestep); 130 / 143
+the run was stopped by SIGINT (Ctrl-C) / SIGTERM (files flushed, ``manifest.json`` says
+``interrupted`` and where; ``lammpsgran resume RUNDIR`` continues it); 1 anything else.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_UNSTABLE = 0, 1, 2, 3
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143      # 128 + the signal number, as a shell reports it
 
 
 def error(msg: str) -> None:
@@ -30,16 +32,51 @@ def set_arg(q) -> None:
                    help="override a scene key, e.g. --set contact.mu=0.5 (repeatable)")
 
 
+def warning(msg: str) -> None:
+    print(f"lammpsgran: warning: {msg}", file=sys.stderr)
+
+
 def status_exit(manifest: dict, out: Path) -> int:
     """Print how a run ended and return its exit code."""
     status = manifest["status"]
     if status == "ok":
         ns = manifest.get("ns_per_atom_step")
+        cost = f" ({ns:.0f} ns per atom-step)" if ns else ""
         print(f"done: {manifest['steps_done']} steps of {manifest['dt']:.4g} s in "
-              f"{manifest['wall_time']:.1f} s ({ns:.0f} ns per atom-step) -> {out}")
+              f"{manifest['wall_time']:.1f} s{cost} -> {out}")
         return EXIT_OK
+    if status == "interrupted":
+        error(manifest["message"])
+        return EXIT_SIGTERM if manifest.get("signal") == "SIGTERM" else EXIT_SIGINT
     error(f"{status}: {manifest['message']} (files so far kept in {out})")
     return EXIT_UNSTABLE if status == "unstable" else EXIT_ERROR
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity, not the machine's count)."""
+    import os
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_ranks(np, oversubscribe: bool, flag: str = "--np") -> None:
+    """Refuse more MPI ranks than cores (each rank busy-polls: 99 ranks on 2 cores crawl and
+    look hung) unless the user says --oversubscribe."""
+    from lammpsgran.scene import SceneError
+    if np == "auto" or oversubscribe:
+        return
+    cores = available_cores()
+    if np > cores:
+        raise SceneError(flag, np, f"is more MPI ranks than the {cores} cores available here; "
+                         "each rank busy-waits on the others, so the run would crawl. Give "
+                         f"--np {cores} or fewer, or --oversubscribe to run them anyway")
+
+
+def oversubscribe_arg(q) -> None:
+    q.add_argument("--oversubscribe", action="store_true",
+                   help="allow --np larger than the number of cores available")
 
 
 def ranks(text: str):
@@ -52,4 +89,15 @@ def ranks(text: str):
                                          "'auto'") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"--np = {n}: must be a whole number >= 1 or 'auto'")
+    return n
+
+
+def whole_ranks(text: str) -> int:
+    """--np for commands without 'auto' (``lmp``): a whole number >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or n < 1:
+        raise argparse.ArgumentTypeError(f"--np = {text!r}: must be a whole number >= 1")
     return n

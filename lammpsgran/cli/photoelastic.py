@@ -35,10 +35,12 @@ def register(sub) -> None:
     p.add_argument("--modes", type=int, default=None, help="Fourier modes (with --width)")
     p.add_argument("--width", type=float, default=None, help="contacts as Gaussians of this "
                    "angular width [rad] instead of point loads")
-    p.add_argument("--fringe-constant", type=_fringe, default=STRESS_OPTIC,
-                   help=f"stress-optic coefficient C [1/Pa] (default {STRESS_OPTIC:g}, "
-                   "PSM-4-like; fringe value lambda/C), or 'auto' (1 fringe at R/2 from a "
-                   "median contact)")
+    p.add_argument("--fringe-constant", type=_fringe, default="auto",
+                   help="stress-optic coefficient C [1/Pa], or 'auto' (the default: 1 fringe "
+                   f"at R/2 from a median contact); {STRESS_OPTIC:g} is PSM-4-like (fringe "
+                   "value lambda/C)")
+    p.add_argument("--raw", action="store_true", help="the bare image (one pixel per "
+                   "pixel, no title or fringe scale)")
     p.add_argument("--wavelength", type=float, default=WAVELENGTH,
                    help=f"light wavelength [m] (default {WAVELENGTH:g})")
     p.add_argument("--thickness", type=float, default=None,
@@ -50,20 +52,23 @@ def register(sub) -> None:
 
 def cmd(args) -> int:
     """Handler of ``lammpsgran photoelastic``."""
-    from lammpsgran.elastic.photoelastic import render_rundir, save_png
+    from lammpsgran.elastic.photoelastic import render_rundir, save_figure, save_png
     try:
         rundir = Path(args.rundir)
         if not rundir.is_dir():
             raise ElasticInputError("RUNDIR", str(rundir), "an existing run directory")
-        img, _, info = render_rundir(rundir, args.frame, pixels=args.pixels, width=args.width,
+        img, _extent, info = render_rundir(rundir, args.frame, pixels=args.pixels, width=args.width,
                                      modes=args.modes, stress_optic=args.fringe_constant,
                                      wavelength=args.wavelength, thickness=args.thickness,
                                      brightfield=args.brightfield, walls=args.walls)
         out = Path(args.out) if args.out else rundir / f"photoelastic_{info['step']}.png"
-        save_png(img, out)
+        if args.raw:
+            save_png(img, out)
+        else:
+            save_figure(img, _extent, info, out)
     except ElasticInputError as err:
         return _fail(err)
     print(f"wrote {out} ({img.shape[1]}x{img.shape[0]} px, step {info['step']}, "
           f"{info['disks']} disks, {info['contacts']} contacts, C = {info['stress_optic']:.3g}"
-          f" 1/Pa, t = {info['thickness']:g} m)")
+          f" 1/Pa ({info['exposure']}), t = {info['thickness']:g} m)")
     return EXIT_OK

@@ -2,16 +2,61 @@
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
-from lammpsgran.cli.common import ranks, scene_args, status_exit
+from lammpsgran.cli.common import (EXIT_INPUT, check_ranks, error, oversubscribe_arg, ranks,
+                                   scene_args, status_exit, warning)
+
+
+def scene_hash(scene) -> str:
+    """8 hex digits of the resolved scene's TOML: two scenes differing in any key (a --set
+    included) get different default directories."""
+    return hashlib.sha256(scene.to_toml().encode()).hexdigest()[:8]
+
+
+def default_out(scene_arg: str, engine: str, scene) -> Path:
+    """``runs/SCENE-ENGINE-HASH``: never shared by two different resolved scenes."""
+    return Path("runs") / f"{Path(scene_arg).stem}-{engine}-{scene_hash(scene)}"
+
+
+def warn_plan(plan) -> None:
+    """Warnings about a valid scene that probably is not what the user meant."""
+    s = plan.system
+    if not s.free.any():
+        warning(f"the scene has no free disks ({s.n} wall or wheel disks): nothing will move "
+                "(particles.count, packing_fraction or list set the disks)")
+
+
+def engine_check(engine: str, np) -> str | None:
+    """The message for an engine/--np combination that cannot run, or None."""
+    if np == "auto":
+        return None
+    from lammpsgran.engines.base import engine_for
+    try:
+        engine_for(engine, np)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def cmd(args) -> int:
     from lammpsgran.engines.orchestrator import run_scene
-    out = Path(args.out or f"runs/{Path(args.scene).stem}-{args.engine}")
-    manifest = run_scene(args.scene, out, engine=args.engine, overrides=args.set,
-                         nprocs=args.np, progress=not args.quiet)
+    from lammpsgran.scene.model import load_scene
+    problem = engine_check(args.engine, args.np)
+    if problem:
+        error(problem)
+        return EXIT_INPUT
+    check_ranks(args.np, args.oversubscribe)
+    if args.force and args.resume:
+        error("give --force (replace the run in --out) or --resume (continue it), not both")
+        return EXIT_INPUT
+    overrides = list(args.set) + ([f"run.steps={args.steps}"] if args.steps is not None else [])
+    scene = load_scene(args.scene, overrides)
+    out = Path(args.out) if args.out else default_out(args.scene, args.engine, scene)
+    mode = "force" if args.force else "resume" if args.resume else "refuse"
+    manifest = run_scene(scene, out, engine=args.engine, nprocs=args.np,
+                         progress=not args.quiet, exist=mode, on_plan=warn_plan)
     return status_exit(manifest, out)
 
 
@@ -19,9 +64,19 @@ def register(sub) -> None:
     q = sub.add_parser("run", help="run a scene into a run directory")
     scene_args(q)
     q.add_argument("--engine", choices=("lammps", "numpy"), default="lammps")
-    q.add_argument("--out", help="run directory (default: runs/SCENE-ENGINE)")
+    q.add_argument("--out", help="run directory (default: runs/SCENE-ENGINE-HASH, HASH from "
+                                 "the resolved scene); must be new or empty unless --force or "
+                                 "--resume")
+    q.add_argument("--steps", type=int, metavar="N", help="number of steps (= --set "
+                   "run.steps=N); with --resume beyond a finished run, extends it")
     q.add_argument("--np", type=ranks, default=1, metavar="N|auto",
                    help="MPI ranks (mpiexec from the mpich wheel); auto: 2 above the measured "
                         "crossover size, else 1")
+    oversubscribe_arg(q)
+    q.add_argument("--force", action="store_true", help="replace the run already in --out "
+                   "(its files are deleted first)")
+    q.add_argument("--resume", action="store_true", help="continue the run in --out from its "
+                   "last checkpoint (interrupted or killed), or extend a finished one to "
+                   "--steps / run.duration")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.set_defaults(func=cmd)

@@ -116,30 +116,57 @@ def render(centres, radii, solutions, *, pixels=800, extent=None, thickness,
     return img, extent
 
 
+def _frame_index(rundir, frame: int) -> int:
+    """The traj.dump frame index to image for ``frame``: a negative index counts back over the
+    steps present in *both* dumps, so a run whose contacts.dump was cut shorter than its
+    traj.dump (a crash) still images its last complete pair of frames."""
+    from lammpsgran.rundir.format import CONTACTS, frame_steps
+    if frame >= 0:
+        return frame
+    traj = frame_steps(rundir)
+    both = sorted(set(traj) & set(frame_steps(rundir, CONTACTS)))
+    if not both or -frame > len(both):
+        return frame                 # read_frame says what is missing
+    return traj.index(both[frame])
+
+
 def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
-                  stress_optic=STRESS_OPTIC, wavelength=WAVELENGTH, thickness=None,
+                  stress_optic="auto", wavelength=WAVELENGTH, thickness=None,
                   brightfield=False, walls=False):
     """Photoelastic image of one frame of a run directory (box, Couette, ...).
 
     Contacts as point loads (``width=None``) or Gaussians of ``width`` [rad] with ``modes``;
-    stress_optic may be ``"auto"`` (:func:`auto_stress_optic`).  thickness [m] defaults to
-    the scene's ``particles.thickness``.  Wall (and wheel) disks, known from the manifest's
-    atom types, load their neighbours but are drawn only with ``walls=True``: their supports
-    are not in the contact list, so their own fields would be fiction.
+    stress_optic [1/Pa] or ``"auto"`` (the default, :func:`auto_stress_optic`: simulated
+    forces are rarely in a real sheet's range, and a fixed C shows most packings black or
+    washed out; with no contact force in the frame, C falls back to ``STRESS_OPTIC``).
+    thickness [m] defaults to the scene's ``particles.thickness``.  Wall (and wheel) disks,
+    known from the manifest's atom types, load their neighbours but are drawn only with
+    ``walls=True``: their supports are not in the contact list, so their own fields would be
+    fiction.  A run without free disks is an error (there is nothing to image).
     Returns (image, extent, info dict).
     """
     from lammpsgran.elastic.packing import read_frame, solve_packing
-    fr = read_frame(rundir, frame)
+    fr = read_frame(rundir, _frame_index(rundir, frame))
+    if fr.wall.all():
+        raise ElasticInputError("RUNDIR", str(rundir), f"a run with free disks: this one has "
+                                f"none ({int(fr.wall.sum())} wall disks), so no disk carries a "
+                                "stress to image")
     t = fr.thickness if thickness is None else positive("thickness", thickness, "m")
     positive("wavelength", wavelength, "m")
     sols = solve_packing(fr, width=width, modes=modes)
+    exposure = "given"
     if isinstance(stress_optic, str):
         if stress_optic != "auto":
             raise ElasticInputError("stress_optic", stress_optic,
                                     "a number > 0 [1/Pa] or 'auto'")
         f = np.hypot(fr.contacts["fnx"] + fr.contacts["ftx"], fr.contacts["fny"]
                      + fr.contacts["fty"]) / fr.thickness
-        stress_optic = auto_stress_optic(f, fr.radius, t, wavelength)
+        if f.size and np.median(f) > 0:
+            stress_optic = auto_stress_optic(f, fr.radius, t, wavelength)
+            exposure = "auto: one fringe at R/2 from a median contact"
+        else:
+            stress_optic = STRESS_OPTIC
+            exposure = "default: no contact carries a force in this frame (the image is dark)"
     stress_optic = positive("stress_optic", stress_optic, "1/Pa")
     keep = np.ones(fr.ids.size, bool) if walls else ~fr.wall
     lo = (fr.x - fr.radius[:, None]).min(0)              # frame: every disk, walls included
@@ -152,7 +179,8 @@ def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
     info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),
             "contacts": int(fr.contacts["id1"].size),
             "thickness": t, "stress_optic": stress_optic, "wavelength": wavelength,
-            "fringe_value": wavelength / stress_optic}
+            "fringe_value": wavelength / stress_optic, "exposure": exposure,
+            "brightfield": bool(brightfield)}
     return img, extent, info
 
 
@@ -165,4 +193,47 @@ def save_png(image, path, *, dpi_scale=1):
     if dpi_scale > 1:
         img = np.kron(img, np.ones((dpi_scale, dpi_scale)))
     plt.imsave(str(path), np.clip(img, 0, 1), cmap="gray", vmin=0.0, vmax=1.0, origin="lower")
+    return path
+
+
+def save_figure(image, extent, info: dict, path, *, fringes: float = 3.0):
+    """The image with its fringe scale: a strip below it showing the intensity the
+    polariscope gives for ``sigma_1 - sigma_2`` from 0 to ``fringes`` fringes, labelled in kPa
+    (one fringe = ``lambda / (C t)``), so the reader can turn a band count into a stress.
+    ``info`` is :func:`render_rundir`'s.  Writes a PNG; returns ``path``."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    img = np.clip(np.asarray(image, dtype=float), 0, 1)
+    xlo, xhi, ylo, yhi = extent
+    aspect = (yhi - ylo) / max(xhi - xlo, 1e-300)
+    width = 6.0
+    height = width * aspect + 1.5
+    fig = plt.figure(figsize=(width, height))
+    ax = fig.add_axes([0.02, 1.3 / height, 0.96, (width * aspect) / height * 0.93])
+    ax.imshow(img, extent=extent, origin="lower", cmap="gray", vmin=0, vmax=1,
+              interpolation="nearest")
+    ax.set_axis_off()
+    per = info["wavelength"] / (info["stress_optic"] * info["thickness"])   # Pa per fringe
+    ax.set_title(f"step {info['step']}: {info['disks']} disks, {info['contacts']} contacts; "
+                 f"C = {info['stress_optic']:.3g} 1/Pa, t = {info['thickness']:g} m",
+                 fontsize=9)
+    sc = fig.add_axes([0.08, 0.5 / height, 0.84, 0.3 / height])
+    ds = np.linspace(0.0, fringes * per, 600)
+    strip = intensity(ds, info["thickness"], info["stress_optic"], info["wavelength"],
+                      info.get("brightfield", False))
+    sc.imshow(strip[None, :], extent=(0, fringes * per / 1e3, 0, 1), aspect="auto",
+              cmap="gray", vmin=0, vmax=1)
+    sc.set_yticks([])
+    ticks = np.arange(0, fringes + 0.01, 0.5) * per / 1e3
+    sc.set_xticks(ticks)
+    sc.set_xticklabels([f"{t:.3g}" for t in ticks], fontsize=8)
+    sc.set_xlabel(f"σ₁ − σ₂ [kPa]   (one fringe = {per / 1e3:.3g} kPa; {info.get('exposure', '')})",
+                  fontsize=8)
+    top = sc.secondary_xaxis("top", functions=(lambda k: k * 1e3 / per, lambda n: n * per / 1e3))
+    top.set_xticks(np.arange(0, fringes + 0.01, 1.0))
+    top.tick_params(labelsize=8)
+    top.set_xlabel("fringe order", fontsize=8, labelpad=1)
+    fig.savefig(path, dpi=max(80, int(len(img[0]) / (0.96 * width))), facecolor="white")
+    plt.close(fig)
     return path

@@ -7,11 +7,21 @@ deck (``in.lammps``) and the resolved scene already written in ``rundir`` by the
 (:mod:`lammpsgran.engines.orchestrator`), writes the dumps there, and reports how the run
 ended; it never raises for a run that went unstable or that LAMMPS refused -- those are
 results, with the files written so far kept.
+
+Two more things the orchestrator hands an engine before ``run``: ``checkpoint_every`` (steps
+between periodic checkpoints, 0 none; ``write_final_checkpoint`` whether to save the end
+state) and ``resume_from`` (a :class:`~lammpsgran.rundir.checkpoint.Checkpoint` to continue
+from, the outputs already cut back to it).  And one thing every engine watches: :data:`STOP`,
+set by SIGINT/SIGTERM while :func:`stop_on_signals` is active; an engine that sees it
+finishes the step it is in, flushes its files and returns ``status = "interrupted"``.
 """
 
 from __future__ import annotations
 
+import signal
+import threading
 from abc import ABC, abstractmethod
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -38,6 +48,58 @@ class RunResult:
             raise ValueError(f"status = {self.status!r}: must be one of {', '.join(STATUSES)}")
 
 
+class Stop:
+    """A stop request from a signal: ``signum`` is None until SIGINT or SIGTERM arrives.
+    ``forward`` callables (e.g. "signal mpiexec's process group") run from the handler."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.forward: list[Callable[[int], None]] = []
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def name(self) -> str | None:
+        return None if self.signum is None else signal.Signals(self.signum).name
+
+    def request(self, signum: int) -> None:
+        # never raise here: in-process LAMMPS runs this handler inside its callback, whose
+        # wrapper would swallow the exception (and print a traceback)
+        self.signum = signum
+        for f in list(self.forward):
+            f(signum)
+
+    def reset(self) -> None:
+        self.signum = None
+        self.forward.clear()
+
+
+#: the one stop request every engine polls (between steps, or in LAMMPS's callback)
+STOP = Stop()
+
+
+@contextmanager
+def stop_on_signals():
+    """While active, SIGINT and SIGTERM set :data:`STOP` instead of raising
+    ``KeyboardInterrupt`` (which LAMMPS's callback wrapper would swallow) or killing the
+    process; the previous handlers come back afterwards.  Outside the main thread signals
+    cannot be caught and this does nothing."""
+    STOP.reset()
+    if threading.current_thread() is not threading.main_thread():
+        yield STOP
+        return
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in old:
+        signal.signal(s, lambda signum, _frame: STOP.request(signum))
+    try:
+        yield STOP
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
 class Engine(ABC):
     """A way to run a :class:`~lammpsgran.plan.Plan` into a run directory."""
 
@@ -45,10 +107,20 @@ class Engine(ABC):
     name: str = ""
     #: MPI ranks (1 for in-process engines)
     nprocs: int = 1
+    #: steps between periodic checkpoints (0: none), and whether the end state is saved
+    checkpoint_every: int = 0
+    write_final_checkpoint: bool = False
+    #: a checkpoint to continue from (the orchestrator has cut the outputs back to it)
+    resume_from = None
 
     @abstractmethod
     def run(self, plan, rundir: Path, progress: Progress | None = None) -> RunResult:
         """Run ``plan`` in ``rundir`` (which holds ``in.lammps``); report how it ended."""
+
+    def can_resume(self, checkpoint) -> bool:
+        """Whether ``checkpoint``'s files are complete and readable by this engine (a run
+        killed while writing one leaves it cut short; the one before is used then)."""
+        return True
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(nprocs={self.nprocs})"

@@ -4,6 +4,12 @@
 engine, the run directory gets ``scene.toml`` (fully resolved), ``in.lammps`` (the deck, which
 the NumPy engine mirrors), ``manifest.json`` and the dumps.  A run that fails keeps what it
 wrote and records why in ``manifest.json`` (``status``).
+
+The run's life: ``manifest.json`` says ``running`` and ``run.lock`` holds the pid and a
+heartbeat while it goes (:mod:`lammpsgran.rundir.lifecycle`); SIGINT and SIGTERM end it
+cleanly after the current step (``status: interrupted``, the signal and the last step in the
+manifest); checkpoints go to ``checkpoint/`` (:mod:`lammpsgran.rundir.checkpoint`) and
+:func:`resume_run` continues from the newest one, or extends a finished run.
 """
 
 from __future__ import annotations
@@ -16,9 +22,12 @@ from pathlib import Path
 
 from lammpsgran import __version__
 from lammpsgran.engines.lammps.deck import choices, render
-from lammpsgran.engines.base import ENGINE_NAMES, engine_for
+from lammpsgran.engines.base import ENGINE_NAMES, engine_for, stop_on_signals
 from lammpsgran.plan import Plan, make_plan
-from lammpsgran.rundir.format import DECK, SCENE, write_manifest
+from lammpsgran.rundir import checkpoint as ckpt
+from lammpsgran.rundir import lifecycle
+from lammpsgran.rundir.format import DECK, SCENE, read_manifest, write_manifest
+from lammpsgran.rundir.lifecycle import RunDirError
 from lammpsgran.scene.model import Scene, load_scene
 from lammpsgran.setup.system import atom_types
 
@@ -28,15 +37,19 @@ ENGINES = ENGINE_NAMES
 class _Progress:
     """A tqdm bar over steps with an estimate of time left (silent when disabled)."""
 
-    def __init__(self, total: int, label: str, enabled: bool):
+    def __init__(self, total: int, label: str, enabled: bool, start: int = 0, beat=None):
         self.bar = None
         if enabled:
             from tqdm import tqdm
-            self.bar = tqdm(total=total, desc=label, unit="step", unit_scale=True,
-                            dynamic_ncols=True, file=sys.stderr, mininterval=0.5)
-        self.last = 0
+            self.bar = tqdm(total=total, initial=start, desc=label, unit="step",
+                            unit_scale=True, dynamic_ncols=True, file=sys.stderr,
+                            mininterval=0.5)
+        self.last = start
+        self.beat = beat      # the run.lock heartbeat (throttled itself)
 
     def __call__(self, step: int, total: int | None = None) -> None:
+        if self.beat is not None:
+            self.beat(step)
         if self.bar is not None and step > self.last:
             self.bar.update(step - self.last)
             self.last = step
@@ -64,12 +77,13 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
     }
 
 
-def prepare(scene, out, overrides=None, engine: str = "lammps") -> tuple[Plan, Path, str]:
-    """Validate, resolve and write scene.toml and in.lammps into ``out``."""
+def prepare(scene, out, overrides=None, engine: str = "lammps",
+            exist: str = "replace") -> tuple[Plan, Path, str]:
+    """Validate, resolve and write scene.toml and in.lammps into ``out``; ``exist`` says what
+    to do with a directory that is not empty (:func:`lammpsgran.rundir.lifecycle.claim`)."""
     sc = scene if isinstance(scene, Scene) and not overrides else load_scene(scene, overrides)
     plan = make_plan(sc, engine)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = lifecycle.claim(out, exist)
     (out / SCENE).write_text(sc.to_toml())
     deck = render(plan)
     (out / DECK).write_text(deck)
@@ -95,10 +109,12 @@ def auto_ranks(plan: Plan) -> tuple[int, dict]:
 
 
 def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "lammps",
-             nprocs=1, progress: bool = True) -> dict:
+             nprocs=1, progress: bool = True, resume=None, previous: dict | None = None) -> dict:
     """Run a prepared ``plan`` (``out`` holds its scene.toml and deck, see :func:`prepare`)
     on ``engine`` ("lammps" or "numpy") with ``nprocs`` MPI ranks (or "auto"); writes and
-    returns the manifest."""
+    returns the manifest.  ``resume`` (a :class:`~lammpsgran.rundir.checkpoint.Checkpoint`,
+    the outputs cut back to it) and ``previous`` (the manifest so far) continue a run: see
+    :func:`resume_run`."""
     out = Path(out)
     if engine not in ENGINE_NAMES:
         raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINE_NAMES)}")
@@ -106,48 +122,184 @@ def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "l
     if nprocs == "auto":
         nprocs, rank_choice = auto_ranks(plan) if engine == "lammps" else (1, None)
     runner = engine_for(engine, nprocs)
+    setting = plan.scene.run.checkpoint_every
+    runner.checkpoint_every = ckpt.interval(setting, plan.steps)
+    runner.write_final_checkpoint = ckpt.enabled(setting)
+    runner.resume_from = resume
+    start = resume.step if resume is not None else 0
+    if resume is None:
+        ckpt.clear(out)       # a fresh run never leaves an older run's checkpoints behind
     manifest = base_manifest(plan, runner.name, runner.nprocs)
     if rank_choice:
         manifest["choices"].append(rank_choice)
+    segments = []
+    if previous is not None:
+        manifest["started"] = previous.get("started", manifest["started"])
+        segments = list(previous.get("segments", []))
+    manifest["checkpoint_every"] = runner.checkpoint_every
+    started = time.time()
+    segment = {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "from_step": start,
+               "engine": runner.name, "nprocs": runner.nprocs}
+    manifest["segments"] = segments + [segment]
+    manifest["steps_done"] = start
     write_manifest(out, manifest)
-    bar = _Progress(plan.steps, f"{plan.scene.name} [{engine}]", progress)
+    beat = lifecycle.Heartbeat(out, started, start)
+    bar = _Progress(plan.steps, f"{plan.scene.name} [{engine}]", progress, start, beat)
     t0 = time.perf_counter()
     try:
-        result = runner.run(plan, out, bar)
+        with stop_on_signals() as stop:
+            result = runner.run(plan, out, bar)
+            signal_name = stop.name if result.status == "interrupted" else None
+        done = result.steps_done if result.steps_done is not None else (
+            plan.steps if result.status == "ok" else None)
+        if done is not None:
+            bar(done)                 # the last callback came before the end: show 100%
     finally:
         bar.close()
     wall = time.perf_counter() - t0
     timings = dict(result.timings)
-    done = result.steps_done if result.steps_done is not None else (
-        plan.steps if result.status == "ok" else None)
     run_time = timings.get("run_time", wall)
+    earlier = sum(float(g.get("wall_time", 0.0)) for g in segments)
     manifest["versions"].update(result.versions)
-    manifest.update(status=result.status, message=result.message, wall_time=wall,
+    segment.update(to_step=done, wall_time=wall, status=result.status)
+    manifest.update(status=result.status, message=result.message, wall_time=earlier + wall,
                     timings=timings, steps_done=done)
-    if done and result.status == "ok":
-        manifest["ns_per_atom_step"] = 1e9 * run_time / (done * plan.system.n)
+    if done and result.status == "ok" and done > start:
+        manifest["ns_per_atom_step"] = 1e9 * run_time / ((done - start) * plan.system.n)
     if result.status == "unstable":
         from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])
         manifest["suggested_dt"] = suggestion
         manifest["message"] += f"; try run.dt = {suggestion:.3g} s"
+    if result.status == "interrupted":
+        manifest["signal"] = signal_name
+        last = ckpt.list_checkpoints(out)
+        where = (f"from its checkpoint at step {last[-1].step}" if last
+                 else "from the start (no checkpoint yet)")
+        manifest["message"] = (f"{lifecycle.completion(manifest)}; `lammpsgran resume {out}` "
+                               f"continues it {where}")
     write_manifest(out, manifest)
+    lifecycle.remove_lock(out)
+    ckpt.prune(out, keep=2)
     return manifest
 
 
 def execute(plan: Plan, out, *, engine: str = "lammps", nprocs=1, progress: bool = False) -> dict:
     """Write ``plan``'s scene.toml and deck into ``out`` and run it: the path for a plan a
     study changed (``dataclasses.replace(plan, ...)``) rather than one made from a scene."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = lifecycle.claim(out, "replace")
     (out / SCENE).write_text(plan.scene.to_toml())
     (out / DECK).write_text(render(plan))
     return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 
-def run_scene(scene, out, *, engine="lammps", overrides=None, nprocs=1, progress=True) -> dict:
-    plan, out, deck = prepare(scene, out, overrides, engine)
+#: what a resume may change: the run's length and its checkpoints, nothing of the physics
+RESUMABLE_KEYS = ("run.steps", "run.duration", "run.checkpoint_every")
+_LENGTH_KEYS = ("steps", "duration", "checkpoint_every", "dump_every")
+
+
+def _physics(scene_dict: dict) -> dict:
+    import copy
+    d = copy.deepcopy(scene_dict)
+    for k in _LENGTH_KEYS:
+        d.get("run", {}).pop(k, None)
+    return d
+
+
+def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) -> dict:
+    """Continue the run in ``rundir`` from its newest checkpoint: an interrupted or killed run
+    to its end, or a finished one to a new length (``overrides`` ``run.steps=N`` or
+    ``run.duration=T``).  The dumps are cut back to the checkpoint's step and appended to,
+    so no frame appears twice; the manifest keeps one ``segments`` entry per stretch of
+    running.  ``nprocs``: MPI ranks for LAMMPS (default: as before)."""
+    rundir = Path(rundir)
+    m = read_manifest(rundir)
+    status = m.get("status")
+    if status == "running":
+        raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run is still going (pid "
+                          f"{(lifecycle.read_lock(rundir) or {}).get('pid')}); nothing to resume")
+    if status in ("unstable", "error"):
+        raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run ended {status} ({m.get('message')}); "
+                          "resuming would repeat that: change the scene and run it again")
+    for item in overrides or []:
+        key = item.split("=", 1)[0].strip()
+        if key not in RESUMABLE_KEYS:
+            raise RunDirError(f"--set {item}: a resume continues the same physics; only "
+                              f"{', '.join(RESUMABLE_KEYS)} may change")
+    engine = m.get("engine", "lammps")
+    # dump_every and dt stay those of the run (dump_every 0 would follow the new length)
+    sc = load_scene(rundir / SCENE, [f"run.dump_every={int(m['dump_every'])}",
+                                     *(overrides or [])])
+    plan = make_plan(sc, engine)
+    if plan.dt != m.get("dt") or plan.system.n != m.get("n_atoms"):
+        raise RunDirError(f"RUNDIR = {str(rundir)!r}: scene.toml no longer resolves to this run "
+                          f"(dt {plan.dt!r} vs {m.get('dt')!r}, {plan.system.n} vs "
+                          f"{m.get('n_atoms')} atoms); was it edited, or lammpsgran changed?")
+    done = m.get("steps_done") or 0
+    if status == "ok" and plan.steps <= done:
+        raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run is complete ({done} steps); give "
+                          f"--set run.steps=N with N > {done} (or a longer run.duration) to "
+                          "extend it")
+    runner_engine = engine_for(engine, 1 if nprocs in (None, "auto") else nprocs)
+    if nprocs is None:
+        nprocs = m.get("nprocs", 1)
+    usable = [c for c in ckpt.list_checkpoints(rundir)
+              if c.step <= plan.steps and c.kind == ("numpy" if engine == "numpy" else "lammps")]
+    resume = None
+    for c in reversed(usable):
+        if runner_engine.can_resume(c):
+            resume = c
+            break
+    sc_out = sc.to_toml()
+    (rundir / SCENE).write_text(sc_out)
+    (rundir / DECK).write_text(render(plan))
+    if resume is None:
+        for name in ("traj.dump", "contacts.dump", "thermo.csv"):
+            (rundir / name).unlink(missing_ok=True)
+    else:
+        lammps_fix_print = engine == "lammps"
+        ckpt.truncate_outputs(rundir, resume.step, thermo_keep_step=not lammps_fix_print,
+                              thermo_final_newline=not lammps_fix_print)
+    return run_plan(plan, rundir, engine=engine, nprocs=nprocs, progress=progress,
+                    resume=resume, previous=m)
+
+
+def run_scene(scene, out, *, engine="lammps", overrides=None, nprocs=1, progress=True,
+              exist: str = "replace", on_plan=None) -> dict:
+    """Run a scene into ``out``.  ``exist``: "refuse" (a non-empty ``out`` is an error),
+    "force" (replace the run there), "replace" (the Python default: replace a run there,
+    write into any other directory) or "resume" (continue or extend the run there if it is
+    this scene, else start it).  ``on_plan(plan)`` is called before a fresh run starts."""
+    if exist == "resume" and lifecycle.is_run_dir(out):
+        return _resume_scene(scene, Path(out), overrides, engine, nprocs, progress)
+    plan, out, deck = prepare(scene, out, overrides, engine,
+                              exist="refuse" if exist == "resume" else exist)
+    if on_plan is not None:
+        on_plan(plan)
     return run_plan(plan, out, deck, engine=engine, nprocs=nprocs, progress=progress)
+
+
+def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> dict:
+    import tomllib
+    sc = load_scene(scene, overrides)
+    old = tomllib.loads((out / SCENE).read_text())
+    if _physics(old) != _physics(sc.to_dict()):
+        a, b = _physics(old), _physics(sc.to_dict())
+        diff = sorted(f"{sec}.{k}" for sec in set(a) | set(b) if isinstance(a.get(sec), dict)
+                      for k in set(a.get(sec, {})) | set(b.get(sec, {}))
+                      if a.get(sec, {}).get(k) != b.get(sec, {}).get(k))
+        raise RunDirError(f"--resume: {str(out)!r} holds a run of another scene (differs in "
+                          f"{', '.join(diff) or 'name/description'}); give --force to replace "
+                          "it or another --out")
+    m = read_manifest(out)
+    if m.get("engine") != engine:
+        raise RunDirError(f"--resume: {str(out)!r} was run with --engine {m.get('engine')}, "
+                          f"not {engine}")
+    length = (f"run.steps={sc.run.steps}" if sc.run.steps else
+              f"run.duration={sc.run.duration!r}")
+    over = [length, f"run.checkpoint_every={sc.run.checkpoint_every!r}"
+            if sc.run.checkpoint_every != "auto" else 'run.checkpoint_every="auto"']
+    return resume_run(out, overrides=over, nprocs=nprocs, progress=progress)
 
 
 def manifest_json(manifest: dict) -> str:

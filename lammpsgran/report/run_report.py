@@ -135,15 +135,21 @@ def _saving(choice: dict, costs: dict) -> str:
 
 
 def _facts(run: Run) -> list[tuple[str, str]]:
+    from lammpsgran.rundir.lifecycle import completion, simulated_time
     m = run.manifest
     law = m.get("law", {})
+    sim = simulated_time(m)
+    wall = m.get("wall_time")
     facts = [("engine", f"{m.get('engine')} ({m.get('nprocs', 1)} rank(s))"),
              ("disks", f"{m.get('n_free')} free, {m.get('n_atoms', 0) - m.get('n_free', 0)} wall"),
              ("contact law", law.get("model", "?")),
              ("dt", f"{m.get('dt', 0):.4g} s ({m.get('notes', {}).get('dt_rule', '')})"),
-             ("steps", f"{m.get('steps_done')} of {m.get('steps')}"),
-             ("simulated time", f"{m.get('duration', 0):.4g} s"),
-             ("wall time", f"{m.get('wall_time', 0):.2f} s")]
+             ("steps", completion(m)),
+             ("simulated time", "unknown" if sim is None else
+              f"{sim:.4g} s of {m.get('duration', 0):.4g} s"),
+             ("wall time", "unknown" if wall is None else f"{wall:.2f} s"
+              + (f" in {len(m['segments'])} segments (resumed)"
+                 if len(m.get("segments", [])) > 1 else ""))]
     if m.get("ns_per_atom_step"):
         facts.append(("cost", f"{m['ns_per_atom_step']:.0f} ns per atom-step"))
     costs = _costs()
@@ -159,9 +165,51 @@ def _facts(run: Run) -> list[tuple[str, str]]:
     return facts
 
 
+def figure_tag(run: Run) -> str:
+    """A file-name prefix no other run shares: the directory name and 8 hex digits of its
+    resolved path (two runs both called ``run`` in different places differ)."""
+    import hashlib
+    digest = hashlib.sha256(str(run.path.resolve()).encode()).hexdigest()[:8]
+    return f"{run.path.name}-{digest}"
+
+
+def cut_short(run: Run) -> str | None:
+    """A sentence when traj.dump ends before the step the manifest reached (a crash or a
+    full disk cut it; every reader stops at the last complete frame), else None."""
+    from lammpsgran.rundir.format import frame_steps
+    m = run.manifest
+    steps = frame_steps(run.path)
+    done, every = m.get("steps_done"), m.get("dump_every") or 1
+    if done is None or not (run.path / "traj.dump").exists():
+        return None
+    expected = (int(done) // int(every)) * int(every)
+    last = steps[-1] if steps else None
+    if last is not None and last >= expected:
+        return None
+    where = f"step {last}" if last is not None else "before its first complete frame"
+    return (f"traj.dump is cut short: it ends at {where} (the last complete frame), though "
+            f"the run reached step {done}; every figure here stops there too.")
+
+
+def photoelastic_figure(run: Run, path: Path) -> str | None:
+    """The photoelastic image of the last frame (auto exposure, with its fringe scale), or
+    None when there is nothing to show (no free disks, no contact forces, not granular)."""
+    from lammpsgran.elastic.errors import ElasticInputError
+    from lammpsgran.elastic.photoelastic import render_rundir, save_figure
+    try:
+        img, extent, info = render_rundir(run.path, -1, pixels=500, stress_optic="auto")
+    except ElasticInputError:
+        return None
+    save_figure(img, extent, info, path)
+    return (f"Photoelastic image of the last frame (step {info['step']}): dark-field circular "
+            f"polariscope, I = sin²(π C t (σ₁ − σ₂)/λ) from each disk's elastic solution under "
+            f"its contact loads; exposure C = {info['stress_optic']:.3g} 1/Pa chosen so a "
+            f"median contact shows one fringe at R/2 (the scale gives σ₁ − σ₂ per fringe).")
+
+
 def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
     fig_dir.mkdir(parents=True, exist_ok=True)
-    tag = run.path.name
+    tag = figure_tag(run)
     figs = []
     has_frames = (run.path / "traj.dump").exists() and next(run.frames(), None) is not None
     if has_frames:
@@ -174,18 +222,34 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
             and run.scene.get("walls", {}).get("inner_omega"):
         p = fig_dir / f"{tag}-profile.png"
         figs.append({"src": str(rel / p.name), "caption": profile_figure(run, p)})
+    if has_frames and run.manifest.get("n_free") and run.manifest.get("law", {}).get(
+            "model") != "lennard-jones":
+        p = fig_dir / f"{tag}-photoelastic.png"
+        caption = photoelastic_figure(run, p)
+        if caption:
+            figs.append({"src": str(rel / p.name), "caption": caption})
     m = run.manifest
-    return {"name": m.get("scene", tag), "engine": m.get("engine"), "status": m.get("status"),
-            "message": m.get("message", ""), "description": run.scene.get("description", ""),
+    message = m.get("message", "")
+    short = cut_short(run)
+    if short:
+        message = f"{message} {short}".strip()
+    return {"name": m.get("scene", run.path.name), "engine": m.get("engine"),
+            "status": m.get("status"), "message": message,
+            "description": run.scene.get("description", ""),
             "facts": _facts(run), "figures": figs, "extra": []}
 
 
 def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] | None = None,
                  title: str | None = None) -> Path:
-    """Write ``report.html`` (default: inside the first run directory) with its figures in a
-    ``figures/`` folder beside it; returns the report's path."""
+    """Write ``report.html`` with its figures in a ``figures/`` folder beside it; returns the
+    report's path.  ``out`` defaults to ``RUNDIR/report.html`` for one run; a report of
+    several runs needs ``out`` (it is written into none of them)."""
     from lammpsgran import __version__
+    from lammpsgran.rundir.lifecycle import RunDirError
     runs = [Run(d) for d in rundirs]
+    if out is None and len(runs) > 1:
+        raise RunDirError(f"--out: a report of {len(runs)} runs is written into none of them; "
+                          "give --out FILE (e.g. --out compare/report.html)")
     out = Path(out) if out else runs[0].path / "report.html"
     out.parent.mkdir(parents=True, exist_ok=True)
     fig_dir = out.parent / "figures"

@@ -90,11 +90,13 @@ def _box_lines(box) -> str:
 
 
 class DumpWriter:
-    """Writes ``traj.dump`` and ``contacts.dump`` exactly as the LAMMPS deck's dumps do."""
+    """Writes ``traj.dump`` and ``contacts.dump`` exactly as the LAMMPS deck's dumps do
+    (``append=True``: after the frames already there, as a resumed run does)."""
 
-    def __init__(self, rundir: Path):
-        self.traj = open(Path(rundir) / TRAJ, "w")
-        self.contacts = open(Path(rundir) / CONTACTS, "w")
+    def __init__(self, rundir: Path, append: bool = False):
+        mode = "a" if append else "w"
+        self.traj = open(Path(rundir) / TRAJ, mode)
+        self.contacts = open(Path(rundir) / CONTACTS, mode)
 
     def frame(self, step: int, box, ids, types, x, v, omega, radius, mass, f) -> None:
         n = len(ids)
@@ -131,9 +133,11 @@ class DumpWriter:
 class ThermoWriter:
     """``thermo.csv``: step, time [s], translational and rotational KE and potential energy [J]."""
 
-    def __init__(self, rundir: Path):
-        self.fh = open(Path(rundir) / THERMO, "w")
-        self.fh.write(",".join(THERMO_COLUMNS) + "\n")
+    def __init__(self, rundir: Path, append: bool = False):
+        path = Path(rundir) / THERMO
+        self.fh = open(path, "a" if append and path.exists() else "w")
+        if self.fh.tell() == 0:
+            self.fh.write(",".join(THERMO_COLUMNS) + "\n")
 
     def row(self, step, time, ke_trans, ke_rot, pe) -> None:
         self.fh.write(f"{int(step)},{time:.16e},{ke_trans:.16e},{ke_rot:.16e},{pe:.16e}\n")
@@ -187,6 +191,15 @@ def iter_frames(rundir) -> Iterator[Frame]:
                     x=np.column_stack([g["x"], g["y"]]), v=np.column_stack([g["vx"], g["vy"]]),
                     omega=g.get("omegaz", zeros), radius=g["radius"], mass=g["mass"],
                     f=np.column_stack([g["fx"], g["fy"]]))
+
+
+def frame_steps(rundir, name: str = TRAJ) -> list[int]:
+    """Timesteps of the complete frames of ``traj.dump`` (or ``contacts.dump``): a frame cut
+    short by a crash is not counted, as :func:`iter_frames` does not yield it."""
+    path = Path(rundir) / name
+    if not path.exists():
+        return []
+    return [step for step, *_ in _read_items(path, "")]
 
 
 def iter_contacts(rundir, keep_zero: bool = False) -> Iterator[ContactFrame]:
@@ -255,8 +268,15 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def read_manifest(rundir) -> dict:
+def read_manifest(rundir, raw: bool = False) -> dict:
+    """``manifest.json``; unless ``raw``, a run whose process was killed reads as
+    ``status: incomplete`` with the step and wall time it reached
+    (:func:`lammpsgran.rundir.lifecycle.annotate`)."""
     path = Path(rundir) / MANIFEST
     if not path.exists():
         raise FileNotFoundError(f"{rundir} is not a run directory: no {MANIFEST}")
-    return json.loads(path.read_text())
+    manifest = json.loads(path.read_text())
+    if raw:
+        return manifest
+    from lammpsgran.rundir.lifecycle import annotate
+    return annotate(manifest, rundir)

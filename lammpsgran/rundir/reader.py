@@ -7,7 +7,16 @@
   starting at the origin): a translation transformation puts the positions back in the
   scene's frame, so ``u.atoms.positions[:, :2]`` equals ``traj.dump``'s ``x y``;
 * it guesses masses from the atom types: the real per-atom masses (and radii) from the dump
-  replace them.
+  replace them;
+* it computes a frame's time as ``step * dt`` with the ``dt`` it is given, and reports that
+  same ``dt`` as the time between frames.  We give it the time between frames
+  (``dt * dump_every``) and a transformation sets each frame's time to ``step * dt``, so both
+  ``u.trajectory[k].time`` and ``u.trajectory.dt`` are right.
+
+Units are the scene's, SI: lengths in metres, times in **seconds**.  MDAnalysis labels them
+Angstrom and ps and converts nothing for this reader, so numbers pass through unchanged
+(``u.trajectory[k].time == step_k * dt`` seconds).  Its ``InterRDF`` assumes a periodic 3D box;
+for disks in a walled 2D domain use :class:`lammpsgran.analysis.rdf.RDF2D`.
 """
 
 from __future__ import annotations
@@ -30,7 +39,7 @@ class Run:
     def __repr__(self) -> str:
         m = self.manifest
         return (f"Run({str(self.path)!r}, scene={m.get('scene')!r}, engine={m.get('engine')!r}, "
-                f"status={m.get('status')!r})")
+                f"status={m.get('status')!r}: {self.completion})")
 
     @cached_property
     def manifest(self) -> dict:
@@ -43,7 +52,25 @@ class Run:
 
     @property
     def status(self) -> str:
+        """"ok", "unstable", "error", "interrupted", "running", or "incomplete" (the process
+        was killed: see :mod:`lammpsgran.rundir.lifecycle`)."""
         return self.manifest.get("status", "unknown")
+
+    @property
+    def completion(self) -> str:
+        """How far the run got, e.g. "incomplete (stopped at step 1200 of 7651)"."""
+        from lammpsgran.rundir.lifecycle import completion
+        return completion(self.manifest)
+
+    @property
+    def steps_done(self) -> int | None:
+        return self.manifest.get("steps_done")
+
+    @property
+    def simulated_time(self) -> float | None:
+        """Simulated time [s] the run covered (steps done x dt)."""
+        from lammpsgran.rundir.lifecycle import simulated_time
+        return simulated_time(self.manifest)
 
     def frames(self):
         """Iterator over :class:`lammpsgran.rundir.Frame` (sorted by atom id)."""
@@ -78,7 +105,8 @@ class Run:
                          dt=self.dt * self.manifest.get("dump_every", 1))
         xlo, _, ylo, _ = first.box
         zlo = -0.5
-        u.trajectory.add_transformations(translate(np.array([xlo, ylo, zlo])))
+        u.trajectory.add_transformations(translate(np.array([xlo, ylo, zlo])),
+                                         _step_time(self.dt))
         order = np.argsort(u.atoms.ids)
         masses = np.empty(len(order))
         radii = np.empty(len(order))
@@ -87,3 +115,35 @@ class Run:
         u.atoms.masses = masses
         u.add_TopologyAttr("radii", radii)
         return u
+
+
+
+def _step_time(dt: float):
+    """A transformation setting each frame's time to ``step * dt`` [s] (MDAnalysis's reader
+    multiplies the step by the ``dt`` it was given, which is the time between frames)."""
+    import sys
+    return getattr(sys.modules[__name__], "StepTime")(dt)   # built by __getattr__ below
+
+
+def __getattr__(name):
+    # StepTime subclasses MDAnalysis's TransformationBase, built on first use so that importing
+    # this module does not import MDAnalysis; a module attribute, so the universe pickles
+    if name != "StepTime":
+        raise AttributeError(name)
+    from MDAnalysis.transformations.base import TransformationBase
+
+    class StepTime(TransformationBase):
+        """``ts.time = ts.data["step"] * step_dt`` for every frame read."""
+
+        def __init__(self, step_dt):
+            super().__init__(max_threads=1, parallelizable=True)
+            self.step_dt = float(step_dt)
+
+        def _transform(self, ts):
+            ts.time = ts.data["step"] * self.step_dt
+            return ts
+
+    StepTime.__module__ = __name__
+    StepTime.__qualname__ = "StepTime"
+    globals()["StepTime"] = StepTime
+    return StepTime

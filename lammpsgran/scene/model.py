@@ -211,7 +211,9 @@ class Contact:
 @dataclass
 class Run:
     """``dt`` [s] or ``"auto"``; ``steps`` or ``duration`` [s]; ``dump_every`` steps (0: about
-    100 frames); ``gravity`` [m/s^2]; ``accuracy``: the error ``dt = "auto"`` must meet."""
+    100 frames); ``gravity`` [m/s^2]; ``accuracy``: the error ``dt = "auto"`` must meet;
+    ``checkpoint_every``: steps between restart checkpoints, ``"auto"`` or 0 (none), see
+    :func:`lammpsgran.rundir.checkpoint.interval`."""
 
     dt: Any = "auto"
     steps: int = 0
@@ -219,6 +221,7 @@ class Run:
     dump_every: int = 0
     gravity: tuple = (0.0, 0.0)
     accuracy: float = 0.01
+    checkpoint_every: Any = "auto"
 
 
 @dataclass
@@ -288,7 +291,7 @@ _PARTICLE = ("x", "y", "vx", "vy", "omega", "diameter", "fixed")
 _CONTACT = ("model", "kn", "kt", "gamma_n", "gamma_t", "mu", "epsilon", "sigma", "cutoff",
             "material")
 _MATERIAL = ("youngs_modulus", "poisson_ratio", "restitution")
-_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy")
+_RUN = ("dt", "steps", "duration", "dump_every", "gravity", "accuracy", "checkpoint_every")
 
 
 def scene_from_dict(data: dict) -> Scene:
@@ -470,6 +473,16 @@ def _build_run(s: Scene, d: dict) -> None:
     r.dump_every = nonnegative_int("run.dump_every", d.get("dump_every", 0))
     r.gravity = vector2("run.gravity", d.get("gravity", [0.0, 0.0]))
     r.accuracy = in_range(0, 1, lo_open=True)("run.accuracy", d.get("accuracy", r.accuracy))
+    # run.checkpoint_every (issue 9): "auto" (about 20 checkpoints in runs of >= 20000
+    # steps), 0 (none: the run cannot be resumed or extended) or a number of steps
+    ck = d.get("checkpoint_every", "auto")
+    if isinstance(ck, str):
+        if ck != "auto":
+            raise SceneError("run.checkpoint_every", ck,
+                             "must be \"auto\", 0 (no checkpoints) or a whole number of steps")
+        r.checkpoint_every = "auto"
+    else:
+        r.checkpoint_every = nonnegative_int("run.checkpoint_every", ck)
 
 
 def _check_fit(s: Scene) -> None:

@@ -15,13 +15,14 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from lammpsgran.engines.base import Engine, RunResult
+from lammpsgran.engines.base import STOP, Engine, RunResult
 from lammpsgran.engines.lammps.deck import split_run
 from lammpsgran.engines.lammps.mpi import child_env, import_lammps
 
@@ -62,31 +63,116 @@ def _classify(message: str, step: int | None) -> Exception:
     return LammpsError(message.strip())
 
 
-def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
-    """Run ``deck`` in ``rundir``; returns timings.  Raises :class:`UnstableRun` or
-    :class:`LammpsError`; every file LAMMPS wrote up to then stays."""
+class Interrupted(RuntimeError):
+    """The run stopped on SIGINT/SIGTERM at ``step`` (files flushed, manifest says so)."""
+
+    def __init__(self, step: int):
+        self.step = step
+        super().__init__(f"stopped by {STOP.name} at step {step}")
+
+
+STOP_VARIABLE = "lammpsgran_stop"
+
+
+def _stop_commands(every: int) -> str:
+    # The signal handler only flags the request (STOP); the progress callback, the one place
+    # Python runs during `run`, raises this internal variable, and fix halt ends the run at the
+    # end of that same step (callback and halt both fire on multiples of `every`).
+    return (f"variable        {STOP_VARIABLE} internal 0\n"
+            f"fix             {STOP_VARIABLE} all halt {every} v_{STOP_VARIABLE} > 0.5 "
+            "error soft message no\n")
+
+
+def _history_instance(lammps, restart: Path) -> int:
+    """The pair-style instance number the next LAMMPS object's restored pair style gets (a
+    probe reads the restart once; it also proves the file complete)."""
+    probe = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        try:
+            probe.command(f"read_restart {restart}")
+        except Exception as exc:   # LAMMPS raises plain Exception with its message
+            raise LammpsError(f"checkpoint {restart.name} cannot be read: {exc}") from None
+        dummies = [f for f in probe.available_ids("fix") if f.startswith("NEIGH_HISTORY_HH_DUMMY")]
+        return int(dummies[0][len("NEIGH_HISTORY_HH_DUMMY"):]) + 1 if dummies else -1
+    finally:
+        probe.close()
+
+
+def _restore_forces(lmp, forces) -> None:
+    """Put a checkpoint's forces (and torques) into LAMMPS's per-atom arrays, by atom id."""
+    n = int(lmp.extract_global("nlocal"))
+    tag = lmp.numpy.extract_atom("id")[:n]
+    lmp.numpy.extract_atom("f")[:n] = forces[tag, 0:3]
+    if forces.shape[1] > 3:
+        lmp.numpy.extract_atom("torque")[:n] = forces[tag, 3:6]
+
+
+def run_inprocess(deck: str, rundir: Path, steps: int, progress=None, *,
+                  checkpoint_every: int = 0, final_checkpoint: bool = False,
+                  resume_from=None) -> dict:
+    """Run ``deck`` in ``rundir``; returns timings.  Raises :class:`UnstableRun`,
+    :class:`Interrupted` or :class:`LammpsError`; every file LAMMPS wrote up to then stays.
+
+    ``checkpoint_every`` > 0 adds restart checkpoints; ``final_checkpoint`` saves the end
+    state; ``resume_from`` (a LAMMPS :class:`~lammpsgran.rundir.checkpoint.Checkpoint`)
+    continues from it bit for bit (:mod:`lammpsgran.engines.lammps.checkpoint`)."""
+    from lammpsgran.engines.lammps import checkpoint as ck
     lammps = import_lammps()
     head, tail = split_run(deck)
     rundir = Path(rundir).resolve()
+    (rundir / ck.CHECKPOINT_DIR).mkdir(exist_ok=True)
     t0 = time.perf_counter()
-    lmp = lammps.lammps(cmdargs=["-log", str(rundir / "log.lammps"), "-screen", "none",
-                                 "-nocite"])
+    start = 0
+    if resume_from is not None:
+        start = resume_from.step
+        restart, forces_file = resume_from.files
+        instance = _history_instance(lammps, restart)
+        raw = restart.read_bytes()
+        if ck.history_instances(raw) and instance >= 0:
+            raw = ck.retarget_history(raw, instance)
+        staged = rundir / ck.CHECKPOINT_DIR / "resume.restart"
+        staged.write_bytes(raw)
+        forces = ck.read_forces(forces_file)
+        head, tail = ck.resume_decks(deck, f"{ck.CHECKPOINT_DIR}/{staged.name}", start, steps)
+    log = ["-log", "none"] if resume_from is not None else ["-log", str(rundir / "log.lammps")]
+    lmp = lammps.lammps(cmdargs=log + ["-screen", "none", "-nocite"])
     out: dict = {}
     try:
         with _cwd(rundir):
+            if resume_from is not None:
+                lmp.command("log log.lammps append")
             try:
                 lmp.commands_string(head)
             except Exception as exc:  # LAMMPS raises plain Exception with its message
-                raise _classify(str(exc), 0) from None
+                raise _classify(str(exc), start) from None
+            if STOP.requested:
+                raise Interrupted(start)
             every = max(1000, steps // 100)   # ~100 progress updates; each costs a Python call
+            lmp.commands_string(ck.periodic_commands(deck, checkpoint_every,
+                                                     start + 1 if start else None))
+            lmp.commands_string(_stop_commands(every))
             lmp.command(f"fix lammpsgran_progress all external pf/callback {every} 1")
 
             def callback(_caller, step, nlocal, _tag, _x, fext):
                 fext[:] = 0.0
+                if STOP.signum is not None:
+                    lmp.set_internal_variable(STOP_VARIABLE, 1.0)
                 if progress is not None:
                     progress(int(step))
 
             lmp.set_fix_external_callback("lammpsgran_progress", callback, None)
+            if resume_from is not None:
+                setup_pair = ck.frictionless_setup_pair(deck)
+                try:
+                    if setup_pair:
+                        lmp.command(setup_pair)
+                    lmp.command("run 0 post no")
+                    _restore_forces(lmp, forces)
+                    if setup_pair:
+                        lmp.commands_string("\n".join(ck.pair_lines(deck)))
+                except Exception as exc:
+                    raise _classify(str(exc), start) from None
+                tail = tail.replace(" upto", " upto pre no", 1)
             t1 = time.perf_counter()
             try:
                 lmp.commands_string(tail)
@@ -96,9 +182,13 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None) -> dict:
             done = int(lmp.extract_global("ntimestep"))
             out = {"setup_time": t1 - t0, "run_time": t2 - t1, "steps_done": done,
                    "natoms": int(lmp.get_natoms()), "lammps_version": str(lmp.version())}
+            if done < steps and STOP.requested:
+                raise Interrupted(done)
             if done < steps:
                 raise UnstableRun(f"kinetic energy exploded or became NaN at step {done} "
                                   "(fix halt stopped the run)", done)
+            if final_checkpoint:
+                lmp.commands_string(ck.final_commands(deck))
     finally:
         lmp.close()
     return out
@@ -128,29 +218,96 @@ def mpiexec_command() -> str:
 _THERMO = re.compile(r"^\s*(\d+)\s+\S+\s+\S+\s+\S+\s+\S+\s+\d+\s*$")
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: get SIGTERM if the Python parent dies (even by SIGKILL), so
+    an MPI job never outlives the run that started it (Linux prctl PR_SET_PDEATHSIG)."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
 def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
-                   progress=None) -> dict:
-    """``mpiexec -n nprocs lmp -in in.lammps`` in ``rundir`` (``nprocs = 0``: plain ``lmp``)."""
-    cmd = lmp_command() + ["-in", Path(deck_path).name, "-log", "log.lammps", "-nocite"]
+                   progress=None, *, checkpoint_every: int = 0, final_checkpoint: bool = False,
+                   resume_from=None) -> dict:
+    """``mpiexec -n nprocs lmp -in in.lammps`` in ``rundir`` (``nprocs = 0``: plain ``lmp``).
+
+    With checkpoints or ``resume_from`` the deck runs through a driver,
+    ``checkpoint/driver.lammps`` (the deck with the checkpoint commands, or its resume form);
+    ``in.lammps`` itself stays the plain deck.  mpiexec runs in its own process group: SIGINT
+    and SIGTERM reach it through :data:`~lammpsgran.engines.base.STOP` (forwarded to the
+    group), and it gets SIGTERM if this process dies."""
+    from lammpsgran.engines.lammps import checkpoint as ck
+    rundir = Path(rundir)
+    deck_path = Path(deck_path)
+    log = ["-log", "log.lammps"]
+    if checkpoint_every or final_checkpoint or resume_from is not None:
+        deck = deck_path.read_text()
+        head, tail = split_run(deck)
+        (rundir / ck.CHECKPOINT_DIR).mkdir(exist_ok=True)
+        start = None
+        if resume_from is not None:
+            # LAMMPS's own restart semantics (no Python to write the forces back): the
+            # setup recomputes the step's forces from full-step velocities
+            start = resume_from.step
+            lammps = import_lammps()
+            raw = resume_from.files[0].read_bytes()
+            _history_instance(lammps, resume_from.files[0])      # proves the file readable
+            if ck.history_instances(raw):
+                raw = ck.retarget_history(raw, 0)   # a fresh lmp's first pair style is 0
+            staged = rundir / ck.CHECKPOINT_DIR / "resume.restart"
+            staged.write_bytes(raw)
+            head, tail = ck.resume_decks(deck, f"{ck.CHECKPOINT_DIR}/{staged.name}", start,
+                                         steps)
+            head = "log log.lammps append\n" + head
+            log = ["-log", "none"]
+        driver = (head + ck.periodic_commands(deck, checkpoint_every, start + 1 if start else None)
+                  + tail + (ck.final_commands(deck) if final_checkpoint else ""))
+        deck_path = rundir / ck.CHECKPOINT_DIR / "driver.lammps"
+        deck_path.write_text(driver)
+    in_arg = os.path.relpath(deck_path.resolve(), rundir.resolve())
+    cmd = lmp_command() + ["-in", in_arg] + log + ["-nocite"]
     if nprocs >= 1:
         cmd = [mpiexec_command(), "-n", str(nprocs)] + cmd
+    if STOP.requested:
+        raise Interrupted(resume_from.step if resume_from is not None else 0)
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=rundir, env=child_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, bufsize=1)
-    last, errors, halted = 0, [], None
-    assert proc.stdout is not None
-    for line in proc.stdout:
-        m = _THERMO.match(line)
-        if m:
-            last = int(m.group(1))
-            if progress is not None:
-                progress(last)
-        if "ERROR" in line:
-            errors.append(line.strip())
-        if "Fix halt condition" in line:
-            halted = line.strip()
-    rc = proc.wait()
+                            stderr=subprocess.STDOUT, text=True, bufsize=1,
+                            start_new_session=True, preexec_fn=_die_with_parent)
+
+    def forward(signum: int) -> None:
+        try:
+            os.killpg(proc.pid, signum)
+        except ProcessLookupError:
+            pass
+
+    STOP.forward.append(forward)
+    last, errors, halted = (resume_from.step if resume_from is not None else 0), [], None
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            m = _THERMO.match(line)
+            if m:
+                last = int(m.group(1))
+                if progress is not None:
+                    progress(last)
+            if "ERROR" in line:
+                errors.append(line.strip())
+            if "Fix halt condition" in line:
+                halted = line.strip()
+        rc = proc.wait()
+    except BaseException:
+        forward(signal.SIGTERM)
+        proc.wait()
+        raise
+    finally:
+        if forward in STOP.forward:
+            STOP.forward.remove(forward)
     wall = time.perf_counter() - t0
+    if STOP.requested:
+        raise Interrupted(last)
     if errors or rc != 0:
         raise _classify(" ".join(errors) or f"lmp exited with status {rc}", last)
     if halted:
@@ -162,6 +319,8 @@ def _result(fn) -> RunResult:
     """Run ``fn() -> timings`` and turn LAMMPS's outcomes into a :class:`RunResult`."""
     try:
         timings = fn()
+    except Interrupted as exc:
+        return RunResult("interrupted", str(exc), exc.step, {"steps_done": exc.step})
     except UnstableRun as exc:
         return RunResult("unstable", str(exc), exc.step, {"steps_done": exc.step})
     except LammpsError as exc:
@@ -170,15 +329,31 @@ def _result(fn) -> RunResult:
     return RunResult("ok", "", timings.get("steps_done"), timings, versions)
 
 
+def _lammps_checkpoint_ok(checkpoint) -> bool:
+    from lammpsgran.engines.lammps.checkpoint import read_forces
+    restart, forces = checkpoint.files
+    try:
+        read_forces(forces)
+        _history_instance(import_lammps(), restart)
+    except (OSError, ValueError, LammpsError):
+        return False
+    return True
+
+
 class LammpsInProcess(Engine):
     """The deck through the ``lammps`` Python module in this process (one rank)."""
 
     name = "lammps"
     nprocs = 1
 
+    def can_resume(self, checkpoint) -> bool:
+        return _lammps_checkpoint_ok(checkpoint)
+
     def run(self, plan, rundir: Path, progress=None) -> RunResult:
         deck = (Path(rundir) / "in.lammps").read_text()
-        return _result(lambda: run_inprocess(deck, rundir, plan.steps, progress=progress))
+        return _result(lambda: run_inprocess(
+            deck, rundir, plan.steps, progress=progress, checkpoint_every=self.checkpoint_every,
+            final_checkpoint=self.write_final_checkpoint, resume_from=self.resume_from))
 
 
 class LammpsMPI(Engine):
@@ -191,7 +366,12 @@ class LammpsMPI(Engine):
             raise ValueError(f"--np = {nprocs}: must be a whole number >= 1")
         self.nprocs = int(nprocs)
 
+    def can_resume(self, checkpoint) -> bool:
+        return _lammps_checkpoint_ok(checkpoint)
+
     def run(self, plan, rundir: Path, progress=None) -> RunResult:
         rundir = Path(rundir)
-        return _result(lambda: run_subprocess(rundir / "in.lammps", rundir, plan.steps,
-                                              self.nprocs, progress=progress))
+        return _result(lambda: run_subprocess(
+            rundir / "in.lammps", rundir, plan.steps, self.nprocs, progress=progress,
+            checkpoint_every=self.checkpoint_every,
+            final_checkpoint=self.write_final_checkpoint, resume_from=self.resume_from))

@@ -97,9 +97,9 @@ def energies(state: State, model: Model) -> tuple[float, float, float]:
 
 
 class _Writer:
-    def __init__(self, rundir: Path, system: System, model: Model):
-        self.dump = rd.DumpWriter(rundir)
-        self.thermo = rd.ThermoWriter(rundir)
+    def __init__(self, rundir: Path, system: System, model: Model, append: bool = False):
+        self.dump = rd.DumpWriter(rundir, append=append)
+        self.thermo = rd.ThermoWriter(rundir, append=append)
         types, _ = atom_types(system)
         self.inv = np.argsort(model.perm)        # System index -> internal index
         self.ids = np.arange(1, system.n + 1)
@@ -119,6 +119,56 @@ class _Writer:
     def close(self) -> None:
         self.dump.close()
         self.thermo.close()
+
+
+# --------------------------------------------------------------------------- checkpoints
+# The whole dynamic state, so that a resumed run takes exactly the steps the uninterrupted one
+# takes: forces and torques of the last evaluation (the next half-kick uses them), the
+# positions of the last neighbour build (the rebuild test compares against them; rebuilding
+# the list from them gives the same list, pair for pair) and the tangential history per pair.
+_STATE_ARRAYS = ("x", "v", "omega", "f", "torque", "x_build", "shear")
+
+
+def save_state(state: State, path: Path) -> Path:
+    """Write ``state`` (internal order) to ``path`` (.npz) atomically."""
+    arrays = {k: getattr(state, k) for k in _STATE_ARRAYS if getattr(state, k) is not None}
+    arrays["scalars"] = np.array([state.step, state.rebuilds], dtype=np.int64)
+    arrays["pair_energy"] = np.array(state.pair_energy)
+    if state.nlist is not None:
+        arrays["nlist_key"] = state.nlist.key
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, path)
+    return path
+
+
+def load_state(state: State, model: Model, path: Path) -> State:
+    """Fill ``state`` (made by ``make_model`` for the same System) from a checkpoint."""
+    with np.load(path) as z:
+        data = {k: z[k] for k in z.files}
+    if data["x"].shape != state.x.shape:
+        raise ValueError(f"{path}: {data['x'].shape[1]} disks, the plan has {state.x.shape[1]}")
+    # the neighbour list is a function of the build positions: rebuild it from them
+    state.x[...] = data["x_build"]
+    state.nlist = None
+    integrate.build_neighbors(state, model)
+    if "nlist_key" in data and not np.array_equal(state.nlist.key, data["nlist_key"]):
+        raise ValueError(f"{path}: the neighbour list does not rebuild identically")
+    for k in ("x", "v", "omega", "f", "torque"):
+        getattr(state, k)[...] = data[k]
+    if "shear" in data:
+        state.shear = data["shear"].copy()
+    state.step, state.rebuilds = (int(v) for v in data["scalars"])
+    state.pair_energy = float(data["pair_energy"])
+    return state
+
+
+def _checkpoint(rundir: Path, state: State) -> None:
+    from lammpsgran.rundir.checkpoint import directory
+    d = directory(rundir)
+    d.mkdir(exist_ok=True)
+    save_state(state, d / f"state.{state.step}.npz")
 
 
 def _problem(state: State, model: Model, energy_limit: float) -> str | None:
@@ -142,31 +192,46 @@ def _problem(state: State, model: Model, energy_limit: float) -> str | None:
 
 def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, steps: int,
              dump_every: int, rundir: Path, progress=None, energy_limit: float = math.inf,
-             skin: float | None = None) -> dict:
+             skin: float | None = None, checkpoint_every: int = 0,
+             final_checkpoint: bool = False, resume_from: Path | None = None,
+             stop=None) -> dict:
     """Integrate a copy of ``system`` for ``steps`` steps and write the run directory.
 
-    Returns ``{"status": "ok"|"unstable", "message", "steps_done", "wall_time" [s],
-    "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
+    ``checkpoint_every`` > 0 saves the state every so many steps (``checkpoint/state.N.npz``),
+    ``final_checkpoint`` at the end; ``resume_from`` (such a file; the outputs already cut back
+    to its step) continues from it, appending to the dumps, bit for bit.  ``stop()`` returning
+    true (checked between steps) ends the run after the current step with a checkpoint.
+
+    Returns ``{"status": "ok"|"unstable"|"interrupted", "message", "steps_done", "wall_time"
+    [s], "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
     """
     rundir = Path(rundir)
     rundir.mkdir(parents=True, exist_ok=True)
     system = system.copy()
     dump_every = max(1, int(dump_every))
     model, state = integrate.make_model(system, law, dt, gravity, skin)
-    writer = _Writer(rundir, system, model)
+    writer = _Writer(rundir, system, model, append=resume_from is not None)
     check_every = max(1, min(dump_every, 100))
     progress_every = 200
     status, message = "ok", ""
     tune_allocator()
     t0 = time.perf_counter()
     t_loop = t0
+    start = 0
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            integrate.setup(state, model)
-            writer.frame(state)
+            if resume_from is None:
+                integrate.setup(state, model)
+                writer.frame(state)
+            else:
+                load_state(state, model, Path(resume_from))
+            start = state.step
             problem = _problem(state, model, energy_limit)
             t_loop = time.perf_counter()
             while problem is None and state.step < steps:
+                if stop is not None and stop():
+                    status, message = "interrupted", f"stopped at step {state.step}"
+                    break
                 want_e = (state.step + 1) % dump_every == 0 and not model.granular
                 integrate.step(state, model, energy=want_e)
                 if state.step % check_every == 0 or state.step == steps:
@@ -175,11 +240,17 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
                         break
                 if state.step % dump_every == 0:
                     writer.frame(state)
+                if checkpoint_every and state.step % checkpoint_every == 0 \
+                        and state.step < steps:
+                    _checkpoint(rundir, state)
                 if progress is not None and (state.step % progress_every == 0
                                              or state.step == steps):
                     progress(state.step)
             if problem is not None:
                 status, message = "unstable", problem
+            elif final_checkpoint or (status == "interrupted" and checkpoint_every):
+                # the end state, or the interrupted one: a resume from either is exact too
+                _checkpoint(rundir, state)
     finally:
         writer.close()
     t_end = time.perf_counter()
@@ -192,7 +263,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "wall_time": wall,
         "setup_time": t_loop - t0,
         "run_time": loop,            # the step loop, with its dumps (as LAMMPS's Loop time)
-        "ns_per_atom_step": loop / max(1, done * system.n) * 1e9,
+        "ns_per_atom_step": loop / max(1, (done - start) * system.n) * 1e9,
         "neighbor_rebuilds": int(state.rebuilds),
         "skin": model.skin,
     }
@@ -205,11 +276,23 @@ class NumpyEngine(Engine):
     name = "numpy"
     nprocs = 1
 
+    def can_resume(self, checkpoint) -> bool:
+        try:
+            with np.load(checkpoint.path) as z:
+                return {"x", "v", "x_build", "scalars"} <= set(z.files)
+        except (OSError, ValueError, EOFError):
+            return False
+
     def run(self, plan, rundir: Path, progress=None) -> RunResult:
         import numpy
+        from lammpsgran.engines.base import STOP
+        resume = self.resume_from.path if self.resume_from is not None else None
         timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                            steps=plan.steps, dump_every=plan.dump_every, rundir=rundir,
-                           progress=progress, energy_limit=plan.energy_limit)
+                           progress=progress, energy_limit=plan.energy_limit,
+                           checkpoint_every=self.checkpoint_every,
+                           final_checkpoint=self.write_final_checkpoint, resume_from=resume,
+                           stop=lambda: STOP.signum is not None)
         status = timings.pop("status", "ok")
         message = timings.pop("message", "")
         return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),

@@ -1,0 +1,169 @@
+"""LAMMPS checkpoints and a resume that continues bit for bit.
+
+A checkpoint is a restart file (``restart N checkpoint/restart.*``) plus the step's forces
+and torques (a ``dump custom`` of ``id fx fy fz tqx tqy tqz`` in ``%.17g``): LAMMPS's restart
+files hold positions, velocities, spins, masses, radii, groups, the pair style and the
+per-atom state of fixes (the ``gran/hooke/history`` shear history kept by ``fix
+NEIGH_HISTORY``, the start time and original positions of ``fix move``), but not forces.
+
+Why the forces: ``read_restart`` followed by ``run`` recomputes every force in the run's
+setup from the *full-step* velocities, where the step the uninterrupted run took next uses
+forces computed from the *half-step* velocities (velocity Verlet), so every dashpot differs
+at first order in ``gamma dt``; for ``gran/hooke/history`` that setup also rescales the
+history of every sliding contact with those velocities.  Measured on the box scene, that is
+a 1e-3 N force difference on the first step, and a chaotic granular flow then forgets the
+trajectory.  LAMMPS's own restart tests compare forces after ``read_restart; run 0`` to a
+tolerance (1e-13 relative) for exactly this reason.  A resume here instead:
+
+1. reads the restart file and redefines everything that is not in it (computes, dumps with
+   ``append yes``, the fixes by the same IDs, so ``fix move`` takes its state back);
+2. re-specifies the pair style: LAMMPS restores ``gran/hooke/history`` from the restart file
+   but not every setting (``limit_damping`` is left uninitialised), and for the setup of step
+   3 sets ``kt = gamma_t = 0``, so that no tangential force exists there and the Coulomb
+   rescale, which would rewrite the restored history, cannot trigger;
+3. ``run 0 post no``: the setup builds the neighbour list and sorts the atoms from the
+   checkpoint positions -- which is what the uninterrupted run did on that step, because a
+   restart step is always a re-neighbouring step in LAMMPS (``Neighbor::decide``) and, on a
+   multiple of 1000, a sorting step (``atom_modify sort 1000`` by default);
+4. writes the checkpoint's forces and torques back into LAMMPS's arrays, puts the real pair
+   style back, and ``run N upto pre no`` continues without a second setup.
+
+In one process (the in-process engine) the result is the uninterrupted run's, bit for bit
+(``tests/test_resume.py`` compares the dumps byte by byte for all four contact laws).  Under
+``mpiexec`` step 4 cannot run (plain ``lmp`` has no Python), so an MPI resume is LAMMPS's own
+restart: equal to rounding in positions and velocities, first order in ``gamma dt`` in the
+first step's forces.
+
+One more trap, found here: the ID of the history fix is ``NEIGH_HISTORY_HH<k>``, ``k`` a
+per-process count of pair styles created so far, and a restart file read by a pair style of
+another ``k`` loses every contact's history with only the line "Unused restart file peratom
+fix info" in the log.  :func:`retarget_history` rewrites the ID in a copy of the restart file.
+"""
+
+from __future__ import annotations
+
+import re
+import struct
+from pathlib import Path
+
+import numpy as np
+
+from lammpsgran.engines.lammps.deck import split_run
+from lammpsgran.rundir.checkpoint import CHECKPOINT_DIR
+
+FORCE_COLUMNS_SPHERE = "id fx fy fz tqx tqy tqz"
+FORCE_COLUMNS_ATOMIC = "id fx fy fz"
+CKPT_DUMP = "lammpsgran_ckpt"
+
+# commands whose effect a restart file already holds; everything else in the deck is redone
+_RESTORED = ("boundary", "atom_style", "region", "create_box", "create_atoms", "set", "mass",
+             "group", "velocity")
+# commands that must come before the box exists (read_restart creates it)
+_BEFORE_BOX = ("units", "dimension", "atom_modify")
+_HISTORY = re.compile(rb"NEIGH_HISTORY_HH(\d+)")
+
+
+def is_sphere(deck: str) -> bool:
+    return re.search(r"^atom_style\s+sphere\b", deck, re.M) is not None
+
+
+def force_columns(deck: str) -> str:
+    return FORCE_COLUMNS_SPHERE if is_sphere(deck) else FORCE_COLUMNS_ATOMIC
+
+
+def periodic_commands(deck: str, every: int, delay: int | None = None) -> str:
+    """Restart files and the forces beside them every ``every`` steps (``delay``: none
+    before that step, so a resume does not overwrite the checkpoint it started from)."""
+    if every <= 0:
+        return ""
+    d = f" delay {delay}" if delay else ""
+    return (f"# lammpsgran: a checkpoint every {every} steps (restart file + forces, torques)\n"
+            f"restart         {every} {CHECKPOINT_DIR}/restart.*\n"
+            f"dump            {CKPT_DUMP} all custom {every} {CHECKPOINT_DIR}/forces.*.dump "
+            f"{force_columns(deck)}\n"
+            f"dump_modify     {CKPT_DUMP} sort id format float %.17g{d}\n")
+
+
+def final_commands(deck: str) -> str:
+    """The end state as a checkpoint (``lammpsgran resume`` extends a finished run from it)."""
+    return (f"write_restart   {CHECKPOINT_DIR}/restart.*\n"
+            f"write_dump      all custom {CHECKPOINT_DIR}/forces.*.dump {force_columns(deck)} "
+            f"modify sort id format float %.17g\n")
+
+
+def pair_lines(deck: str) -> list[str]:
+    return [l for l in deck.splitlines() if re.match(r"^pair_(style|coeff)\b", l)]
+
+
+def frictionless_setup_pair(deck: str) -> str | None:
+    """``pair_style gran/hooke/history`` with ``kt = gamma_t = 0`` (no tangential force, so
+    the setup's Coulomb rescale leaves the restored history alone), or None without history."""
+    for line in pair_lines(deck):
+        w = line.split()
+        if w[0] == "pair_style" and w[1] == "gran/hooke/history":
+            w[3], w[5] = "0.0", "0.0"      # kn kt gamma_n gamma_t mu dampflag
+            return " ".join(w)
+    return None
+
+
+def resume_decks(deck: str, restart: str, step: int, total: int) -> tuple[str, str]:
+    """(setup, run) parts of the deck continuing from ``restart`` (checkpoint ``step``) to
+    step ``total``: the setup part ends before ``run 0``; the run part is ``run total upto``
+    and what follows it."""
+    head, tail = split_run(deck)
+    before, body = [], []
+    for line in head.splitlines():
+        w = line.split()
+        if not w or w[0].startswith("#"):
+            body.append(line)
+            continue
+        if w[0] in _BEFORE_BOX:
+            before.append(line)
+            continue
+        if w[0] in _RESTORED:
+            continue
+        if w[0] == "fix" and len(w) > 3 and w[3] == "print":
+            # append after the rows kept; an empty title completes the last kept row, which
+            # truncate_outputs left without its newline (fix print writes a title on opening)
+            line = re.sub(r"\sfile\s+(\S+)", r" append \1", line)
+            line = re.sub(r'\stitle\s+"[^"]*"', ' title ""', line)
+        body.append(line)
+        if w[0] == "dump":
+            body.append(f"dump_modify     {w[1]} append yes delay {step + 1}")
+    run = re.sub(r"^run\s+\d+\s*$", f"run             {total} upto", tail.strip("\n"),
+                 flags=re.M)
+    setup = "\n".join([*before, f"read_restart    {restart}", *body]) + "\n"
+    return setup, run + "\n"
+
+
+def history_instances(raw: bytes) -> set[int]:
+    return {int(m.group(1)) for m in _HISTORY.finditer(raw)}
+
+
+def retarget_history(raw: bytes, instance: int) -> bytes:
+    """The restart file ``raw`` with its history fix renamed ``NEIGH_HISTORY_HH<instance>``.
+    Fix IDs are stored as ``int length`` + NUL-terminated text in the file's sequential
+    MODIFY section (no offsets point past them), so a rename of another length is safe."""
+    new = b"NEIGH_HISTORY_HH%d" % instance
+    for k in history_instances(raw):
+        old = b"NEIGH_HISTORY_HH%d" % k
+        raw = raw.replace(struct.pack("i", len(old) + 1) + old + b"\0",
+                          struct.pack("i", len(new) + 1) + new + b"\0")
+    return raw
+
+
+def read_forces(path: Path, natoms: int | None = None) -> np.ndarray:
+    """``forces.<step>.dump`` as an (max id + 1, 3 or 6) array indexed by atom id
+    (fx fy fz [tqx tqy tqz]); raises ValueError if the file is cut short."""
+    lines = Path(path).read_text().splitlines()
+    if len(lines) < 9:
+        raise ValueError(f"{path}: cut short")
+    n = int(lines[3])
+    rows = lines[9:9 + n]
+    if len(rows) != n or (natoms is not None and n != natoms):
+        raise ValueError(f"{path}: {len(rows)} of {natoms or n} atoms")
+    data = np.array([[float(v) for v in r.split()] for r in rows])
+    ids = data[:, 0].astype(int)
+    out = np.zeros((ids.max() + 1, data.shape[1] - 1))
+    out[ids] = data[:, 1:]
+    return out
