@@ -13,11 +13,127 @@ import numpy as np
 
 from lammpsgran.laws import ContactLaw, law_class, make_law
 from lammpsgran.setup.packing import build_system
-from lammpsgran.scene.model import Scene
+from lammpsgran.scene.model import Scene, SceneError
 from lammpsgran.setup.system import FREE, WHEEL, System
 
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up
+
+# ------------------------------------------------------------------ derived-quantity limits
+# The scene loader checks each key alone; these catch combinations whose derived quantities
+# overflow or exhaust the machine, where they are derived, naming the key to change.
+MAX_STEPS = 2**31 - 1          # one LAMMPS `run N` takes a 32-bit int
+MAX_DISKS = 5_000_000          # free disks (packing 1e7 disks hung for minutes at 1 GB)
+MAX_WALL_DISKS = 5_000_000     # ghost disks of the walls
+MIN_ACCURACY = 1e-6            # run.accuracy for dt = "auto": below it the search integrates
+                               # millions of steps per trial collision (minutes, not seconds)
+MAX_DT_OVER_RULE = 1e3         # a given dt this many times t_c/50 (20 contact times) is no
+                               # simulation: the first contact throws the disks apart
+TINY = 1e-290                  # a positive mass, time or energy below this divides to inf
+MAX_LAMMPS_MU = 1e4            # PairGranHookeHistory::settings refuses xmu > 10000
+
+# typical magnitudes: when a derived quantity overflows, the key furthest from its typical
+# value (in decades) is the one named
+_TYPICAL = {"particles.density": 1e3, "particles.thickness": 3e-3, "particles.diameters": 1e-2,
+            "particles.speed": 1.0, "particles.count": 100.0, "walls.diameter": 1e-2,
+            "walls.inner_omega": 1.0, "domain.width": 0.1, "domain.height": 0.1,
+            "domain.inner_radius": 0.05, "domain.outer_radius": 0.1, "contact.kn": 3e3,
+            "contact.kt": 1e3, "contact.gamma_n": 1e3, "contact.gamma_t": 1e3,
+            "contact.mu": 0.3, "contact.epsilon": 1e-4, "contact.sigma": 1e-2,
+            "contact.cutoff": 2e-2, "run.dt": 1e-5, "run.duration": 1.0, "run.steps": 1e4,
+            "run.gravity": 10.0, "run.accuracy": 1e-2}
+
+
+def _value(scene: Scene, key: str):
+    section, name = key.split(".")
+    v = getattr(getattr(scene, section), name)
+    if isinstance(v, (list, tuple)):
+        nums = [abs(float(x)) for x in v if isinstance(x, (int, float))]
+        v = max(nums, key=lambda x: abs(math.log10(x)) if x > 0 else 0.0) if nums else 0.0
+    return v
+
+
+def blame(scene: Scene, keys) -> str:
+    """Of ``keys``, the one whose value is the most decades from its typical magnitude."""
+    def decades(key):
+        try:
+            v = abs(float(_value(scene, key)))
+        except (TypeError, ValueError, AttributeError):
+            return -1.0
+        if v == 0 or not math.isfinite(v):
+            return 400.0 if v else -1.0
+        return abs(math.log10(v / _TYPICAL.get(key, 1.0)))
+    scores = [decades(k) for k in keys]
+    top = max(scores)
+    # ties (a derived default such as kt = 2/7 kn) go to the key listed first
+    return next(k for k, d in zip(keys, scores) if d >= top - 1.0)
+
+
+def _fail(scene: Scene, keys, what: str):
+    key = blame(scene, keys)
+    return SceneError(key, _value(scene, key), what)
+
+
+_MASS_KEYS = ("particles.density", "particles.thickness", "particles.diameters",
+              "walls.diameter")
+_SIZE_KEYS = ("domain.width", "domain.height", "domain.inner_radius", "domain.outer_radius",
+              "particles.diameters", "particles.count", "walls.diameter")
+_LAW_KEYS = ("contact.kn", "contact.kt", "contact.gamma_n", "contact.gamma_t", "contact.mu",
+             "contact.epsilon", "contact.sigma", "contact.cutoff", "particles.density",
+             "particles.thickness", "particles.diameters", "particles.speed", "run.accuracy")
+_ARITHMETIC = (OverflowError, ZeroDivisionError, FloatingPointError)
+
+
+def _is_arithmetic(exc: Exception) -> bool:
+    # float('nan') -> int and friends raise ValueError with these words
+    return isinstance(exc, _ARITHMETIC) or (
+        isinstance(exc, ValueError) and not isinstance(exc, SceneError)
+        and any(w in str(exc) for w in ("NaN", "nan", "infinity", "inf", "math domain")))
+
+
+def check_derived(scene: Scene) -> None:
+    """Masses, disk counts and wall counts a scene implies, before anything is built."""
+    p, dom, w = scene.particles, scene.domain, scene.walls
+    diameters = [q.diameter for q in p.list] if p.list else list(p.diameters)
+    if w.kind == "ghost":
+        diameters.append(scene.wall_diameter)
+    with np.errstate(all="ignore"):
+        for d in diameters:
+            try:
+                m = p.density * math.pi * (0.5 * d) * (0.5 * d) * p.thickness
+            except OverflowError:
+                m = math.inf
+            if not (TINY < m < math.inf):
+                raise _fail(scene, _MASS_KEYS, f"a disk of diameter {d:g} m then has mass "
+                            f"{m:g} kg (density * pi r^2 * thickness), which no arithmetic "
+                            "survives; give physical sizes and densities")
+        area = dom.area
+        if not (TINY < area < math.inf):
+            raise _fail(scene, _SIZE_KEYS[:4], f"the domain's area is {area:g} m^2")
+        if not p.list and p.packing_fraction:
+            mean_area = sum(f * math.pi * (0.5 * d) ** 2 for d, f in zip(p.diameters, p.fractions))
+            n = p.packing_fraction * area / mean_area
+            if not n <= MAX_DISKS:
+                raise _fail(scene, ("domain.width", "domain.height", "domain.inner_radius",
+                                    "domain.outer_radius", "particles.diameters"),
+                            f"particles.packing_fraction = {p.packing_fraction:g} in this domain "
+                            f"means {n:.3g} disks; at most {MAX_DISKS} (a smaller domain or "
+                            "larger disks)")
+        if not p.list and p.count > MAX_DISKS:
+            raise SceneError("particles.count", p.count, f"must be at most {MAX_DISKS}")
+        if w.kind == "ghost":
+            perimeter = (2 * (dom.width + dom.height) if dom.shape == "box" else
+                         2 * math.pi * (dom.inner_radius + dom.outer_radius))
+            n_wall = perimeter / (w.spacing_ratio * scene.wall_diameter)
+            if not n_wall <= MAX_WALL_DISKS:
+                raise _fail(scene, ("domain.width", "domain.height", "domain.inner_radius",
+                                    "domain.outer_radius", "walls.diameter"),
+                            f"the walls then need {n_wall:.3g} ghost disks; at most "
+                            f"{MAX_WALL_DISKS} (a smaller domain or larger walls.diameter)")
+    if scene.run.dt == "auto" and scene.run.accuracy < MIN_ACCURACY:
+        raise SceneError("run.accuracy", scene.run.accuracy,
+                         f"must be >= {MIN_ACCURACY:g} for dt = \"auto\" (the search would "
+                         "take minutes); give run.dt in seconds for a tighter run")
 
 
 @dataclass
@@ -117,19 +233,71 @@ def energy_scale(system: System, law: ContactLaw, gravity) -> float:
 
 def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     """Resolve a scene for ``engine`` (which matters only to ``dt = "auto"`` for ciamarra:
-    the NumPy engine runs the exact law, LAMMPS its gran/hooke mapping)."""
-    system = build_system(scene)
-    law, notes = law_for(scene, system)
-    if scene.run.dt == "auto":
-        dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine)
-        notes["dt_rule"] = rule
-        notes["dt_auto"] = details
-        notes["dt_conservative"] = conservative_dt(law, system)[0]
+    the NumPy engine runs the exact law, LAMMPS its gran/hooke mapping).
+
+    Raises :class:`SceneError` naming a key when a derived quantity -- a mass, the number of
+    disks or wall disks, the timestep, the number of steps, the energy limit -- overflows or
+    is out of reach (:func:`check_derived`)."""
+    check_derived(scene)
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            system = build_system(scene)
+    except Exception as exc:
+        if _is_arithmetic(exc):
+            raise _fail(scene, _SIZE_KEYS + _MASS_KEYS, f"placing the disks overflowed "
+                        f"({type(exc).__name__}: {exc}); give physical sizes") from None
+        raise
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            law, notes = law_for(scene, system)
+            if scene.run.dt == "auto":
+                dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine)
+                notes["dt_rule"] = rule
+                notes["dt_auto"] = details
+                notes["dt_conservative"] = conservative_dt(law, system)[0]
+            else:
+                dt = float(scene.run.dt)
+                notes["dt_rule"] = "given"
+                rule_dt = conservative_dt(law, system)[0]
+    except Exception as exc:
+        if _is_arithmetic(exc):
+            raise _fail(scene, _LAW_KEYS, f"the contact time and timestep derived from it "
+                        f"overflow ({type(exc).__name__}: {exc}); give physical constants") \
+                from None
+        raise
+    if not (TINY < dt < math.inf):
+        if scene.run.dt != "auto":
+            raise SceneError("run.dt", scene.run.dt, f"must be more than {TINY:g} s")
+        raise _fail(scene, _LAW_KEYS, f"the automatic timestep comes out as {dt!r} s")
+    if scene.run.dt != "auto" and math.isfinite(rule_dt) and rule_dt > 0 \
+            and dt > MAX_DT_OVER_RULE * rule_dt:
+        raise SceneError("run.dt", scene.run.dt, f"must be at most {MAX_DT_OVER_RULE:g} x "
+                         f"t_c/50 = {MAX_DT_OVER_RULE * rule_dt:.3g} s for this law (20 contact "
+                         "times; the first contact would throw the disks apart)")
+    if law.is_granular and scene.contact.mu > MAX_LAMMPS_MU:
+        raise SceneError("contact.mu", scene.contact.mu, f"must be at most {MAX_LAMMPS_MU:g} "
+                         "(LAMMPS's gran pair styles refuse more)")
+    if scene.run.steps:
+        steps = scene.run.steps
+        if steps > MAX_STEPS:
+            raise SceneError("run.steps", steps, f"must be at most {MAX_STEPS} (one LAMMPS run)")
     else:
-        dt = float(scene.run.dt)
-        notes["dt_rule"] = "given"
-    steps = scene.run.steps or max(1, round(scene.run.duration / dt))
+        n = scene.run.duration / dt
+        if not n <= MAX_STEPS:
+            key = "run.duration" if scene.run.dt != "auto" or scene.run.duration > 1e3 \
+                else blame(scene, ("run.duration", "run.accuracy", "contact.kn"))
+            raise SceneError(key, _value(scene, key),
+                             f"run.duration = {scene.run.duration:g} s at dt = {dt:.4g} s is "
+                             f"{n:.3g} steps; at most {MAX_STEPS} in one run")
+        steps = max(1, round(n))
     dump_every = scene.run.dump_every or max(1, steps // 100)
-    limit = ENERGY_LIMIT_FACTOR * energy_scale(system, law, scene.gravity)
+    with np.errstate(over="ignore", invalid="ignore"):
+        scale = energy_scale(system, law, scene.gravity)
+    limit = ENERGY_LIMIT_FACTOR * scale
+    if not (TINY < limit < math.inf):
+        raise _fail(scene, ("particles.speed", "run.gravity", "walls.inner_omega",
+                            "contact.epsilon", "particles.density", "particles.thickness"),
+                    f"the run's energy scale (kinetic, gravitational, the wheel's, LJ) is "
+                    f"{scale:g} J, which overflows the blow-up guard; give physical values")
     return Plan(scene=scene, system=system, law=law, dt=dt, steps=steps, dump_every=dump_every,
                 gravity=tuple(scene.gravity), energy_limit=limit, notes=notes)
