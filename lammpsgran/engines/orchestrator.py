@@ -257,9 +257,9 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
         for name in ("traj.dump", "contacts.dump", "thermo.csv"):
             (rundir / name).unlink(missing_ok=True)
     else:
-        lammps_fix_print = engine == "lammps"
-        ckpt.truncate_outputs(rundir, resume.step, thermo_keep_step=not lammps_fix_print,
-                              thermo_final_newline=not lammps_fix_print)
+        # LAMMPS's fix print, reopened in append mode, writes its (empty) title first: the
+        # last row is left without its newline for it to complete
+        ckpt.truncate_outputs(rundir, resume.step, thermo_final_newline=engine != "lammps")
     return run_plan(plan, rundir, engine=engine, nprocs=nprocs, progress=progress,
                     resume=resume, previous=m)
 

@@ -30,9 +30,12 @@ tolerance (1e-13 relative) for exactly this reason.  A resume here instead:
 
 In one process (the in-process engine) the result is the uninterrupted run's, bit for bit
 (``tests/test_resume.py`` compares the dumps byte by byte for all four contact laws).  Under
-``mpiexec`` step 4 cannot run (plain ``lmp`` has no Python), so an MPI resume is LAMMPS's own
-restart: equal to rounding in positions and velocities, first order in ``gamma dt`` in the
-first step's forces.
+``mpiexec`` step 4 cannot run (plain ``lmp`` has no Python); :func:`half_step_setup` does the
+next best in LAMMPS commands: the setup sees the half-step velocities ``v - dt/2 f/m``
+(from the checkpoint's forces, as atomfile variables), so its forces are step n's to
+rounding, then the full-step velocities come back.  Without that (LAMMPS's plain restart),
+the box scene resumed mid-fall differs by 3e-5 m after 250 steps; with it the difference
+starts at rounding level and grows only as the flow's chaos makes it.
 
 One more trap, found here: the ID of the history fix is ``NEIGH_HISTORY_HH<k>``, ``k`` a
 per-process count of pair styles created so far, and a restart file read by a pair style of
@@ -61,6 +64,7 @@ _RESTORED = ("boundary", "atom_style", "region", "create_box", "create_atoms", "
 # commands that must come before the box exists (read_restart creates it)
 _BEFORE_BOX = ("units", "dimension", "atom_modify")
 _HISTORY = re.compile(rb"NEIGH_HISTORY_HH(\d+)")
+NEXT_PRINT = "lammpsgran_next_print"
 
 
 def is_sphere(deck: str) -> bool:
@@ -122,9 +126,14 @@ def resume_decks(deck: str, restart: str, step: int, total: int) -> tuple[str, s
             continue
         if w[0] in _RESTORED:
             continue
-        if w[0] == "fix" and len(w) > 3 and w[3] == "print":
-            # append after the rows kept; an empty title completes the last kept row, which
-            # truncate_outputs left without its newline (fix print writes a title on opening)
+        if w[0] == "fix" and len(w) > 4 and w[3] == "print" and w[4].isdigit():
+            # append after the rows kept (the checkpoint's own row included); an empty title
+            # completes the last kept row, which truncate_outputs left without its newline
+            # (fix print writes a title when it opens the file); and print on the same steps
+            # but not in the setup of the resumed step, whose row is already there
+            every = int(w[4])
+            body.append(f"variable        {NEXT_PRINT} equal (floor(step/{every})+1)*{every}")
+            line = line.replace(f" print {every} ", f" print v_{NEXT_PRINT} ", 1)
             line = re.sub(r"\sfile\s+(\S+)", r" append \1", line)
             line = re.sub(r'\stitle\s+"[^"]*"', ' title ""', line)
         body.append(line)
@@ -134,6 +143,44 @@ def resume_decks(deck: str, restart: str, step: int, total: int) -> tuple[str, s
                  flags=re.M)
     setup = "\n".join([*before, f"read_restart    {restart}", *body]) + "\n"
     return setup, run + "\n"
+
+
+def half_step_setup(deck: str, forces: np.ndarray, step: int, directory: Path) -> tuple[str, str]:
+    """Commands for a resume without Python (plain ``lmp`` under mpiexec): (before ``run 0``,
+    after it).  Before: the free disks' velocities and spins go back half a step, ``v(n) -
+    dt/2 f(n)/m`` (and ``omega - dt/2 torque / I``), from the checkpoint's forces written as
+    atomfile variables, so that the setup's force evaluation sees the velocities the
+    uninterrupted run's evaluation of step n saw; the full-step values are stashed
+    (``fix store/state 0``).  After: they are put back, and ``run N upto pre no`` goes on with
+    the setup's forces -- those of step n to rounding, the history of sliding contacts
+    rescaled at most by a rounding error."""
+    sphere = is_sphere(deck)
+    names = ["fx", "fy"] + (["tz"] if sphere else [])
+    cols = [0, 1] + ([5] if sphere else [])
+    ids = np.arange(1, len(forces))          # the decks number atoms 1..N
+    before = ["variable        lammpsgran_dtf equal 0.5*dt"]
+    for name, col in zip(names, cols):
+        path = Path(directory) / f"{name}.{step}.atomfile"
+        rows = "\n".join(f"{i} {float(forces[i, col])!r}" for i in ids)
+        path.write_text(f"# {name} of checkpoint step {step} (lammpsgran)\n{len(ids)}\n{rows}\n")
+        before.append(f"variable        lammpsgran_{name} atomfile {CHECKPOINT_DIR}/{path.name}")
+    stash = "vx vy omegaz" if sphere else "vx vy"
+    before.append(f"fix             lammpsgran_stash all store/state 0 {stash}")
+    before.append("variable        lammpsgran_vxh atom vx-(v_lammpsgran_dtf/mass)*v_lammpsgran_fx")
+    before.append("variable        lammpsgran_vyh atom vy-(v_lammpsgran_dtf/mass)*v_lammpsgran_fy")
+    setv = "set             group free vx v_lammpsgran_vxh vy v_lammpsgran_vyh"
+    after = ["variable        lammpsgran_vx0 atom f_lammpsgran_stash[1]",
+             "variable        lammpsgran_vy0 atom f_lammpsgran_stash[2]"]
+    reset = "set             group free vx v_lammpsgran_vx0 vy v_lammpsgran_vy0"
+    if sphere:
+        # fix nve/sphere disc: I = m r^2 / 2
+        # (spins are not atom vectors of a variable formula: the stash holds them)
+        before.append("variable        lammpsgran_wzh atom f_lammpsgran_stash[3]-(v_lammpsgran_dtf/"
+                      "(0.5*mass*radius*radius))*v_lammpsgran_tz")
+        setv += " omega 0.0 0.0 v_lammpsgran_wzh"
+        after.append("variable        lammpsgran_wz0 atom f_lammpsgran_stash[3]")
+        reset += " omega 0.0 0.0 v_lammpsgran_wz0"
+    return "\n".join(before + [setv]) + "\n", "\n".join(after + [reset]) + "\n"
 
 
 def history_instances(raw: bytes) -> set[int]:

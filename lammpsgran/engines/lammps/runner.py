@@ -247,13 +247,12 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
         head, tail = split_run(deck)
         (rundir / ck.CHECKPOINT_DIR).mkdir(exist_ok=True)
         start = None
+        middle = ""
         if resume_from is not None:
-            # LAMMPS's own restart semantics (no Python to write the forces back): the
-            # setup recomputes the step's forces from full-step velocities
+            # no Python inside plain lmp to write the forces back: the setup is made to see
+            # the half-step velocities instead (checkpoint.half_step_setup)
             start = resume_from.step
-            lammps = import_lammps()
             raw = resume_from.files[0].read_bytes()
-            _history_instance(lammps, resume_from.files[0])      # proves the file readable
             if ck.history_instances(raw):
                 raw = ck.retarget_history(raw, 0)   # a fresh lmp's first pair style is 0
             staged = rundir / ck.CHECKPOINT_DIR / "resume.restart"
@@ -262,8 +261,12 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
                                          steps)
             head = "log log.lammps append\n" + head
             log = ["-log", "none"]
+            before, after = ck.half_step_setup(deck, ck.read_forces(resume_from.files[1]),
+                                               start, rundir / ck.CHECKPOINT_DIR)
+            middle = before + "run             0 post no\n" + after
+            tail = tail.replace(" upto", " upto pre no", 1)
         driver = (head + ck.periodic_commands(deck, checkpoint_every, start + 1 if start else None)
-                  + tail + (ck.final_commands(deck) if final_checkpoint else ""))
+                  + middle + tail + (ck.final_commands(deck) if final_checkpoint else ""))
         deck_path = rundir / ck.CHECKPOINT_DIR / "driver.lammps"
         deck_path.write_text(driver)
     in_arg = os.path.relpath(deck_path.resolve(), rundir.resolve())
