@@ -25,8 +25,9 @@ ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale 
 MAX_STEPS = 2**31 - 1          # one LAMMPS `run N` takes a 32-bit int
 MAX_DISKS = 5_000_000          # free disks (packing 1e7 disks hung for minutes at 1 GB)
 MAX_WALL_DISKS = 5_000_000     # ghost disks of the walls
-MIN_ACCURACY = 1e-6            # run.accuracy for dt = "auto": below it the search integrates
-                               # millions of steps per trial collision (minutes, not seconds)
+MIN_ACCURACY = 1e-4            # run.accuracy for dt = "auto": below it the search integrates
+                               # ~1e5+ steps per trial collision: 3 s (1e-4), 35 s (1e-5), 140 s
+                               # (1e-6) for lj-gas, measured
 MAX_DT_OVER_RULE = 1e3         # a given dt this many times t_c/50 (20 contact times) is no
                                # simulation: the first contact throws the disks apart
 TINY = 1e-290                  # a positive mass, time or energy below this divides to inf
@@ -247,6 +248,11 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
             raise _fail(scene, _SIZE_KEYS + _MASS_KEYS, f"placing the disks overflowed "
                         f"({type(exc).__name__}: {exc}); give physical sizes") from None
         raise
+    if system.n == 0:
+        p = scene.particles
+        key = "particles.packing_fraction" if p.packing_fraction else "particles.count"
+        raise SceneError(key, _value(scene, key), "gives no disk at all, and the domain has "
+                         "no walls: there is nothing to simulate")
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             law, notes = law_for(scene, system)
