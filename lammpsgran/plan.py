@@ -28,8 +28,6 @@ MAX_WALL_DISKS = 5_000_000     # ghost disks of the walls
 MIN_ACCURACY = 1e-4            # run.accuracy for dt = "auto": below it the search integrates
                                # ~1e5+ steps per trial collision: 3 s (1e-4), 35 s (1e-5), 140 s
                                # (1e-6) for lj-gas, measured
-MAX_DT_OVER_RULE = 1e3         # a given dt this many times t_c/50 (20 contact times) is no
-                               # simulation: the first contact throws the disks apart
 TINY = 1e-290                  # a positive mass, time or energy below this divides to inf
 MAX_LAMMPS_MU = 1e4            # PairGranHookeHistory::settings refuses xmu > 10000
 
@@ -264,7 +262,6 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
             else:
                 dt = float(scene.run.dt)
                 notes["dt_rule"] = "given"
-                rule_dt = conservative_dt(law, system)[0]
     except Exception as exc:
         if _is_arithmetic(exc):
             raise _fail(scene, _LAW_KEYS, f"the contact time and timestep derived from it "
@@ -275,11 +272,6 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
         if scene.run.dt != "auto":
             raise SceneError("run.dt", scene.run.dt, f"must be more than {TINY:g} s")
         raise _fail(scene, _LAW_KEYS, f"the automatic timestep comes out as {dt!r} s")
-    if scene.run.dt != "auto" and math.isfinite(rule_dt) and rule_dt > 0 \
-            and dt > MAX_DT_OVER_RULE * rule_dt:
-        raise SceneError("run.dt", scene.run.dt, f"must be at most {MAX_DT_OVER_RULE:g} x "
-                         f"t_c/50 = {MAX_DT_OVER_RULE * rule_dt:.3g} s for this law (20 contact "
-                         "times; the first contact would throw the disks apart)")
     if law.is_granular and scene.contact.mu > MAX_LAMMPS_MU:
         raise SceneError("contact.mu", scene.contact.mu, f"must be at most {MAX_LAMMPS_MU:g} "
                          "(LAMMPS's gran pair styles refuse more)")

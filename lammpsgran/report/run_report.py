@@ -200,6 +200,8 @@ def photoelastic_figure(run: Run, path: Path) -> str | None:
         img, extent, info = render_rundir(run.path, -1, pixels=500, stress_optic="auto")
     except ElasticInputError:
         return None
+    if not info["contacts"]:
+        return None          # no contact force in the last frame: the image would be black
     save_figure(img, extent, info, path)
     return (f"Photoelastic image of the last frame (step {info['step']}): dark-field circular "
             f"polariscope, I = sin²(π C t (σ₁ − σ₂)/λ) from each disk's elastic solution under "

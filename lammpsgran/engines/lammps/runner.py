@@ -60,6 +60,10 @@ def _classify(message: str, step: int | None) -> Exception:
                            "timestep too large or a wall with gaps lets them escape", step)
     if "nan" in message.lower() or "out of range" in message.lower():
         return UnstableRun(f"LAMMPS: {message.strip()}", step)
+    if "Non-numeric variable value" in message:
+        # a thermo energy evaluated to inf or NaN: the state blew up between two checks
+        return UnstableRun(f"the energies became infinite or NaN (LAMMPS: {message.strip()}); "
+                           "the timestep is far too large", step)
     return LammpsError(message.strip())
 
 
