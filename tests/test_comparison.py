@@ -12,8 +12,12 @@ def test_report_compare_writes_one_page_with_every_section(cli, tmp_path):
     for heading in ("LAMMPS against NumPy", "Analytic", "Stability", "Speed against accuracy"):
         assert f"<h2>{heading}</h2>" in page
     assert "restitution e (exact law)" in page and "seed report" in page
+    import re
+    # run figures are named RUN-<hash of the run's path>-KIND.png (never shared by two runs)
+    runs = {k: re.search(rf'figures/({k}-[0-9a-f]{{8}}-{kind}\.png)', page).group(1)
+            for k, kind in (("lammps", "snapshots"), ("numpy", "energy"))}
     for fig in ("report-compare.png", "report-stability.png", "report-tradeoff.png",
-                "lammps-snapshots.png", "numpy-energy.png"):
+                *runs.values()):
         assert (out.parent / "figures" / fig).stat().st_size > 5000, fig
         assert f"figures/{fig}" in page
 

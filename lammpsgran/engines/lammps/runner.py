@@ -1,13 +1,21 @@
 """Run a deck through real LAMMPS: in-process via the ``lammps`` module, or under ``mpiexec``.
 
-In-process, the deck runs exactly as written except for one added ``fix external
-pf/callback`` that applies a zero force and calls back every few hundred steps to drive the
-progress bar; adding ``0.0`` to a force changes no bit, so the trajectory is the one the plain
-``lmp -in in.lammps`` gives.  (Running in chunks of ``run N`` would not: every new ``run``
-recomputes forces in its setup with full-step velocities and skips a history update.)
+In-process, the deck runs as written plus: one ``fix external pf/callback`` that applies a zero
+force and calls back every few hundred steps to drive the progress bar (adding ``0.0`` to a
+force changes no bit), a ``fix halt`` on an internal variable the callback raises when SIGINT
+or SIGTERM arrived (:data:`~lammpsgran.engines.base.STOP`; the run ends at that step), and the
+checkpoint commands (``restart`` + a forces dump, :mod:`.checkpoint`).  A restart step is always
+a re-neighbouring step in LAMMPS (``Neighbor::decide``), which changes the order of force sums:
+with periodic checkpoints the trajectory equals plain ``lmp -in in.lammps`` to rounding from the
+first checkpoint on; without them (``run.checkpoint_every = 0``, or under "auto" a run shorter
+than 20,000 steps) bit for bit.  (Running in chunks of ``run N`` would not even be that: every
+new ``run`` recomputes forces in its setup with full-step velocities and skips a history
+update; :mod:`.checkpoint` says how a resume avoids it.)
 
 With ``nprocs > 1`` the same deck runs as ``mpiexec -n N lmp -in in.lammps`` from the
-``mpich`` and ``lammps`` wheels; progress comes from LAMMPS's thermo lines.
+``mpich`` and ``lammps`` wheels (through ``checkpoint/driver.lammps`` when it checkpoints or
+resumes); progress comes from LAMMPS's thermo lines; a stop request is forwarded to mpiexec's
+process group.
 """
 
 from __future__ import annotations
