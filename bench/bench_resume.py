@@ -35,7 +35,7 @@ ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 
 def cli(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "lammpsgran.cli", *map(str, args)],
-                            env=ENV, **kw)
+                            env=ENV, stdout=subprocess.DEVNULL, **kw)
 
 
 def measure(scene: str, engine: str, work: Path) -> dict:
@@ -62,11 +62,14 @@ def measure(scene: str, engine: str, work: Path) -> dict:
     assert [f.step for f in a] == [f.step for f in b]
     dx = max(float(np.abs(x.x - y.x).max()) for x, y in zip(a, b))
     d_final = float(np.abs(a[-1].x - b[-1].x).max())
+    start = resumed["segments"][-1]["from_step"]
+    after = [(x.step, float(np.abs(x.x - y.x).max())) for x, y in zip(a, b) if x.step > start]
     diameter = 2 * float(np.mean(a[0].radius))
     return {"engine": engine, "steps": m["steps"], "killed_at": killed["steps_done"],
             "killed_status": killed["status"],
             "resumed_from": resumed["segments"][-1]["from_step"], "identical": same,
             "max_dx_m": dx, "final_dx_m": d_final, "final_dx_diameters": d_final / diameter,
+            "first_after": after[0] if after else None,
             "t_full_s": t_full, "t_resume_s": t_resume}
 
 
@@ -83,7 +86,9 @@ def main() -> None:
                   f"{r['killed_at']} (reads as {r['killed_status']}), resumed from checkpoint "
                   f"{r['resumed_from']}: dumps byte-identical: {r['identical']}; final positions "
                   f"differ by {r['final_dx_m']:.3g} m ({r['final_dx_diameters']:.3g} diameters), "
-                  f"worst frame {r['max_dx_m']:.3g} m; uninterrupted {r['t_full_s']:.1f} s, "
+                  f"worst frame {r['max_dx_m']:.3g} m; first frame after the resume (step "
+                  f"{r['first_after'][0]}) {r['first_after'][1]:.3g} m; uninterrupted "
+                  f"{r['t_full_s']:.1f} s, "
                   f"resume {r['t_resume_s']:.1f} s", flush=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)

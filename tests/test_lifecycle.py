@@ -78,8 +78,9 @@ def test_sigint_under_mpiexec(tmp_path):
 def test_sigkill_leaves_a_run_every_reader_calls_incomplete(tmp_path, cli):
     out = tmp_path / "killed"
     total = 2_000_000
-    p = _cli_proc("run", "box", "--out", out, "--set", f"run.steps={total}", "--set",
-                  "run.dump_every=4000", "--quiet")
+    # a relative --out: the in-process engine runs with the run directory as its cwd
+    p = _cli_proc("run", "box", "--out", "killed", "--set", f"run.steps={total}", "--set",
+                  "run.dump_every=4000", "--quiet", cwd=tmp_path)
     _wait_for_frames(out, 3, p)
     t0 = time.time()
     while json.loads((out / "run.lock").read_text())["step"] == 0:    # a heartbeat (2 s)

@@ -61,7 +61,8 @@ class Heartbeat:
     seconds (one ``time.monotonic()`` per call otherwise)."""
 
     def __init__(self, rundir, started: float, step: int = 0):
-        self.rundir = Path(rundir)
+        # absolute: the in-process LAMMPS engine runs with the run directory as cwd
+        self.rundir = Path(rundir).resolve()
         self.info = write_lock(self.rundir, step=step, started=started)
         self.next = time.monotonic() + HEARTBEAT_EVERY
 
