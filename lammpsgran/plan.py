@@ -28,6 +28,9 @@ MAX_WALL_DISKS = 5_000_000     # ghost disks of the walls
 MIN_ACCURACY = 1e-4            # run.accuracy for dt = "auto": below it the search integrates
                                # ~1e5+ steps per trial collision: 3 s (1e-4), 35 s (1e-5), 140 s
                                # (1e-6) for lj-gas, measured
+MAX_AUTO_DAMPING = 10.0        # dt = "auto" times a collision; beyond 10x critical damping
+                               # (gamma_n / 2 w0) the disks stick, the search walks down to
+                               # its floor (5 s at 19x, 35 s at 600x on two-disk, measured)
 TINY = 1e-290                  # a positive mass, time or energy below this divides to inf
 MAX_LAMMPS_MU = 1e4            # PairGranHookeHistory::settings refuses xmu > 10000
 
@@ -206,6 +209,16 @@ def conservative_dt(law: ContactLaw, system: System) -> tuple[float, str]:
     return unit / AUTO_DT_FRACTION, f"{what}/{AUTO_DT_FRACTION}, {how}"
 
 
+def overdamping(law: ContactLaw, system: System, engine: str = "lammps") -> float:
+    """The damping ratio ``gamma_n / (2 sqrt(kn / m_eff))`` of the stiffest pair, for the
+    forms of the law that damp in both phases (0 for Lennard-Jones)."""
+    if not law.is_granular:
+        return 0.0
+    m = smallest_m_eff(system)
+    forms = [f for f in (law, law.as_run_by(engine)) if not getattr(f, "loading_only", False)]
+    return max((f.gamma_n / (2.0 * math.sqrt(f.kn / m)) for f in forms), default=0.0)
+
+
 def auto_dt(law: ContactLaw, system: System, accuracy: float = 0.01,
             engine: str = "lammps") -> tuple[float, str, dict]:
     """``run.dt = "auto"``: the largest dt meeting ``accuracy`` (:mod:`lammpsgran.timestep`)."""
@@ -255,6 +268,16 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             law, notes = law_for(scene, system)
             if scene.run.dt == "auto":
+                zeta = overdamping(law, system, engine)
+                if zeta > MAX_AUTO_DAMPING:
+                    from lammpsgran.timestep import stability_bound
+                    bound = stability_bound(law.kn, law.gamma_n, smallest_m_eff(system))
+                    raise _fail(scene, ("contact.gamma_n", "particles.density", "contact.kn",
+                                        "particles.thickness", "particles.diameters"),
+                                f"makes the contact {zeta:.3g} times critically damped: two "
+                                "disks then never part, and dt = \"auto\", which times a "
+                                f"collision, cannot; give run.dt (the damped stability bound "
+                                f"is {bound:.3g} s: half of it is safe)")
                 dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine)
                 notes["dt_rule"] = rule
                 notes["dt_auto"] = details

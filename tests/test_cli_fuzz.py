@@ -7,9 +7,10 @@ runs them through ``lammpsgran.cli.main.main`` in this process on ``check`` (whi
 whole plan: packing, law, dt, steps, energy limit, without running) and ``deck`` (which also
 renders the deck).  Exit 1 (an unexpected exception) or a traceback fails the test.
 
-For speed the packing limits are lowered for the test (300 free disks, 3000 wall disks
-instead of 5 million; ``lammpsgran.plan.MAX_DISKS``): a generated domain of 1 m otherwise
-packs thousands of disks per case.  The contract checked is the same: a scene beyond a
+For speed the limits are lowered for the test (300 free disks, 3000 wall disks instead of 5
+million, ``lammpsgran.plan.MAX_DISKS``: a generated domain of 1 m otherwise packs thousands of
+disks per case; and dt = "auto" refused beyond critical damping instead of 10x, where its
+search takes seconds).  The contract checked is the same: a scene beyond a
 limit is an exit-2 error naming a key.  Each test prints how many cases it ran and how long.
 """
 
@@ -99,6 +100,9 @@ def small_limits(monkeypatch):
     import lammpsgran.plan as plan
     monkeypatch.setattr(plan, "MAX_DISKS", 300)
     monkeypatch.setattr(plan, "MAX_WALL_DISKS", 3000)
+    # an overdamped contact (disks that stick) makes dt = "auto" walk its search down for
+    # 3-7 s per case between 1x and the 10x critical damping it accepts
+    monkeypatch.setattr(plan, "MAX_AUTO_DAMPING", 1.0)
 
 
 class Count:

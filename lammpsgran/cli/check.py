@@ -20,7 +20,7 @@ def summary(plan) -> dict:
     sc, s = plan.scene, plan.system
     _, table = atom_types(s)
     frames = plan.steps // plan.dump_every + 1
-    contacts_per_frame = 2 * int(s.free.sum())     # a dense packing's order of magnitude
+    contacts_per_frame = s.n         # pairs in range: about one per disk in a dense flow (couette)
     ck = interval(sc.run.checkpoint_every, plan.steps)
     return {
         "scene": sc.name, "description": sc.description,
