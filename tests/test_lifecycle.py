@@ -68,11 +68,24 @@ def test_sigint_under_mpiexec(tmp_path):
     assert p.returncode == 130, err
     m = read_manifest(out)
     assert m["status"] == "interrupted" and m["nprocs"] == 2
-    # mpiexec and its ranks are gone with it
-    time.sleep(0.5)
-    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-    assert str(out / "checkpoint" / "driver.lammps") not in ps and "checkpoint/driver" not in \
-        "".join(l for l in ps.splitlines() if str(out) in l)
+    # mpiexec and its ranks (all running in the run directory) are gone with it
+    t0 = time.time()
+    while _processes_in(out) and time.time() - t0 < 10:
+        time.sleep(0.1)
+    assert not _processes_in(out)
+
+
+def _processes_in(d: Path) -> list[int]:
+    """Pids of the processes whose working directory is ``d``."""
+    pids = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                if Path(os.readlink(p / "cwd")) == d.resolve():
+                    pids.append(int(p.name))
+            except OSError:
+                pass
+    return pids
 
 
 def test_sigkill_leaves_a_run_every_reader_calls_incomplete(tmp_path, cli):
