@@ -240,7 +240,10 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
         raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run is complete ({done} steps); give "
                           f"--set run.steps=N with N > {done} (or a longer run.duration) to "
                           "extend it")
-    runner_engine = engine_for(engine, 1 if nprocs in (None, "auto") else nprocs)
+    try:
+        runner_engine = engine_for(engine, 1 if nprocs in (None, "auto") else nprocs)
+    except ValueError as exc:
+        raise RunDirError(str(exc)) from None
     if nprocs is None:
         nprocs = m.get("nprocs", 1)
     usable = [c for c in ckpt.list_checkpoints(rundir)
