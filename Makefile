@@ -10,7 +10,7 @@ STAMP   := $(VENV)/.installed
 LOCK    := constraints.txt
 EXTRAS  := test
 
-.PHONY: demo test test-fast test-latest architecture bench install lock clean
+.PHONY: demo test test-fast test-latest architecture browser test-browser bench install lock clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -35,6 +35,14 @@ test-fast: $(STAMP)
 # no import cycle, layers import downwards, only the laws know model names
 architecture: $(STAMP)
 	$(BIN)/python -m pytest -q tests/architecture
+
+# headless Chromium (Debian's package) for tests/report/test_browser.py, which make test
+# skips, saying why, when it is absent
+browser:
+	@command -v chromium >/dev/null || { apt-get update -qq && apt-get install -y -qq chromium; }
+
+test-browser: $(STAMP) browser
+	$(BIN)/python -m pytest -q tests/report/test_browser.py
 
 # the newest versions the constraints in pyproject.toml allow, in a venv of its own, no lock
 test-latest:

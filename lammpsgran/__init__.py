@@ -16,10 +16,25 @@ from lammpsgran._version import __version__  # noqa: E402,F401
 from lammpsgran.scene.model import Scene, SceneError, load_scene  # noqa: E402
 
 
-def run(scene, out, *, engine: str = "lammps", overrides=None, np: int = 1, progress=True):
-    """Run a scene (name, path, dict or Scene) into run directory ``out``; returns the manifest."""
+def run(scene, out, *, engine: str = "lammps", overrides=None, np=1, progress=True,
+        exist: str = "replace"):
+    """Run a scene (name, path, dict or Scene) into run directory ``out``; returns the manifest.
+
+    ``exist``: what to do when ``out`` already holds files -- "replace" (default: a run there
+    is cleared and replaced; other files are left and written beside), "refuse" (the command
+    line's default), "force" (clear the run there; refuse a directory holding no run) or
+    "resume" (continue or extend the run there).  See
+    :func:`lammpsgran.rundir.lifecycle.claim`."""
     from lammpsgran.engines.orchestrator import run_scene
-    return run_scene(scene, out, engine=engine, overrides=overrides, nprocs=np, progress=progress)
+    return run_scene(scene, out, engine=engine, overrides=overrides, nprocs=np, progress=progress,
+                     exist=exist)
+
+
+def resume(rundir, *, overrides=None, np=None, progress=True):
+    """Continue an interrupted or killed run from its last checkpoint, or extend a finished
+    one (``overrides=["run.steps=N"]``); returns the manifest."""
+    from lammpsgran.engines.orchestrator import resume_run
+    return resume_run(rundir, overrides=overrides, nprocs=np, progress=progress)
 
 
 def open_run(path):

@@ -22,6 +22,10 @@ AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "a
 SETTLE_AUTO_CHUNKS = 100   # run.settle = "auto": this many quench chunks of t_c / 2 each
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up
 
+MAX_AUTO_DAMPING = 10.0    # dt = "auto" times a collision; beyond 10x critical damping
+                           # (gamma_n / 2 w0) the disks stick and the search walks down to its
+                           # floor (5 s at 19x, 35 s at 600x on two-disk, measured)
+
 
 @dataclass
 class Plan:
@@ -95,6 +99,16 @@ def conservative_dt(law: ContactLaw, system: System) -> tuple[float, str]:
     how = (f"t_c = {unit:.4g} s at m_eff = {m:.4g} kg" if law.is_granular else
            f"T = 2 pi sqrt(m_eff/U''(r_min)) = {unit:.4g} s")
     return unit / AUTO_DT_FRACTION, f"{what}/{AUTO_DT_FRACTION}, {how}"
+
+
+def overdamping(law: ContactLaw, system: System, engine: str = "lammps") -> float:
+    """The damping ratio ``gamma_n / (2 sqrt(kn / m_eff))`` of the stiffest pair, for the
+    forms of the law that damp in both phases (0 for Lennard-Jones)."""
+    if not law.is_granular:
+        return 0.0
+    m = smallest_m_eff(system)
+    forms = [f for f in (law, law.as_run_by(engine)) if not getattr(f, "loading_only", False)]
+    return max((f.gamma_n / (2.0 * math.sqrt(f.kn / m)) for f in forms), default=0.0)
 
 
 def auto_dt(law: ContactLaw, system: System, accuracy: float = 0.01,
@@ -186,9 +200,23 @@ def make_plan(scene: Scene, engine: str = "lammps") -> Plan:
     velocity Verlet) and to the integrator check (:func:`integrator_for`)."""
     integrator = integrator_for(scene, engine)
     system = build_system(scene)
+    if system.n == 0:
+        p = scene.particles
+        key = "particles.packing_fraction" if p.packing_fraction else "particles.count"
+        raise SceneError(key, getattr(p, key.split(".")[1]), "gives no disk at all, and the "
+                         "domain has no walls: there is nothing to simulate")
     law, notes = law_for(scene, system)
     notes["integrator"] = integrator
     if scene.run.dt == "auto":
+        zeta = overdamping(law, system, engine)
+        if zeta > MAX_AUTO_DAMPING:
+            from lammpsgran.timestep import stability_bound
+            bound = stability_bound(law.kn, law.gamma_n, smallest_m_eff(system))
+            raise SceneError("contact.gamma_n", scene.contact.gamma_n,
+                             f"makes the contact {zeta:.3g} times critically damped: two disks "
+                             "then never part, and dt = \"auto\", which times a collision, "
+                             f"cannot; give run.dt (the damped stability bound is {bound:.3g} "
+                             "s: half of it is safe)")
         dt, rule, details = auto_dt(law, system, scene.run.accuracy, engine, integrator)
         notes["dt_rule"] = rule
         notes["dt_auto"] = details

@@ -132,26 +132,29 @@ def _box_lines(box) -> str:
             f"-5.0000000000000000e-01 5.0000000000000000e-01\n")
 
 
-def _open_write(path: Path, compress: str):
+def _open_write(path: Path, compress: str, mode: str = "w"):
     if compress == "gzip":
         import gzip
-        # level 6, zlib's default (LAMMPS's custom/gz too): 9 is ~3x slower for ~3% less
-        return gzip.open(str(path) + ".gz", "wt", compresslevel=6)
-    return open(path, "w")
+        # level 6, zlib's default (LAMMPS's custom/gz too): 9 is ~3x slower for ~3% less.
+        # Appending adds a gzip member; readers (gzip, MDAnalysis) read members as one stream
+        return gzip.open(str(path) + ".gz", mode + "t", compresslevel=6)
+    return open(path, mode)
 
 
 class DumpWriter:
     """Writes ``traj.dump`` and ``contacts.dump`` exactly as the LAMMPS deck's dumps do,
     with the columns, digits and compression of ``dump`` (a scene's ``run.dump``; None: all
-    columns, full precision, uncompressed)."""
+    columns, full precision, uncompressed); ``append=True``: after the frames already there,
+    as a resumed run does."""
 
-    def __init__(self, rundir: Path, dump=None):
+    def __init__(self, rundir: Path, dump=None, append: bool = False):
         columns = list(getattr(dump, "columns", ATOM_COLUMNS))
         self.columns = [c for c in ATOM_COLUMNS if c in columns]
         self.float_fmt = getattr(dump, "float_format", FLOAT_FMT)
         compress = getattr(dump, "compress", "none")
-        self.traj = _open_write(Path(rundir) / TRAJ, compress)
-        self.contacts = _open_write(Path(rundir) / CONTACTS, compress)
+        mode = "a" if append else "w"
+        self.traj = _open_write(Path(rundir) / TRAJ, compress, mode)
+        self.contacts = _open_write(Path(rundir) / CONTACTS, compress, mode)
 
     def frame(self, step: int, box, ids, types, x, v, omega, radius, mass, f) -> None:
         n = len(ids)
@@ -193,9 +196,11 @@ class DumpWriter:
 class ThermoWriter:
     """``thermo.csv``: step, time [s], translational and rotational KE and potential energy [J]."""
 
-    def __init__(self, rundir: Path):
-        self.fh = open(Path(rundir) / THERMO, "w")
-        self.fh.write(",".join(THERMO_COLUMNS) + "\n")
+    def __init__(self, rundir: Path, append: bool = False):
+        path = Path(rundir) / THERMO
+        self.fh = open(path, "a" if append and path.exists() else "w")
+        if self.fh.tell() == 0:
+            self.fh.write(",".join(THERMO_COLUMNS) + "\n")
 
     def row(self, step, time, ke_trans, ke_rot, pe) -> None:
         self.fh.write(f"{int(step)},{time:.16e},{ke_trans:.16e},{ke_rot:.16e},{pe:.16e}\n")
@@ -327,8 +332,13 @@ def iter_frames(rundir, frames=None) -> Iterator[Frame]:
 
 
 def frame_steps(rundir, name: str = TRAJ) -> list[int]:
-    """The step of every complete frame of a dump, in order (no frame parsed)."""
-    return [step for step, *_ in _read_items(dump_file(rundir, name), "", frames=())]
+    """The step of every complete frame of a dump, in order (no frame parsed): a frame cut
+    short by a crash is not counted, as :func:`iter_frames` does not yield it; [] when the
+    dump does not exist (yet)."""
+    path = dump_file(rundir, name)
+    if not path.exists():
+        return []
+    return [step for step, *_ in _read_items(path, "", frames=())]
 
 
 def count_frames(rundir, name: str = TRAJ) -> int:
@@ -418,6 +428,9 @@ def _json_default(o):
 
 
 def read_manifest(rundir) -> dict:
+    """``manifest.json`` as written.  A run whose process was killed still says ``running``
+    here; :func:`lammpsgran.rundir.lifecycle.read_manifest` (what ``open_run`` and the
+    commands read) says ``incomplete`` with the step and wall time it reached."""
     path = Path(rundir) / MANIFEST
     if not path.exists():
         raise FileNotFoundError(f"{rundir} is not a run directory: no {MANIFEST}")

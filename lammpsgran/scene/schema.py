@@ -100,6 +100,8 @@ MIN_EPSILON, MAX_EPSILON = 1e-20, 1e6   # J: LJ well depth
 MAX_CUTOFF_SIGMA = 10.0                 # LJ cutoff / sigma: beyond it every pair is a neighbour
 MIN_YOUNG, MAX_YOUNG = 1e3, 1e13        # Pa: soft gels .. diamond
 MIN_DT, MAX_DT = 1e-12, 1.0             # s
+MIN_ACCURACY = 1e-4                     # run.accuracy: the dt = "auto" search takes ~3 s at
+                                        # 1e-4 (measured), minutes below
 MAX_DURATION = 1e7                      # s
 MAX_GRAVITY = 1e4                       # m/s^2: |g|
 MAX_SPECIES = 100                       # particles.diameters: one LAMMPS atom type each
@@ -392,7 +394,9 @@ class Either(Converter):
 
     @property
     def phrase(self) -> str:
-        return f"{self.number.with_unit(self.unit)._typed()} or {self.choice.phrase}"
+        num = self.number.with_unit(self.unit)
+        text = num._typed() if isinstance(num, Real) else num.phrase   # Integer: "a whole ..."
+        return f"{text} or {self.choice.phrase}"
 
     def describe(self) -> str:
         return f"{self.number.describe()} or {self.choice.describe()}"
@@ -896,8 +900,8 @@ FIELDS: tuple[Field, ...] = (
           "coefficient of restitution of a head-on collision"),
     # ---- [run]
     Field("run", "dt", Either(Keyword(word="auto"), positive_real(MAX_DT, floor=MIN_DT)), "auto",
-          "s", "timestep, or `\"auto\"`: the largest whose collision energy error is at most "
-          "`accuracy`"),
+          "s", "timestep, or `\"auto\"`: the largest meeting `accuracy` on the engine that runs "
+          "(see *Choosing dt*)"),
     Field("run", "steps", positive_int(MAX_STEPS), 0, "", "number of steps"),
     Field("run", "duration", positive_real(MAX_DURATION, floor=MIN_DT), 0.0, "s",
           "simulated time (steps = duration / dt)"),
@@ -905,8 +909,10 @@ FIELDS: tuple[Field, ...] = (
           "steps between frames of traj.dump, contacts.dump, thermo.csv (0: about 100 frames)"),
     Field("run", "gravity", vector2(real(MAX_GRAVITY), MAX_GRAVITY), (0.0, 0.0), "m/s^2",
           "gravitational acceleration [gx, gy]"),
-    Field("run", "accuracy", in_range(0, 1, lo_open=True), 0.01, "",
-          "the collision energy error `dt = \"auto\"` must meet"),
+    Field("run", "accuracy", in_range(MIN_ACCURACY, 1), 0.01, "",
+          "the relative error in restitution and contact time, at the worst onset phase, "
+          "that `dt = \"auto\"` must meet (below 1e-4 its search would take minutes: give "
+          "`dt` instead)"),
     Field("run", "integrator", one_of(*INTEGRATORS), "velocity-verlet", "",
           "the NumPy engine's time integrator (lammpsgran/engines/numpy/integrators/); LAMMPS "
           "runs only `velocity-verlet`"),
@@ -918,6 +924,11 @@ FIELDS: tuple[Field, ...] = (
           "turns and whose disks are a generated packing at rest (`particles.speed` = 0), "
           "else 0 (none); a settled start also relaxes the packing to overlaps below 1e-5 "
           "of a diameter"),
+    Field("run", "checkpoint_every", Either(Keyword(word="auto"), nonnegative_int(MAX_STEPS)),
+          "auto", "", "steps between restart checkpoints (`checkpoint/`), from which "
+          "`lammpsgran resume` continues an interrupted or killed run; `\"auto\"`: about 20 "
+          "in a run of at least 20000 steps, else only at the end; 0: none (the run cannot be "
+          "resumed or extended)"),
     Field("run", "dump", Table("run.dump"), {}, "",
           "what the dumps hold: `[run.dump]` columns, precision, compress"),
     # ---- [run.dump]

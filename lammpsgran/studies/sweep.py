@@ -366,7 +366,8 @@ def _saved_definition(sweepdir: Path) -> dict | None:
 # ------------------------------------------------------------------- run-directory state
 def run_state(rundir: Path, resolved: dict) -> str:
     """``new`` (nothing there), ``done`` (ok with every step, or unstable: a result), or
-    ``interrupted`` (a killed run: manifest still ``running``, or none), ``failed``
+    ``interrupted`` (a killed or stopped run: manifest ``running`` or ``interrupted``, or
+    none; resumed from its checkpoint), ``failed``
     (status error) and ``changed`` (scene.toml is not this point's scene): these three run
     again."""
     rundir = Path(rundir)
@@ -387,7 +388,7 @@ def run_state(rundir: Path, resolved: dict) -> str:
         return "done"
     if status == "unstable":
         return "done"
-    if status == "running":
+    if status in ("running", "interrupted", "incomplete"):
         return "interrupted"
     return "failed"
 
@@ -434,18 +435,6 @@ def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = ""
     return row
 
 
-def _call_resume(resume, rundir: Path, job: dict):
-    import inspect
-    kwargs = {"np": job["np"], "progress": False}
-    try:
-        params = inspect.signature(resume).parameters
-        if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
-            kwargs = {k: v for k, v in kwargs.items() if k in params}
-    except (TypeError, ValueError):
-        pass
-    return resume(rundir, **kwargs)
-
-
 def _stop_leftovers(rundir: Path) -> list[int]:
     """Kill the ``mpiexec``/``lmp`` processes of an earlier attempt still working in
     ``rundir`` (a killed worker leaves its ``--np`` children running: they would write into
@@ -474,8 +463,9 @@ def run_point(job: dict) -> dict:
 
     ``job``: ``name``, ``keys``, ``overrides`` (with the sweep's ``set`` first), ``scene``
     (parsed TOML), ``resolved`` (the point's resolved scene), ``rundir``, ``engine``, ``np``.
-    A run directory left by a killed attempt is resumed by ``lammpsgran.resume`` when the
-    package has it, else cleared and run again; a finished one is only read (the task is
+    A run directory left by a killed attempt is resumed from its last checkpoint
+    (:func:`lammpsgran.engines.orchestrator.resume_run`), or cleared and run again when it
+    cannot be; a finished one is only read (the task is
     idempotent: Dask may recompute a task whose result a dead worker held).  A run's own
     failure is a row (status ``error``/``unstable``), never an exception, so Dask retries
     only what the worker did not survive.
@@ -486,11 +476,11 @@ def run_point(job: dict) -> dict:
         state = run_state(rundir, job["resolved"])
         if state == "done":   # a task recomputed after its result was lost: nothing to redo
             return collect_row(job, rundir)
-        resume = getattr(orchestrator, "resume", None)
         manifest, error = None, ""
-        if state == "interrupted" and resume is not None:
+        if state == "interrupted":
+            _stop_leftovers(rundir)
             try:
-                manifest = _call_resume(resume, rundir, job)
+                manifest = orchestrator.resume_run(rundir, nprocs=job["np"], progress=False)
             except Exception:  # noqa: BLE001 - a resume that cannot resume restarts instead
                 manifest = None
         if manifest is None:

@@ -64,7 +64,7 @@ INVALID = [
     ("box", ["run.duration=-1"], "run.duration", "must be > 0"),
     ("box", ["run.dump_every=-5"], "run.dump_every", "whole number >= 0"),
     ("box", ["run.gravity=[0, -9.81, 0]"], "run.gravity", "two numbers"),
-    ("box", ["run.accuracy=2"], "run.accuracy", "must be in (0, 1]"),
+    ("box", ["run.accuracy=2"], "run.accuracy", "must be in [1e-4, 1]"),
     ("box", ["run.speed=2"], "run.speed", "unknown key"),
     ("nonexistent-scene", [], "SCENE", "built-in scenes: bounce"),
     ("box", ["noequals"], "--set", "KEY=VALUE"),

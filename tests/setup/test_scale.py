@@ -232,5 +232,6 @@ def test_report_of_a_gzipped_reduced_run(tmp_path):
                               REDUCED])
     out = write_report([tmp_path / "c"])
     html = out.read_text()
-    assert "c-snapshots.png" in html and "c-profile.png" in html
-    assert (tmp_path / "c" / "figures" / "c-snapshots.png").stat().st_size > 10_000
+    snap = re.search(r"c-[0-9a-f]{8}-snapshots.png", html)   # names: RUN-HASH-KIND.png
+    assert snap and re.search(r"c-[0-9a-f]{8}-profile.png", html)
+    assert (tmp_path / "c" / "figures" / snap.group(0)).stat().st_size > 10_000

@@ -159,24 +159,17 @@ def test_run_state_and_run_point_on_real_runs(tmp_path, monkeypatch):
     assert run_state(rundir, job["resolved"]) == "failed"
     (rundir / "manifest.json").unlink()
     assert run_state(rundir, job["resolved"]) == "interrupted"
-    # an interrupted run is resumed by the orchestrator's resume once it has one; until
-    # then it is cleared and run again.  Here a resume that finishes the run from its own
-    # scene.toml, as the real one will from a checkpoint.
-    calls = []
-
-    def resume(path, np=1, progress=True):
-        calls.append((Path(path), np, progress))
-        return lammpsgran.run(Path(path) / "scene.toml", Path(path), np=np, progress=progress)
-
-    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
-    from lammpsgran.engines import orchestrator
-    monkeypatch.setattr(orchestrator, "resume", resume, raising=False)
+    # an interrupted run is resumed from its newest checkpoint (here the final one, so
+    # nothing is left to run): a second segment, no restart
+    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "interrupted"}))
     assert run_point(job)["status"] == "ok"
-    assert calls == [(rundir, 1, False)]
-    monkeypatch.delattr(orchestrator, "resume")
-    (rundir / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
+    segments = _manifest(rundir)["segments"]
+    assert [g["from_step"] for g in segments] == [0, m["steps"]], segments
+    # one that cannot be resumed (its manifest lost) is cleared and run again
+    (rundir / "manifest.json").unlink()
     (rundir / "stale.txt").write_text("left by a killed attempt")
     assert run_point(job)["status"] == "ok"
+    assert len(_manifest(rundir)["segments"]) == 1
     assert not (rundir / "stale.txt").exists()          # restarted from a clean directory
 
 

@@ -97,9 +97,10 @@ def energies(state: State, model: Model) -> tuple[float, float, float]:
 
 
 class _Writer:
-    def __init__(self, rundir: Path, system: System, model: Model, dump=None):
-        self.dump = rd.DumpWriter(rundir, dump)   # run.dump: columns, digits, gzip
-        self.thermo = rd.ThermoWriter(rundir)
+    def __init__(self, rundir: Path, system: System, model: Model, dump=None,
+                 append: bool = False):
+        self.dump = rd.DumpWriter(rundir, dump, append=append)   # run.dump: columns, digits, gzip
+        self.thermo = rd.ThermoWriter(rundir, append=append)
         types, _ = atom_types(system)
         self.inv = np.argsort(model.perm)        # System index -> internal index
         self.ids = np.arange(1, system.n + 1)
@@ -119,6 +120,63 @@ class _Writer:
     def close(self) -> None:
         self.dump.close()
         self.thermo.close()
+
+
+# --------------------------------------------------------------------------- checkpoints
+# The whole dynamic state, so that a resumed run takes exactly the steps the uninterrupted one
+# takes: forces and torques of the last evaluation (the next half-kick uses them), the
+# positions of the last neighbour build (the rebuild test compares against them; rebuilding
+# the list from them gives the same list, pair for pair) and the tangential history per pair.
+_STATE_ARRAYS = ("x", "v", "omega", "f", "torque", "x_build", "shear")
+
+
+SCHEME_PREFIX = "scheme."     # the integrator's own arrays in a checkpoint (its ``saved()``)
+
+
+def save_state(state: State, path: Path, scheme=None) -> Path:
+    """Write ``state`` (internal order), and ``scheme``'s own arrays (the integrator's
+    ``saved()``), to ``path`` (.npz) atomically."""
+    arrays = {k: getattr(state, k) for k in _STATE_ARRAYS if getattr(state, k) is not None}
+    if scheme is not None:
+        arrays.update({SCHEME_PREFIX + k: v for k, v in scheme.saved().items()})
+    arrays["scalars"] = np.array([state.step, state.rebuilds], dtype=np.int64)
+    arrays["pair_energy"] = np.array(state.pair_energy)
+    if state.nlist is not None:
+        arrays["nlist_key"] = state.nlist.key
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, path)
+    return path
+
+
+def load_state(state: State, model: Model, path: Path) -> dict:
+    """Fill ``state`` (made by ``make_model`` for the same System) from a checkpoint; returns
+    the integrator's arrays saved with it (for its ``restore``)."""
+    with np.load(path) as z:
+        data = {k: z[k] for k in z.files}
+    if data["x"].shape != state.x.shape:
+        raise ValueError(f"{path}: {data['x'].shape[1]} disks, the plan has {state.x.shape[1]}")
+    # the neighbour list is a function of the build positions: rebuild it from them
+    state.x[...] = data["x_build"]
+    state.nlist = None
+    integrate.build_neighbors(state, model)
+    if "nlist_key" in data and not np.array_equal(state.nlist.key, data["nlist_key"]):
+        raise ValueError(f"{path}: the neighbour list does not rebuild identically")
+    for k in ("x", "v", "omega", "f", "torque"):
+        getattr(state, k)[...] = data[k]
+    if "shear" in data:
+        state.shear = data["shear"].copy()
+    state.step, state.rebuilds = (int(v) for v in data["scalars"])
+    state.pair_energy = float(data["pair_energy"])
+    return {k[len(SCHEME_PREFIX):]: v for k, v in data.items() if k.startswith(SCHEME_PREFIX)}
+
+
+def _checkpoint(rundir: Path, state: State, scheme) -> None:
+    from lammpsgran.rundir.checkpoint import directory
+    d = directory(rundir)
+    d.mkdir(exist_ok=True)
+    save_state(state, d / f"state.{state.step}.npz", scheme)
 
 
 def _problem(state: State, model: Model, energy_limit: float) -> str | None:
@@ -180,7 +238,9 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
              dump_every: int, rundir: Path, progress=None, energy_limit: float = math.inf,
              skin: float | None = None, dump=None,
              integrator: str = "velocity-verlet", settle_steps: int = 0,
-             settle_every: int = 0) -> dict:
+             settle_every: int = 0, checkpoint_every: int = 0,
+             final_checkpoint: bool = False, resume_from: Path | None = None,
+             stop=None) -> dict:
     """Integrate a copy of ``system`` for ``steps`` steps with ``integrator`` (one of
     :data:`lammpsgran.timestep.INTEGRATORS`, see :mod:`lammpsgran.engines.numpy.integrators`)
     and write the run directory.
@@ -188,8 +248,13 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     full dumps), written as the deck's dumps would be.  ``settle_steps`` in chunks of
     ``settle_every``: the settling stage before step 0 (:func:`settle`; nothing written).
 
-    Returns ``{"status": "ok"|"unstable", "message", "steps_done", "wall_time" [s],
-    "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
+    ``checkpoint_every`` > 0 saves the state every so many steps (``checkpoint/state.N.npz``),
+    ``final_checkpoint`` at the end; ``resume_from`` (such a file; the outputs already cut back
+    to its step) continues from it, appending to the dumps, bit for bit.  ``stop()`` returning
+    true (checked between steps) ends the run after the current step with a checkpoint.
+
+    Returns ``{"status": "ok"|"unstable"|"interrupted", "message", "steps_done", "wall_time"
+    [s], "ns_per_atom_step", "neighbor_rebuilds", "skin" [m]}``.
     """
     rundir = Path(rundir)
     rundir.mkdir(parents=True, exist_ok=True)
@@ -198,24 +263,32 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     from lammpsgran.engines.numpy.integrators import make_integrator
     scheme = make_integrator(integrator)
     model, state = integrate.make_model(system, law, dt, gravity, skin)
-    writer = _Writer(rundir, system, model, dump)
+    writer = _Writer(rundir, system, model, dump, append=resume_from is not None)
     check_every = max(1, min(dump_every, 100))
     progress_every = 200
     status, message = "ok", ""
     tune_allocator()
     t0 = time.perf_counter()
     t_loop = t0
+    start = 0
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             problem = None
-            if settle_steps:
-                problem = settle(state, model, settle_steps, max(1, settle_every),
-                                 energy_limit)
-            scheme.setup(state, model)
-            writer.frame(state)
+            if resume_from is None:
+                if settle_steps:
+                    problem = settle(state, model, settle_steps, max(1, settle_every),
+                                     energy_limit)
+                scheme.setup(state, model)
+                writer.frame(state)
+            else:
+                scheme.restore(state, load_state(state, model, Path(resume_from)))
+            start = state.step
             problem = problem or _problem(state, model, energy_limit)
             t_loop = time.perf_counter()
             while problem is None and state.step < steps:
+                if stop is not None and stop():
+                    status, message = "interrupted", f"stopped at step {state.step}"
+                    break
                 want_e = (state.step + 1) % dump_every == 0 and not model.granular
                 scheme.step(state, model, energy=want_e)
                 if state.step % check_every == 0 or state.step == steps:
@@ -224,11 +297,17 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
                         break
                 if state.step % dump_every == 0:
                     writer.frame(state)
+                if checkpoint_every and state.step % checkpoint_every == 0 \
+                        and state.step < steps:
+                    _checkpoint(rundir, state, scheme)
                 if progress is not None and (state.step % progress_every == 0
                                              or state.step == steps):
                     progress(state.step)
             if problem is not None:
                 status, message = "unstable", problem
+            elif final_checkpoint or (status == "interrupted" and checkpoint_every):
+                # the end state, or the interrupted one: a resume from either is exact too
+                _checkpoint(rundir, state, scheme)
     finally:
         writer.close()
     t_end = time.perf_counter()
@@ -241,7 +320,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "wall_time": wall,
         "setup_time": t_loop - t0,
         "run_time": loop,            # the step loop, with its dumps (as LAMMPS's Loop time)
-        "ns_per_atom_step": loop / max(1, done * system.n) * 1e9,
+        "ns_per_atom_step": loop / max(1, (done - start) * system.n) * 1e9,
         "neighbor_rebuilds": int(state.rebuilds),
         "skin": model.skin,
         "integrator": scheme.name,
@@ -255,14 +334,26 @@ class NumpyEngine(Engine):
     name = "numpy"
     nprocs = 1
 
+    def can_resume(self, checkpoint) -> bool:
+        try:
+            with np.load(checkpoint.path) as z:
+                return {"x", "v", "x_build", "scalars"} <= set(z.files)
+        except (OSError, ValueError, EOFError):
+            return False
+
     def run(self, plan, rundir: Path, progress=None) -> RunResult:
         import numpy
+        from lammpsgran.engines.base import STOP
+        resume = self.resume_from.path if self.resume_from is not None else None
         timings = simulate(plan.system, plan.law, gravity=plan.gravity, dt=plan.dt,
                            steps=plan.steps, dump_every=plan.dump_every, rundir=rundir,
                            progress=progress, energy_limit=plan.energy_limit,
                            dump=plan.dump, settle_steps=plan.settle_steps,
                            settle_every=plan.settle_every,
-                           integrator=plan.notes.get("integrator", "velocity-verlet"))
+                           integrator=plan.notes.get("integrator", "velocity-verlet"),
+                           checkpoint_every=self.checkpoint_every,
+                           final_checkpoint=self.write_final_checkpoint, resume_from=resume,
+                           stop=lambda: STOP.signum is not None)
         status = timings.pop("status", "ok")
         message = timings.pop("message", "")
         return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),

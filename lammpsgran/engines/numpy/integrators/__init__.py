@@ -1,7 +1,9 @@
 """The NumPy engine's time integrators, one module each, selected by ``run.integrator``.
 
 Every integrator is an object with ``setup(state, model)`` (the step-0 forces) and
-``step(state, model, energy=False) -> state``; the force evaluation, the neighbour list, the
+``step(state, model, energy=False) -> state``, and ``saved() -> dict`` / ``restore(state,
+data)``: the arrays of its own state beyond the engine's (a checkpoint holds them, so that a
+resumed run continues bit for bit); the force evaluation, the neighbour list, the
 wheel and the walls are the engine's (:mod:`lammpsgran.engines.numpy.integrate`).  The
 stability bound of each is derived in :mod:`lammpsgran.timestep` (``*_bound``) and measured
 with ``lammpsgran stability SCENE --engine numpy --set run.integrator=NAME``.

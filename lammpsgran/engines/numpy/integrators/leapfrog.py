@@ -33,6 +33,12 @@ class Leapfrog:
         integrate.setup(state, model)
         self.started = False
 
+    def saved(self) -> dict:
+        return {"started": np.array(self.started)}
+
+    def restore(self, state, data: dict) -> None:
+        self.started = bool(data["started"])
+
     def step(self, state, model, *, energy: bool = False):
         v, f, x, omega, torque, dtfm, dtirot, t2, t1 = integrate._free(state, model)
         kick = 1.0 if self.started else 0.5     # the first kick starts the stagger

@@ -40,6 +40,16 @@ class Midpoint:
         integrate.setup(state, model)
         self.prev = None
 
+    def saved(self) -> dict:
+        """The level n-1 (absent before the starter step)."""
+        if self.prev is None:
+            return {}
+        return dict(zip(("prev_x", "prev_v", "prev_omega"), self.prev))
+
+    def restore(self, state, data: dict) -> None:
+        self.prev = (tuple(data[k].copy() for k in ("prev_x", "prev_v", "prev_omega"))
+                     if "prev_x" in data else None)
+
     def step(self, state, model, *, energy: bool = False):
         v, f, x, omega, torque, dtfm, dtirot, t2, t1 = integrate._free(state, model)
         if self.prev is None:

@@ -127,6 +127,16 @@ class PredictorCorrector:
         if energy and e is not None:
             state.pair_energy = float(e.sum())
 
+    # ------------------------------------------------------------- checkpoints
+    def saved(self) -> dict:
+        """Each listed pair's gap and velocity-dependent force of the last evaluation (the
+        list is the engine's, which a resume rebuilds identically)."""
+        return {"q_prev": self.q_prev, "f_prev": self.f_prev}
+
+    def restore(self, state, data: dict) -> None:
+        self.nlist, self.q_prev, self.f_prev = state.nlist, data["q_prev"].copy(), \
+            data["f_prev"].copy()
+
     # -------------------------------------------------------------------- steps
     def setup(self, state, model) -> None:
         integrate.build_neighbors(state, model)

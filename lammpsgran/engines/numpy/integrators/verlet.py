@@ -29,3 +29,9 @@ class VelocityVerlet:
 
     def step(self, state, model, *, energy: bool = False):
         return integrate.step(state, model, energy=energy)
+
+    def saved(self) -> dict:
+        return {}           # the engine's state is all there is
+
+    def restore(self, state, data: dict) -> None:
+        pass
