@@ -23,8 +23,8 @@ integrator that run**:
 dashpot's force jumps at first contact, the discrete result depends on that instant (LAMMPS's
 own dem01-hooke-2d case gives e = 0.50043 or 0.49621 for initial gaps one ulp apart).  The
 collision is integrated for :data:`PHASES` onset phases at once: the initial overlap is
-``-v0 dt phi`` with ``phi = (k + 1/2) / PHASES``, which is the same as shifting the initial
-gap by fractions of ``v0 dt``; the *worst* phase counts.  The pick is then verified with
+``-v0 dt (1 + phi)`` with ``phi = (k + 1/2) / PHASES``, which is the same as shifting the
+initial gap by fractions of ``v0 dt``; the *worst* phase counts.  The pick is then verified with
 :data:`VERIFY_PHASES` phases (shrunk by 0.9 until it meets the bound there too).
 
 ``dt = SAFETY * dt_acc`` (``SAFETY = 0.8``), never more than ``t_c / 10``
@@ -207,9 +207,12 @@ def _integrate_1d(integrator: str, accel, gap, x, u, dt: float, n_max: int, stop
     parity classes; for the others the previous step's) and the number of steps taken."""
     a = accel(x, u)
     if integrator == "midpoint":
-        # start in free flight (a = 0 there): the exact previous state
-        xp, up = x - dt * u, u.copy()
-        n = 0
+        # the engine's starter: one velocity Verlet step, then the force at (x_1, v_1)
+        uh = u + 0.5 * dt * a
+        xp, up = x, u
+        x = x + dt * uh
+        u = uh + 0.5 * dt * accel(x, uh)
+        n = 1
         while n < n_max:
             a = accel(x, u)
             xn, un = xp + 2.0 * dt * u, up + 2.0 * dt * a
@@ -226,8 +229,9 @@ def _integrate_1d(integrator: str, accel, gap, x, u, dt: float, n_max: int, stop
         n += 1
         xp, up = x, u
         if integrator == "leapfrog":
-            # u holds v_{n-1/2}: one full kick with the force at x_n, then the drift
-            u = u + dt * a
+            # u holds v_{n-1/2}: one full kick with the force at x_n (the first a half kick,
+            # which starts the stagger), then the drift
+            u = u + (dt if n > 1 else 0.5 * dt) * a
             x = x + dt * u
             a = accel(x, u)
         elif integrator == "velocity-verlet":
@@ -281,9 +285,9 @@ def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *, phases: int 
     """Integrate head-on collisions of one pair for ``phases`` onset phases at once.
 
     ``law`` as integrated (pass ``law.as_run_by(engine)``).  Hooke family: the overlap starts
-    at ``-v0 dt phi``, ``phi = (k + 1/2)/phases``.  Returns ``e`` (phases,) -- for the
-    midpoint rule, whose outgoing velocity alternates between two values (its parasitic
-    root), ``e`` and ``e_alt`` are the two --, ``tc`` (phases,) [s] (free-flight crossings,
+    at ``-v0 dt (1 + phi)``, ``phi = (k + 1/2)/phases`` (contact starts in the second step).
+    Returns ``e`` (phases,) -- for the midpoint rule, whose outgoing velocity alternates
+    between two values (its parasitic root), ``e`` and ``e_alt`` are the two --, ``tc`` (phases,) [s] (free-flight crossings,
     see the module docstring), ``peak`` overlap [m].  Lennard-Jones: the separation starts
     at ``cutoff`` moving in at ``v0`` (``r0 > 0``: released at rest from ``r0``);
     ``energy_error`` (phases,).
@@ -316,11 +320,13 @@ def _collide_granular(law, m_eff, v0, dt, phi, integrator):
         out_steps = np.where(seen & (x <= 0) & (xp <= 0), out_steps + 1, 0)
         return bool(np.all(out_steps >= 2))
 
-    x0 = -v0 * dt * phi
+    # one whole free step before the contact step, as in any run (the midpoint rule's
+    # starter step is then free flight, as in the engine)
+    x0 = -v0 * dt * (phi + 1.0)
     n_max = int(20 * math.pi / (math.sqrt(w2) * dt)) + 50
     x, u, xp, up, n = _integrate_1d(integrator, accel, lambda x: x, x0,
                                     np.full_like(phi, v0), dt, n_max, stop)
-    t_in = dt * phi                 # exact: the free flight before contact is linear
+    t_in = dt * (phi + 1.0)         # exact: the free flight before contact is linear
     res = {"e": -u / v0, "peak": peak}
     # the outgoing free-flight line x + u (t - t_N) crosses zero at t_N - x/u (a pair still
     # in contact -- it stuck -- has no contact time)
