@@ -51,14 +51,15 @@ LAW_TABLES = {
 FRACTIONS = (1 / 200, 1 / 100, 1 / 50, 1 / 25, 1 / 12, 1 / 6)
 INTEGRATORS = ("velocity-verlet", "leapfrog", "midpoint", "predictor-corrector")
 #: a dense sheared flow, small enough for the NumPy engine: ~200 disks at packing fraction
-#: 0.8 between a fixed ring and a turning wheel (the couette scene scaled down)
+#: 0.75 between a fixed ring and a turning wheel (the couette scene scaled down; 0.8 does not
+#: pack this close to the walls)
 DENSE_SCENE = "dense-couette"
 DENSE = {
     "name": DENSE_SCENE,
     "description": "The couette scene scaled down to ~200 disks for the trade-off sweep.",
     "domain": {"shape": "annulus", "inner_radius": 0.03, "outer_radius": 0.065},
     "walls": {"kind": "ghost", "spacing": "tangent", "diameter": 0.008, "inner_omega": 2.0},
-    "particles": {"packing_fraction": 0.8, "diameters": [0.0074, 0.0089],
+    "particles": {"packing_fraction": 0.75, "diameters": [0.0074, 0.0089],
                   "fractions": [0.6, 0.4], "seed": 3},
     "contact": {"model": "ciamarra", "kn": 3200.0, "gamma_n": 10000.0, "gamma_t": 8000.0,
                 "mu": 0.28},
