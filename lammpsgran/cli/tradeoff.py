@@ -60,7 +60,7 @@ def register(subparsers) -> None:
     q = subparsers.add_parser("tradeoff",
                               help="error against cost for each law, engine, integrator and dt")
     q.add_argument("scene", metavar="SCENE",
-                   help=f"scene name or .toml path, or {DENSE_SCENE!r} (a ~200-disk sheared "
+                   help=f"scene name or .toml path, or {DENSE_SCENE!r} (a ~150-disk sheared "
                         "annulus)")
     q.add_argument("--laws", default=",".join(LAWS), help="comma list or 'all' (default: all four)")
     q.add_argument("--engines", default=",".join(ENGINES), help="comma list (default: both)")

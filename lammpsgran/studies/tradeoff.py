@@ -6,7 +6,7 @@ velocity Verlet only) over a range of timesteps and writes ``tradeoff.csv``, the
 ``tradeoff.png`` (error against cost, log-log, one curve per method, the accuracy/cost
 frontier of each law drawn through the cheapest points) and ``winners.md`` (which method is
 cheapest at each accuracy, :func:`winners`).  SCENE may also be :data:`DENSE_SCENE`
-(``dense-couette``: a small dense sheared annulus beside the two-disk collision).
+(``dense-couette``: ~150 disks sheared in a small annulus, beside the two-disk collision).
 
 Error, by what the scene is:
 
@@ -50,13 +50,13 @@ LAW_TABLES = {
 }
 FRACTIONS = (1 / 200, 1 / 100, 1 / 50, 1 / 25, 1 / 12, 1 / 6)
 INTEGRATORS = ("velocity-verlet", "leapfrog", "midpoint", "predictor-corrector")
-#: a dense sheared flow, small enough for the NumPy engine: ~200 disks at packing fraction
+#: a dense sheared flow, small enough for the NumPy engine: ~150 disks at packing fraction
 #: 0.75 between a fixed ring and a turning wheel (the couette scene scaled down; 0.8 does not
 #: pack this close to the walls)
 DENSE_SCENE = "dense-couette"
 DENSE = {
     "name": DENSE_SCENE,
-    "description": "The couette scene scaled down to ~200 disks for the trade-off sweep.",
+    "description": "The couette scene scaled down to ~150 disks for the trade-off sweep.",
     "domain": {"shape": "annulus", "inner_radius": 0.03, "outer_radius": 0.065},
     "walls": {"kind": "ghost", "spacing": "tangent", "diameter": 0.008, "inner_omega": 2.0},
     "particles": {"packing_fraction": 0.75, "diameters": [0.0074, 0.0089],
