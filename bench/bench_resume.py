@@ -1,6 +1,6 @@
 """Kill a Couette run half-way with SIGKILL, resume it, compare with the uninterrupted run.
 
-    python bench/bench_resume.py [--scene couette] [--engines lammps,numpy,mpi]
+    python bench/bench_resume.py [--scene couette] [--engines lammps,numpy,mpi] [--duration 0.5]
 
 For each engine: ``lammpsgran run SCENE`` uninterrupted, then the same run killed with
 SIGKILL once ``traj.dump`` passes half its frames, then ``lammpsgran resume``.  Prints
@@ -39,8 +39,9 @@ def cli(*args, **kw):
                             env=ENV, stdout=subprocess.DEVNULL, **kw)
 
 
-def measure(scene: str, engine: str, work: Path) -> dict:
+def measure(scene: str, engine: str, work: Path, duration: float) -> dict:
     flags = ["--engine", "lammps", "--np", "2"] if engine == "mpi" else ["--engine", engine]
+    flags += ["--set", f"run.duration={duration}"]
     full, cut = work / f"{engine}-full", work / f"{engine}-cut"
     t0 = time.perf_counter()
     assert cli("run", scene, *flags, "--out", full, "--quiet").wait() == 0
@@ -78,11 +79,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="couette")
     ap.add_argument("--engines", default="lammps,numpy,mpi")
+    ap.add_argument("--duration", type=float, default=0.5,
+                    help="run.duration [s] (couette: 0.5 s is ~124k steps, ~20 checkpoints)")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench-resume-"))
     try:
         for engine in args.engines.split(","):
-            r = measure(args.scene, engine, work)
+            r = measure(args.scene, engine, work, args.duration)
             print(f"{args.scene} [{r['engine']}]: {r['steps']} steps, SIGKILL at step "
                   f"{r['killed_at']} (reads as {r['killed_status']}), resumed from checkpoint "
                   f"{r['resumed_from']}: dumps byte-identical: {r['identical']}; final positions "

@@ -228,7 +228,9 @@ def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "l
         bar.close()
     wall = time.perf_counter() - t0
     timings = dict(result.timings)
-    run_time = timings.get("run_time", wall)
+    # the time loop alone: LAMMPS's own "Loop time" where there is one (under mpiexec the
+    # process's wall time also holds MPI start, reading the deck and the setup)
+    run_time = timings.get("loop_time", timings.get("run_time", wall))
     earlier = sum(float(g.get("wall_time", 0.0)) for g in segments)
     manifest["versions"].update(result.versions)
     segment.update(to_step=done, wall_time=wall, status=result.status)
