@@ -30,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from lammpsgran.engines.lammps.deck import render  # noqa: E402
-from lammpsgran.engines.lammps.runner import run_subprocess  # noqa: E402
+from lammpsgran.engines.lammps.runner import run_inprocess, run_subprocess  # noqa: E402
 from lammpsgran.plan import make_plan  # noqa: E402
 from lammpsgran.scene.model import load_scene  # noqa: E402
 
@@ -51,6 +51,27 @@ def ns_per_disk_step(deck: str, tmp: Path, tag: str, nprocs: int, repeat: int,
         m = LOOP.search((d / "log.lammps").read_text())
         best = min(best, 1e9 * float(m.group(1)) / (int(m.group(3)) * n_free))
     return best
+
+
+def mpi_start_overhead(tmp: Path, repeat: int) -> float:
+    """Wall time [s] ``mpiexec -n 2 lmp`` costs beyond the in-process run of the same short
+    deck (10 steps of the 0.4 m box: process and MPI start, the deck read twice over), best
+    of ``repeat`` each, interleaved.  ``--np auto`` weighs the loop time 2 ranks would save
+    against it (lammpsgran.engines.orchestrator.auto_ranks)."""
+    deck = render(scene(0.4, 10), inline_atoms=True)
+    best_in = best_mpi = float("inf")
+    for k in range(repeat):
+        a, b = tmp / f"start-in-{k}", tmp / f"start-mpi-{k}"
+        for d in (a, b):
+            d.mkdir()
+            (d / "in.lammps").write_text(deck)
+        t0 = time.perf_counter()
+        run_inprocess(deck, a, 10)
+        best_in = min(best_in, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        run_subprocess(b / "in.lammps", b, 10, nprocs=2)
+        best_mpi = min(best_mpi, time.perf_counter() - t0)
+    return max(0.0, best_mpi - best_in)
 
 
 def scene(width: float, steps: int, *over: str):
@@ -123,6 +144,9 @@ def main() -> None:
     if crossover is None:
         crossover = speedups[0][0] if speedups[0][1] >= 1 else 2 * speedups[-1][0]
     print(f"  2 ranks pay off above about {crossover} atoms")
+    with tempfile.TemporaryDirectory() as t:
+        overhead = mpi_start_overhead(Path(t), args.repeat)
+    print(f"  mpiexec -n 2 start overhead {overhead:.3f} s (beyond the in-process run)")
     if args.write:
         COSTS.parent.mkdir(parents=True, exist_ok=True)
         COSTS.write_text(json.dumps({
@@ -130,6 +154,7 @@ def main() -> None:
                            "date": time.strftime("%Y-%m-%d"), "machine": platform.machine(),
                            "cores": 2, "steps": args.steps, "atoms": n},
             "ns_per_disk_step": dict(rows), "ratios": ratios, "np_auto_crossover_atoms": crossover,
+            "mpi_start_overhead_s": overhead,
         }, indent=2) + "\n")
         print(f"wrote {COSTS}")
 

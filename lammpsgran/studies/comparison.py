@@ -80,11 +80,30 @@ def analytic_rows(plan) -> list[tuple]:
     auto = plan.notes.get("dt_auto")
     rows.append(("dt used", f"{plan.dt:.4g} s ({plan.notes.get('dt_rule', '')})"))
     if auto:
-        rows.append(("error at that dt", f"collision energy {auto['error_at_dt']:.4g}"
-                     + (f", peak force {auto['peak_force_error_at_dt']:.3g}"
-                        if "peak_force_error_at_dt" in auto else "")))
+        rows.append(("predicted error at that dt", predicted_error_text(auto)))
     rows.append(("conservative t_c/50 rule", f"{conservative_dt(law, plan.system)[0]:.4g} s"))
     return rows
+
+
+def predicted_error_text(auto: dict) -> str:
+    """The worst-phase relative errors ``dt = "auto"`` predicted (``plan.notes["dt_auto"]``,
+    :func:`lammpsgran.timestep.accurate_dt`), as a reader wants them: each observable's range
+    over the onset phases, against the bound asked for."""
+    pe = auto.get("predicted_errors", {})
+    parts = []
+    for key, name in (("restitution", "restitution e"), ("contact_time", "contact time t_c"),
+                      ("energy", "collision energy")):
+        if key in pe:
+            lo, hi = pe.get(f"{key}_range", (None, None))
+            rng = f" ({lo:+.2%} to {hi:+.2%} over {auto.get('phases', '?')} onset phases)" \
+                if lo is not None else ""
+            parts.append(f"{name} {pe[key]:.2%}{rng}")
+    if not parts:
+        parts.append(f"{auto['error_at_dt']:.3g}")
+    text = "; ".join(parts) + f", bound run.accuracy = {auto.get('accuracy', 0):g}"
+    if "peak_force_error_at_dt" in auto:
+        text += f" (peak force, not bounded: {auto['peak_force_error_at_dt']:.2%})"
+    return text
 
 
 def comparison_report(scene, out: Path, *, steps: int | None = None, overrides=None,
