@@ -249,14 +249,16 @@ def _read_items(path: Path, kind: str, frames=None
                     yb = fh.readline().split()
                     fh.readline()
                     header = [h.decode() for h in fh.readline().split()[2:]]
-                except ValueError:
-                    return  # a frame cut short by a crash: keep the complete ones
+                    box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
+                except (ValueError, IndexError):
+                    return  # a frame header cut short by a crash: keep the complete frames
                 index += 1
-                box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
                 if frames is not None and index not in frames:
-                    got = sum(1 for _ in islice(fh, n))
-                    if got < n:
-                        return
+                    got, last = 0, b"\n"
+                    for last in islice(fh, n):
+                        got += 1
+                    if got < n or not last.endswith(b"\n"):
+                        return     # its rows cut short: not a complete frame
                     yield step, box, header, None
                     continue
                 rows = list(islice(fh, n))
