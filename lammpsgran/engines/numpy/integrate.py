@@ -93,6 +93,7 @@ class State:
     pair_rm: np.ndarray | None = None      # (2, P) radsum and meff stacked
     ij: np.ndarray | None = None           # (2, P) the list's i and j stacked
     out: np.ndarray | None = None          # (3, P) scratch: fx, fy, tor of the contacts
+    iout: np.ndarray | None = None         # (2, P) scratch: i, j of the contacts
     tmp: np.ndarray | None = None          # (3, N) scratch of a step
     free_views: tuple | None = None        # views of the free disks' slices, see _free
 
@@ -246,11 +247,13 @@ def _blocks(p: int):
 
 
 def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
-                 update_history: bool, energy: bool, out: np.ndarray | None = None) -> list:
+                 update_history: bool, energy: bool, out: np.ndarray | None = None,
+                 iout: np.ndarray | None = None) -> list:
     """The law on the touching pairs among neighbour-list pairs ``a:b``: the fields of
     :class:`PairTerms` (c, i, j, dx, dy, rsq, ccel, fs1, fs2, fx, fy, tor, energy) and, for
     Cundall-Strack, the new history (2, M).  ``out`` (3, >= M), if given, receives fx, fy,
-    tor (granular laws)."""
+    tor (granular laws), and ``iout`` (2, >= M) intp, if given, i and j (the returned i
+    and j are then views of it)."""
     # Each array is gathered for both components at once ((2, N).take(..., axis=1)), and the
     # touching pairs kept with one take per stacked array: half the NumPy calls of gathering
     # component by component, which is most of what a small system's step costs.
@@ -266,7 +269,11 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     # (.nonzero()[0] is np.flatnonzero without its two Python wrappers.)
     cm = np.less(g[2], state.pair_cut2[a:b]).nonzero()[0]
     dx, dy, rsq = g.take(cm, axis=1, mode=CLIP)
-    ci, cj = pij.take(cm, axis=1, mode=CLIP)
+    if iout is None:
+        ci, cj = pij.take(cm, axis=1, mode=CLIP)
+    else:           # row by row: take(out=) wants a contiguous destination
+        ci = pij[0].take(cm, mode=CLIP, out=iout[0, :len(cm)])
+        cj = pij[1].take(cm, mode=CLIP, out=iout[1, :len(cm)])
     cc = cm + a if a else cm
     if not law.granular:
         fpair, e = law.central_force(rsq, energy)
@@ -309,10 +316,12 @@ def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
     direct = law.granular and tuple(fields) == _FORCE_FIELDS
     if direct and (state.out is None or state.out.shape[1] < len(state.nlist)):
         state.out = np.empty((3, len(state.nlist)))
+        state.iout = np.empty((2, len(state.nlist)), np.intp)
     parts, m = [], 0
     for a, b in _blocks(len(state.nlist)):
         t = _block_terms(state, model, law, a, b, update_history, energy,
-                         out=state.out[:, m:] if direct else None)
+                         out=state.out[:, m:] if direct else None,
+                         iout=state.iout[:, m:] if direct else None)
         if store:
             state.shear[:, a:b] = 0.0
             state.shear[:, t[0]] = t[13]
@@ -320,10 +329,9 @@ def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
         parts.append([t[k] for k in fields])
     if len(parts) == 1:
         return parts[0]
-    if direct:
+    if direct:     # the blocks wrote their contacts one after another into the buffers
         fx, fy, tor = state.out[:, :m]
-        return [np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-                fx, fy, tor, None]
+        return [state.iout[0, :m], state.iout[1, :m], fx, fy, tor, None]
     return [None if parts[0][k] is None else np.concatenate([p[k] for p in parts])
             for k in range(len(fields))]
 
