@@ -9,8 +9,11 @@
 2. The settled System runs ``--steps`` steps in LAMMPS through lammpsgran's own deck
    (``gran/hooke``, the same contact law) and in the NumPy engine; the cost is the step loop
    only (LAMMPS's "Loop time", the engine's ``run_time``), in ns per atom-step.  Both engines
-   run the same number of steps twice, alternately, and the faster of each is kept (this
-   machine's timings drift by ~20%).
+   run the same number of steps ``--repeats`` times, alternately, and the faster of each is
+   kept (this machine's timings drift by ~20%, far more when other work shares its cores).
+   Also printed: the median of the ratios of the runs paired in time, and the ratio of CPU
+   times (LAMMPS's Loop time x its "% CPU use", the engine's ``run_cpu_time``), which leaves
+   out the time either waited for a core.
 3. The NumPy engine alone at ``--sizes`` (same packing recipe, same law), with peak memory
    (VmHWM of a fresh subprocess per size, settling included).
 
@@ -156,8 +159,11 @@ def time_lammps(system: System, dt: float, steps: int) -> tuple[float, dict]:
                   log)
     loop, procs, nsteps, natoms = float(m[1]), int(m[2]), int(m[3]), int(m[4])
     neigh = re.search(r"Neighbor list builds = (\d+)", log)
+    cpu = re.search(r"([0-9.]+)% CPU use", log)
+    share = float(cpu[1]) / 100.0 if cpu else float("nan")
     return loop / (nsteps * natoms) * 1e9, {"procs": procs, "atoms": natoms,
                                            "loop_time": loop,
+                                           "cpu_ns": loop * share / (nsteps * natoms) * 1e9,
                                            "neighbor_builds": int(neigh[1]) if neigh else None}
 
 
@@ -168,6 +174,7 @@ def time_numpy(system: System, dt: float, steps: int) -> tuple[float, dict]:
                        rundir=Path(tmp))
     assert res["status"] == "ok", res["message"]
     return res["ns_per_atom_step"], {"run_time": res["run_time"],
+                                     "cpu_ns": res["run_cpu_time"] / (steps * system.n) * 1e9,
                                      "neighbor_builds": res["neighbor_rebuilds"]}
 
 
@@ -189,10 +196,11 @@ def size_point(n: int, steps: int) -> dict:
     dt = timestep()
     s = settle(packing(n), dt, SETTLE)
     ns, info = time_numpy(s, dt, steps)
-    ns2, _ = time_numpy(s, dt, steps)
+    ns2, info2 = time_numpy(s, dt, steps)
     peak_mb = peak_rss_mb()
     return {"n": n, "atoms": s.n, "ns_per_atom_step": min(ns, ns2), "peak_mb": peak_mb,
-            "contacts_per_disk": contacts_per_disk(s), **info}
+            "contacts_per_disk": contacts_per_disk(s),
+            **info, "cpu_ns": min(info["cpu_ns"], info2["cpu_ns"])}
 
 
 def main(argv=None) -> int:
@@ -201,6 +209,8 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--settle", type=int, default=SETTLE)
     p.add_argument("--sizes", default="1000,10000,100000")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="alternating runs of each engine at --n (default 3)")
     p.add_argument("--size-point", type=int, help=argparse.SUPPRESS)
     p.add_argument("--json", help="also write the figures to this file")
     args = p.parse_args(argv)
@@ -217,18 +227,23 @@ def main(argv=None) -> int:
           f"law {LAW.model} kn={LAW.kn:g} gamma_n={LAW.gamma_n:g} gamma_t={LAW.gamma_t:g} "
           f"mu={LAW.mu:g}")
     lam, npy = [], []
-    for _ in range(2):
+    for _ in range(max(1, args.repeats)):
         lam.append(time_lammps(system, dt, args.steps))
         npy.append(time_numpy(system, dt, args.steps))
     (l_ns, l_info) = min(lam, key=lambda t: t[0])
     (n_ns, n_info) = min(npy, key=lambda t: t[0])
     ratio = n_ns / l_ns
-    print(f"{'engine':8s} {'ns/atom-step':>13s}  (both runs)        neighbour builds")
-    print(f"{'LAMMPS':8s} {l_ns:13.1f}  ({', '.join(f'{t[0]:.1f}' for t in lam)})  "
+    paired = float(np.median([b[0] / a[0] for a, b in zip(lam, npy)]))
+    l_cpu = min(t[1]["cpu_ns"] for t in lam)
+    n_cpu = min(t[1]["cpu_ns"] for t in npy)
+    print(f"{'engine':8s} {'ns/atom-step':>13s}  (all runs)         CPU ns/atom-step  "
+          f"neighbour builds")
+    print(f"{'LAMMPS':8s} {l_ns:13.1f}  ({', '.join(f'{t[0]:.1f}' for t in lam)})  {l_cpu:8.1f}  "
           f"{l_info['neighbor_builds']}   [1 MPI rank, {l_info['atoms']} atoms, {args.steps} steps]")
-    print(f"{'NumPy':8s} {n_ns:13.1f}  ({', '.join(f'{t[0]:.1f}' for t in npy)})  "
+    print(f"{'NumPy':8s} {n_ns:13.1f}  ({', '.join(f'{t[0]:.1f}' for t in npy)})  {n_cpu:8.1f}  "
           f"{n_info['neighbor_builds']}")
-    print(f"ratio NumPy / LAMMPS = {ratio:.2f}   (target <= 1.5, aim 1.0)")
+    print(f"ratio NumPy / LAMMPS = {ratio:.2f}   (target <= 1.5, aim 1.0); median of the "
+          f"{len(lam)} paired runs {paired:.2f}; CPU time {n_cpu / l_cpu:.2f}")
 
     sizes = []
     for n in [int(s) for s in args.sizes.split(",") if s]:
@@ -237,18 +252,22 @@ def main(argv=None) -> int:
                               "--steps", str(steps)], capture_output=True, text=True, check=True)
         sizes.append(json.loads(out.stdout.strip().splitlines()[-1]))
         q = sizes[-1]
-        print(f"NumPy at {n:>7d} disks: {q['ns_per_atom_step']:7.1f} ns/atom-step, "
-              f"peak memory {q['peak_mb']:6.0f} MB, {q['contacts_per_disk']:.2f} contacts/disk, "
+        print(f"NumPy at {n:>7d} disks: {q['ns_per_atom_step']:7.1f} ns/atom-step "
+              f"(CPU {q['cpu_ns']:6.1f}), peak memory {q['peak_mb']:6.0f} MB, {q['contacts_per_disk']:.2f} contacts/disk, "
               f"{q['neighbor_builds']} neighbour builds in {steps} steps")
     if sizes:
         c = [q["ns_per_atom_step"] for q in sizes]
         spread = max(c) / min(c) - 1
-        print(f"cost spread across sizes: {100 * spread:.0f}% (target within 20%)")
+        cc = [q["cpu_ns"] for q in sizes]
+        print(f"cost spread across sizes: {100 * spread:.0f}% (target within 20%); "
+              f"in CPU time {100 * (max(cc) / min(cc) - 1):.0f}%")
     if args.json:
         Path(args.json).write_text(json.dumps({
             "n": args.n, "steps": args.steps, "dt": dt, "contacts_per_disk": z,
             "lammps_ns": l_ns, "numpy_ns": n_ns, "ratio": ratio, "lammps_runs": [t[0] for t in lam],
-            "numpy_runs": [t[0] for t in npy], "sizes": sizes}, indent=2))
+            "numpy_runs": [t[0] for t in npy], "paired_ratio_median": paired,
+            "lammps_cpu_ns": l_cpu, "numpy_cpu_ns": n_cpu, "cpu_ratio": n_cpu / l_cpu,
+            "sizes": sizes}, indent=2))
     return 0
 
 

@@ -270,6 +270,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     tune_allocator()
     t0 = time.perf_counter()
     t_loop = t0
+    c_loop = time.process_time()
     start = 0
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -285,6 +286,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
             start = state.step
             problem = problem or _problem(state, model, energy_limit)
             t_loop = time.perf_counter()
+            c_loop = time.process_time()
             while problem is None and state.step < steps:
                 if stop is not None and stop():
                     status, message = "interrupted", f"stopped at step {state.step}"
@@ -311,6 +313,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     finally:
         writer.close()
     t_end = time.perf_counter()
+    cpu_loop = time.process_time() - c_loop
     wall, loop = t_end - t0, t_end - t_loop
     done = state.step
     return {
@@ -320,6 +323,9 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "wall_time": wall,
         "setup_time": t_loop - t0,
         "run_time": loop,            # the step loop, with its dumps (as LAMMPS's Loop time)
+        # the loop's CPU time: on a machine shared with other work the wall time also holds
+        # the time this process waited for a core (LAMMPS prints the same as "% CPU use")
+        "run_cpu_time": cpu_loop,
         "ns_per_atom_step": loop / max(1, (done - start) * system.n) * 1e9,
         "neighbor_rebuilds": int(state.rebuilds),
         "skin": model.skin,
