@@ -3,6 +3,8 @@
     .venv/bin/python bench/bench_scale.py            # the three sizes, 1 and 2 ranks, the
                                                      # 100-frame report, the chart
     .venv/bin/python bench/bench_scale.py --radii 0.6 --no-frames   # a quick look
+    .venv/bin/python bench/bench_scale.py --report-only RUNDIR      # only the report stage of
+                                                     # an existing run (e.g. the 100-frame one)
 
 For each outer radius R (couette, ``--set domain.outer_radius=R --set run.steps=2000 --set
 run.dump_every=1000``): the whole ``lammpsgran run`` process with a fresh packing cache
@@ -13,6 +15,13 @@ time" and the rest of its wall time), the same run on 2 ranks (packing cached), 
 dumps, its report, and MDAnalysis reading the compressed trajectory.  Prints a table and
 writes ``reference/figures/scale.png`` (cost per disk of each stage against N, log-log, with
 fitted slopes: 0 means O(N)) and ``reference/figures/scale.json``.
+
+``--report-only RUNDIR`` times ``lammpsgran report RUNDIR`` alone (wall time and peak RSS,
+``--repeat`` times) and prints one JSON line per repeat: to measure report speed-ups without
+rebuilding a 10^5-disk run.  Build that run once with the command ``frames_run`` uses::
+
+    lammpsgran run couette --set domain.outer_radius=1.4 --set run.steps=2000 \
+        --set run.dump_every=20 --set run.dump.compress=gzip --out DIR --quiet
 """
 
 from __future__ import annotations
@@ -89,6 +98,22 @@ def frames_run(radius: float, work: Path, env: dict) -> dict:
             "mdanalysis_frames": int(out_md[0]) if out_md else None}
 
 
+def report_only(rundir: Path, repeat: int) -> None:
+    """Time ``lammpsgran report`` of an existing run (written to a temporary directory, so
+    the run directory is left as it is)."""
+    if not (rundir / "manifest.json").exists():
+        raise SystemExit(f"--report-only: {rundir} is not a run directory (no manifest.json)")
+    m = json.loads((rundir / "manifest.json").read_text())
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    for _ in range(max(1, repeat)):
+        with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
+            wall, rss, _ = timed(cli("report", rundir, "--out", Path(tmp) / "report.html"), env)
+        print(json.dumps({"run": str(rundir), "n": m.get("n_atoms"),
+                          "frames": m.get("dump", {}).get("frames"),
+                          "compress": m.get("dump", {}).get("compress"),
+                          "report_s": round(wall, 2), "report_rss_mb": round(rss, 1)}), flush=True)
+
+
 def chart(rows: list[dict], path: Path) -> dict:
     import matplotlib
     matplotlib.use("Agg")
@@ -122,7 +147,13 @@ def main() -> None:
     ap.add_argument("--radii", default="0.6,1.2,1.4")
     ap.add_argument("--no-frames", action="store_true", help="skip the 100-frame run")
     ap.add_argument("--out", default=str(ROOT / "reference" / "figures" / "scale.png"))
+    ap.add_argument("--report-only", metavar="RUNDIR",
+                    help="time only `lammpsgran report RUNDIR` of an existing run")
+    ap.add_argument("--repeat", type=int, default=1, help="repeats of --report-only")
     args = ap.parse_args()
+    if args.report_only:
+        report_only(Path(args.report_only), args.repeat)
+        return
     radii = [float(r) for r in args.radii.split(",")]
     with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp:
         work = Path(tmp)
