@@ -140,7 +140,10 @@ class Snapshot:
         self.frame, self.contacts, self.index, self.time = frame, contacts, index, time
         types = frame.type.astype(int)
         if roles:
-            self.role = np.array([roles.get(int(t), "free") for t in types], dtype=object)
+            # per type, not per atom: a Python loop over 10^5 atoms cost ~30 ms a frame
+            kinds, inverse = np.unique(types, return_inverse=True)
+            table = np.array([roles.get(int(t), "free") for t in kinds], dtype=object)
+            self.role = table[inverse.reshape(-1)]
         else:   # a hand-made directory without a types table: every atom is a free disk
             self.role = np.full(types.size, "free", dtype=object)
         self.free = self.role == "free"

@@ -49,15 +49,11 @@ from .geometry import domain_info
 LOAD_QUANTILE = 0.95
 
 
-def render_snapshot(snap, thickness: float, *, pixels: int, stress_optic: float,
-                    brightfield: bool = False):
-    """The image :func:`lammpsgran.elastic.photoelastic.render_rundir` draws of this frame
-    (same disk solutions, same extent: every atom's bounding box padded by 1% of its larger
-    side; wall disks load their neighbours but are not drawn), built from the already
-    parsed :class:`.base.Snapshot` instead of re-reading the whole dump for every frame.
-    Returns (image (H, W), extent)."""
+def _solutions(snap, thickness: float):
+    """(solutions of every atom's disk, extent) as
+    :func:`lammpsgran.elastic.photoelastic.render_rundir` has them: every atom's bounding box
+    padded by 1% of its larger side."""
     from lammpsgran.elastic.packing import PackingFrame, solve_packing
-    from lammpsgran.elastic.photoelastic import render
     fr, cf = snap.frame, snap.contacts
     con = {"id1": cf.id1, "id2": cf.id2, "dist": cf.dist, "fn": cf.fn,
            "fnx": cf.fn_vec[:, 0], "fny": cf.fn_vec[:, 1], "ftx": cf.ft_vec[:, 0],
@@ -65,14 +61,80 @@ def render_snapshot(snap, thickness: float, *, pixels: int, stress_optic: float,
     pf = PackingFrame(fr.step, fr.box, fr.id, fr.x, fr.radius, fr.mass, fr.v, fr.omega,
                       thickness, con, ~snap.free)
     sols = solve_packing(pf)
-    keep = snap.free
     lo = (fr.x - fr.radius[:, None]).min(0)
     hi = (fr.x + fr.radius[:, None]).max(0)
     pad = 0.01 * max(hi - lo)
-    extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
+    return sols, (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
+
+
+def render_snapshot(snap, thickness: float, *, pixels: int, stress_optic: float,
+                    brightfield: bool = False):
+    """The image :func:`lammpsgran.elastic.photoelastic.render_rundir` draws of this frame
+    (same disk solutions, same extent: every atom's bounding box padded by 1% of its larger
+    side; wall disks load their neighbours but are not drawn), built from the already
+    parsed :class:`.base.Snapshot` instead of re-reading the whole dump for every frame.
+    Returns (image (H, W), extent)."""
+    from lammpsgran.elastic.photoelastic import render
+    fr = snap.frame
+    sols, extent = _solutions(snap, thickness)
+    keep = snap.free
     return render(fr.x[keep], fr.radius[keep], [s for s, k in zip(sols, keep) if k],
                   pixels=pixels, extent=extent, thickness=thickness,
                   stress_optic=stress_optic, brightfield=brightfield)
+
+
+TILE = 1024     # pixels on a side of one rendered tile (G^2 of larger images goes tile by tile)
+
+
+def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
+                  brightfield: bool, interior: float, tile: int = TILE):
+    """Per-free-disk mean G^2 of the image :func:`render_snapshot` draws, computed tile by
+    tile: each tile of ``tile`` x ``tile`` pixels of the same pixel grid is rendered with a
+    halo wide enough for its disks' masks and the gradient, so the numbers are those of the
+    whole image while memory holds one tile (an 8192^2 image and its G^2 took 4.6 GB at 10^5
+    disks).  Returns (disk_g2 (K,) over the free disks in row order, sum and count of the
+    masked pixels, extent, pixel size h [m], the whole image and its G^2 when it fits in one
+    tile else None, None)."""
+    from lammpsgran.elastic.photoelastic import render
+    fr = snap.frame
+    sols, extent = _solutions(snap, thickness)
+    rows = np.flatnonzero(snap.free)
+    x, rad = fr.x[rows], fr.radius[rows]
+    sol = [sols[k] for k in rows]
+    xlo, xhi, ylo, yhi = extent
+    h = max(xhi - xlo, yhi - ylo) / pixels
+    W = max(1, int(math.ceil((xhi - xlo) / h - 1e-9)))
+    H = max(1, int(math.ceil((yhi - ylo) / h - 1e-9)))
+    disk_g2 = np.full(rows.size, np.nan)
+    tot, npx = 0.0, 0
+    if W <= tile and H <= tile:
+        img, _ = render(x, rad, sol, pixels=pixels, extent=extent, thickness=thickness,
+                        stress_optic=stress_optic, brightfield=brightfield)
+        g2 = gsquared_image(img)
+        disk_g2, tot, npx = disk_means(g2, x, interior * rad, xlo, ylo, h)
+        return disk_g2, tot, npx, extent, h, img, g2
+    halo = int(math.ceil(float(rad.max()) / h)) + 3
+    ci = np.clip(np.floor((x[:, 0] - xlo) / h).astype(np.int64), 0, W - 1) // tile
+    cj = np.clip(np.floor((x[:, 1] - ylo) / h).astype(np.int64), 0, H - 1) // tile
+    for tj in range(-(-H // tile)):
+        for ti in range(-(-W // tile)):
+            mine = np.flatnonzero((ci == ti) & (cj == tj))
+            if not mine.size:
+                continue
+            a, b = max(0, ti * tile - halo), min(W, (ti + 1) * tile + halo)
+            c, d = max(0, tj * tile - halo), min(H, (tj + 1) * tile + halo)
+            ext = (xlo + a * h, xlo + b * h, ylo + c * h, ylo + d * h)
+            near = np.flatnonzero((x[:, 0] + rad >= ext[0] - h) & (x[:, 0] - rad <= ext[1] + h)
+                                  & (x[:, 1] + rad >= ext[2] - h) & (x[:, 1] - rad <= ext[3] + h))
+            img, _ = render(x[near], rad[near], [sol[k] for k in near],
+                            pixels=max(b - a, d - c), extent=ext, thickness=thickness,
+                            stress_optic=stress_optic, brightfield=brightfield)
+            g2 = gsquared_image(img)      # NaN on the tile's border: halo, never masked
+            vals, t_sum, t_n = disk_means(g2, x[mine], interior * rad[mine], ext[0], ext[2], h)
+            disk_g2[mine] = vals
+            tot += t_sum
+            npx += t_n
+    return disk_g2, tot, npx, extent, h, None, None
 
 
 def gsquared_image(image: np.ndarray) -> np.ndarray:
@@ -96,6 +158,42 @@ def gsquare_m(image: np.ndarray) -> float:
     g = gsquared_image(image)
     ny, nx = g.shape
     return float(np.nansum(g / 4.0) / ((nx - 3) * (ny - 3)))
+
+
+def disk_means(g2: np.ndarray, centres: np.ndarray, radii: np.ndarray, xlo: float,
+               ylo: float, h: float, chunk: int = 4096):
+    """Mean of ``g2`` (H, W) over the finite pixels whose centres lie within ``radii`` (K,)
+    [m] of ``centres`` (K, 2) [m] (pixel (j, i) centred at ``(xlo + (i + 1/2) h, ylo + (j +
+    1/2) h)``): ((K,) means, NaN for a disk with no such pixel; the sum and the count of
+    every pixel used).  Vectorised over the disks, ``chunk`` at a time (one (chunk, m, m)
+    stencil in memory, m the widest disk in pixels plus 2), where a Python loop over 10^5
+    disks cost seconds a frame."""
+    H, W = g2.shape
+    out = np.full(len(radii), np.nan)
+    if len(radii) == 0:
+        return out, 0.0, 0
+    m = int(math.ceil(2 * float(np.max(radii)) / h)) + 2
+    off = np.arange(m)
+    tot, npx = 0.0, 0
+    for s in range(0, len(radii), chunk):
+        c, R = centres[s:s + chunk], radii[s:s + chunk]
+        i0 = np.floor((c[:, 0] - R - xlo) / h).astype(np.int64)
+        j0 = np.floor((c[:, 1] - R - ylo) / h).astype(np.int64)
+        i = i0[:, None, None] + off[None, None, :]                 # (k, 1, m)
+        j = j0[:, None, None] + off[None, :, None]                 # (k, m, 1)
+        px = xlo + (i + 0.5) * h - c[:, 0, None, None]
+        py = ylo + (j + 0.5) * h - c[:, 1, None, None]
+        ok = (px * px + py * py < (R * R)[:, None, None]) & (i >= 0) & (i < W) & (j >= 0) \
+            & (j < H)
+        vals = np.where(ok, g2[np.clip(j, 0, H - 1), np.clip(i, 0, W - 1)], np.nan)
+        fin = np.isfinite(vals)
+        cnt = fin.sum(axis=(1, 2))
+        ssum = np.where(fin, vals, 0.0).sum(axis=(1, 2))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[s:s + chunk] = np.where(cnt > 0, ssum / np.maximum(cnt, 1), np.nan)
+        tot += float(ssum.sum())
+        npx += int(cnt.sum())
+    return out, tot, npx
 
 
 def line_fit(x, y):
@@ -134,7 +232,8 @@ class GSquared(FrameAnalysis):
     ``intercept``, ``r`` (Pearson) of the disk calibration, each with ``_err``, over ``disks``
     disks with forces up to ``fit_force_max`` [N]; ``image_slope`` [m/(px^2 N)],
     ``image_intercept``, ``image_r``; ``stress_optic`` [1/Pa] used, ``m_per_pixel`` [m];
-    ``last_image``, ``last_g2`` (H, W) and ``last_extent`` for drawing.
+    ``last_image``, ``last_g2`` (H, W) and ``last_extent`` for drawing (the images are None
+    past :data:`TILE` pixels a side: those are analysed tile by tile and not kept whole).
     """
 
     needs_contacts = True
@@ -195,36 +294,15 @@ class GSquared(FrameAnalysis):
             # which the image resolves (the median rule saturates G^2 in dense packings)
             load = np.quantile(mag[mag > 0] / t, LOAD_QUANTILE)
             self.C = auto_stress_optic([load], fr.radius[snap.free], t, fringes=self.fringes)
-        img, extent = render_snapshot(snap, t, pixels=self.pixels, stress_optic=self.C,
-                                      brightfield=self.brightfield)
-        g2 = gsquared_image(img)
-        xlo, xhi, ylo, yhi = extent
-        h = max(xhi - xlo, yhi - ylo) / self.pixels
+        disk_g2, tot, npx, extent, h, img, g2 = tiled_disk_g2(
+            snap, t, pixels=self.pixels, stress_optic=self.C, brightfield=self.brightfield,
+            interior=self.interior)
         self.m_per_px = h
         rows = np.flatnonzero(snap.free)
         force = np.zeros(fr.id.size)
         np.add.at(force, geo.i, mag)
         jf = geo.free_pair
         np.add.at(force, geo.j[jf], mag[jf])
-        disk_g2 = np.full(rows.size, np.nan)
-        tot, npx = 0.0, 0
-        for k, a in enumerate(rows):
-            cx, cy = fr.x[a]
-            R = self.interior * fr.radius[a]
-            i0, i1 = int((cx - R - xlo) / h), int((cx + R - xlo) / h) + 2
-            j0, j1 = int((cy - R - ylo) / h), int((cy + R - ylo) / h) + 2
-            i0, j0 = max(i0, 0), max(j0, 0)
-            block = g2[j0:j1, i0:i1]
-            if block.size == 0:
-                continue
-            px = xlo + (np.arange(i0, i0 + block.shape[1]) + 0.5) * h - cx
-            py = ylo + (np.arange(j0, j0 + block.shape[0]) + 0.5) * h - cy
-            inside = (px[None, :] ** 2 + py[:, None] ** 2 < R * R) & np.isfinite(block)
-            if inside.any():
-                vals = block[inside]
-                disk_g2[k] = vals.mean()
-                tot += vals.sum()
-                npx += vals.size
         self._disk_g2.append(disk_g2)
         self._disk_f.append(force[rows])
         self._img_g2.append(tot / npx if npx else math.nan)

@@ -214,8 +214,12 @@ class ContactNetwork(FrameAnalysis):
         self.last_links = np.stack([fr.x[free_rows[la[keep]]], fr.x[free_rows[lb[keep]]]], 1)
         chains, lengths, orients = [], [], []
         x = fr.x[free_rows]
+        # members of every label at once (one stable sort), not one scan of all Nf disks per
+        # chain: that was O(Nf * chains), minutes a frame at 10^5 disks
+        by_label = np.argsort(label, kind="stable")
+        bounds = np.concatenate([[0], np.cumsum(sizes)])
         for lab in np.flatnonzero(sizes >= self.min_chain):
-            members = np.flatnonzero(label == lab)
+            members = by_label[bounds[lab]:bounds[lab + 1]]
             p = x[members]
             cen = p.mean(0)
             q = p - cen
@@ -311,15 +315,28 @@ class ContactNetwork(FrameAnalysis):
         self._require()
         from matplotlib.collections import LineCollection, PatchCollection
         from matplotlib.patches import Circle
+        from .raster import RASTER_FROM, draw_disks
         fig, ax, path = axes_for(path_or_ax, figsize=(6, 6))
         fr = self.last_frame
-        ax.add_collection(PatchCollection([Circle(p, r) for p, r in zip(fr.x, fr.radius)],
-                                          facecolors="0.92", edgecolors="0.6", linewidths=0.2))
-        ax.add_collection(LineCollection(self.last_links, colors="crimson", linewidths=1.6))
+        raster = fr.id.size >= RASTER_FROM
+        if not raster:
+            ax.add_collection(PatchCollection([Circle(p, r) for p, r in zip(fr.x, fr.radius)],
+                                              facecolors="0.92", edgecolors="0.6",
+                                              linewidths=0.2))
+        ax.add_collection(LineCollection(self.last_links, colors="crimson", linewidths=1.6,
+                                         zorder=2))
         pad = float(fr.radius.max())
-        ax.set_xlim(fr.x[:, 0].min() - pad, fr.x[:, 0].max() + pad)
-        ax.set_ylim(fr.x[:, 1].min() - pad, fr.x[:, 1].max() + pad)
+        lo, hi = fr.x.min(0) - pad, fr.x.max(0) + pad
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
+        if raster:
+            # 10^5 Circle patches took ~10 s to build and draw; painted pixels show the same
+            # grey disks (the layout is fixed first so the image matches the axes' pixels)
+            fig.draw_without_rendering()
+            draw_disks(ax, fr.x, fr.radius, (0.92, 0.92, 0.92, 1.0),
+                       extent=(lo[0], hi[0], lo[1], hi[1]), dpi=110,
+                       edge_rgba=(0.6, 0.6, 0.6, 1.0), edge_px=0.5)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_title(f"force chains at t = {fr.step * float(self.manifest.get('dt', 0)):.3g} "

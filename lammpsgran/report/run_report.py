@@ -52,7 +52,9 @@ def _picks(n_frames: int, n: int) -> list[int]:
 
 def _disks(ax, x: np.ndarray, radius: np.ndarray, colors: np.ndarray, edges: bool) -> None:
     """All disks as one EllipseCollection (sizes in data units): one draw call, where one
-    Circle patch per disk costs ~50 us each to build and draw (10^5 disks: 5 s a panel)."""
+    Circle patch per disk costs ~50 us each to build and draw (10^5 disks: 5 s a panel).
+    From :data:`lammpsgran.analysis.raster.RASTER_FROM` disks they are painted into an
+    image instead (:func:`lammpsgran.analysis.raster.draw_disks`)."""
     from matplotlib.collections import EllipseCollection
     d = 2.0 * radius
     ax.add_collection(EllipseCollection(d, d, np.zeros(len(d)), units="xy", offsets=x,
@@ -103,13 +105,20 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
     allf = np.concatenate([f[f > 0] for f in later]) if later else np.zeros(0)
     fmax = float(np.percentile(allf, 99)) if allf.size else 1.0
     fmax = fmax if fmax > 0 else 1.0
+    from lammpsgran.analysis.raster import RASTER_FROM, draw_disks
     fig, axes = plt.subplots(1, len(picks), figsize=(4.2 * len(picks), 4.4), squeeze=False)
     cmap = plt.get_cmap("jet")
+    dpi = 110 if bars else 160
+    raster = n_atoms >= RASTER_FROM
+    later_draw = []
     for ax, k in zip(axes[0], picks):
         s = shown[k]
         colors = cmap(np.minimum(s["force"] / fmax, 1.0))
         colors[~s["free"]] = (0.55, 0.55, 0.55, 1.0)
-        _disks(ax, s["x"], s["radius"], colors, edges=bars)
+        if raster:       # painted once the colour bar has taken its space (below)
+            later_draw.append((ax, s, colors))
+        else:
+            _disks(ax, s["x"], s["radius"], colors, edges=bars)
         if bars and s["theta"] is not None:
             th = s["theta"]
             ends = s["x"] + s["radius"][:, None] * np.column_stack([np.cos(th), np.sin(th)])
@@ -124,7 +133,12 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
         ax.set_yticks([])
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, fmax))
     fig.colorbar(sm, ax=axes[0].tolist(), shrink=0.8, label="contact force on disk |F| [N]")
-    fig.savefig(path, dpi=110 if bars else 160, bbox_inches="tight")
+    for ax, s, colors in later_draw:
+        pad = 2 * float(s["radius"].max())
+        lo, hi = s["x"].min(0) - pad, s["x"].max(0) + pad
+        draw_disks(ax, s["x"], s["radius"], colors, extent=(lo[0], hi[0], lo[1], hi[1]),
+                   dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     bar_text = ("the bar in each disk shows its rotation since t = 0 (seed figures 1-4)."
                 if bars else f"({n_atoms:,} atoms: no rotation bars at this size).")
@@ -293,15 +307,83 @@ def cut_short(run: Run) -> str | None:
             f"the run reached step {done}; every figure here stops there too.")
 
 
+def _last_packing_frame(run: Run):
+    """The last frame present in both dumps as a
+    :class:`lammpsgran.elastic.packing.PackingFrame`, parsing only that frame of each dump
+    (``elastic.packing.read_frame`` parses every frame before it: a minute for a 10^5-disk
+    gzip run); None when the dumps share no step."""
+    from lammpsgran.elastic.errors import ElasticInputError
+    from lammpsgran.elastic.packing import PackingFrame
+    from lammpsgran.rundir.format import CONTACTS, frame_steps
+    try:
+        thickness = float(run.scene["particles"]["thickness"])
+    except KeyError:
+        raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
+    traj, con = frame_steps(run.path), frame_steps(run.path, CONTACTS)
+    both = sorted(set(traj) & set(con))
+    if not both:
+        return None
+    fr = next(run.frames(frames={traj.index(both[-1])}), None)
+    c = next(run.contacts(frames={con.index(both[-1])}), None)
+    if fr is None or c is None or c.step != fr.step:
+        return None
+    out = PackingFrame(fr.step, fr.box, fr.id, fr.x, fr.radius, fr.mass, fr.v, fr.omega,
+                       thickness)
+    walls = [t for t, role in run.roles().items() if role in ("wall", "wheel")]
+    out.wall = np.isin(fr.type, walls)
+    out.contacts = {"id1": c.id1, "id2": c.id2, "dist": c.dist, "fn": c.fn,
+                    "fnx": c.fn_vec[:, 0], "fny": c.fn_vec[:, 1], "ftx": c.ft_vec[:, 0],
+                    "fty": c.ft_vec[:, 1]}
+    return out
+
+
+def _render_last(run: Run, pixels: int):
+    """(image, extent, info) as ``elastic.photoelastic.render_rundir(run.path, -1, pixels=,
+    stress_optic="auto")`` returns them (same solutions, exposure rule, extent and info),
+    from :func:`_last_packing_frame`; None when there is no frame pair or no free disk."""
+    from lammpsgran.elastic.packing import solve_packing
+    from lammpsgran.elastic.photoelastic import STRESS_OPTIC, WAVELENGTH, auto_stress_optic, render
+    fr = _last_packing_frame(run)
+    if fr is None or fr.wall.all():
+        return None
+    t = fr.thickness
+    sols = solve_packing(fr)
+    f = np.hypot(fr.contacts["fnx"] + fr.contacts["ftx"],
+                 fr.contacts["fny"] + fr.contacts["fty"]) / t
+    if f.size and np.median(f) > 0:
+        stress_optic = auto_stress_optic(f, fr.radius, t, WAVELENGTH)
+        exposure = "auto: one fringe at R/2 from a median contact"
+    else:
+        stress_optic = STRESS_OPTIC
+        exposure = "default: no contact carries a force in this frame (the image is dark)"
+    keep = ~fr.wall
+    lo = (fr.x - fr.radius[:, None]).min(0)
+    hi = (fr.x + fr.radius[:, None]).max(0)
+    pad = 0.01 * max(hi - lo)
+    extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
+    img, extent = render(fr.x[keep], fr.radius[keep], [s for s, k in zip(sols, keep) if k],
+                         pixels=pixels, extent=extent, thickness=t, stress_optic=stress_optic,
+                         wavelength=WAVELENGTH)
+    info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),
+            "contacts": int(fr.contacts["id1"].size), "thickness": t,
+            "stress_optic": stress_optic, "wavelength": WAVELENGTH,
+            "fringe_value": WAVELENGTH / stress_optic, "exposure": exposure,
+            "brightfield": False}
+    return img, extent, info
+
+
 def photoelastic_figure(run: Run, path: Path) -> str | None:
     """The photoelastic image of the last frame (auto exposure, with its fringe scale), or
     None when there is nothing to show (no free disks, no contact forces, not granular)."""
     from lammpsgran.elastic.errors import ElasticInputError
-    from lammpsgran.elastic.photoelastic import render_rundir, save_figure
+    from lammpsgran.elastic.photoelastic import save_figure
     try:
-        img, extent, info = render_rundir(run.path, -1, pixels=500, stress_optic="auto")
+        got = _render_last(run, pixels=500)
     except ElasticInputError:
         return None
+    if got is None:
+        return None
+    img, extent, info = got
     if not info["contacts"]:
         return None          # no contact force in the last frame: the image would be black
     save_figure(img, extent, info, path)

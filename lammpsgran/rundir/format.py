@@ -220,8 +220,30 @@ def dump_file(rundir, name: str) -> Path:
 def _open_read(path: Path):
     if path.suffix == ".gz":
         import gzip
-        return gzip.open(path, "rb")
+        import io
+        # GzipFile.readline is Python code, one call per line (10^7 lines in a 10^5-disk,
+        # 100-frame dump); a C BufferedReader on top splits lines itself and asks the
+        # GzipFile for 1 MB at a time
+        return io.BufferedReader(gzip.GzipFile(path, "rb"), buffer_size=1 << 20)
     return open(path, "rb")
+
+
+_SKIP_CHUNK = 8192
+
+
+def _skip_lines(fh, n: int) -> bool:
+    """Read past ``n`` lines of ``fh`` without parsing them; False when the file ends first.
+    The lines are taken in chunks by ``islice`` in C (a Python generator counting 10^5 lines
+    one at a time cost ~20 ms a frame), one chunk in memory at a time."""
+    from itertools import islice
+    while n > 0:
+        k = min(n, _SKIP_CHUNK)
+        got = islice(fh, k)
+        chunk = list(got)
+        if len(chunk) < k or (chunk and not chunk[-1].endswith(b"\n")):
+            return False
+        n -= k
+    return True
 
 
 def _read_items(path: Path, kind: str, frames=None
@@ -232,6 +254,9 @@ def _read_items(path: Path, kind: str, frames=None
     short (a crash mid-write, a truncated gzip stream) ends the iteration."""
     from itertools import islice
     index = -1
+    # past the last wanted frame nothing more is yielded: stop reading (a report that wants
+    # the first frame of a 10^5-disk gzip dump need not decompress the other 100)
+    last = max(frames) if frames else None
     try:
         with _open_read(Path(path)) as fh:
             while True:
@@ -252,10 +277,11 @@ def _read_items(path: Path, kind: str, frames=None
                 except ValueError:
                     return  # a frame cut short by a crash: keep the complete ones
                 index += 1
+                if last is not None and index > last:
+                    return
                 box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
                 if frames is not None and index not in frames:
-                    got = sum(1 for _ in islice(fh, n))
-                    if got < n:
+                    if not _skip_lines(fh, n):
                         return
                     yield step, box, header, None
                     continue
@@ -338,12 +364,26 @@ def frame_steps(rundir, name: str = TRAJ) -> list[int]:
     path = dump_file(rundir, name)
     if not path.exists():
         return []
-    return [step for step, *_ in _read_items(path, "", frames=())]
+    st = path.stat()
+    # every figure of a report asks for the steps; reading a 300 MB gzip dump through takes
+    # seconds, so the answer is kept while the file is unchanged (size and mtime)
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    hit = _STEPS_CACHE.get(key)
+    if hit is None:
+        hit = [step for step, *_ in _read_items(path, "", frames=())]
+        if len(_STEPS_CACHE) > 64:
+            _STEPS_CACHE.clear()
+        _STEPS_CACHE[key] = hit
+    return list(hit)
+
+
+_STEPS_CACHE: dict[tuple, list[int]] = {}
 
 
 def count_frames(rundir, name: str = TRAJ) -> int:
     """Complete frames in a dump (reads it through once without parsing the rows)."""
-    return sum(1 for _ in _read_items(dump_file(rundir, name), "", frames=()))
+    return len(frame_steps(rundir, name)) if dump_file(rundir, name).exists() else sum(
+        1 for _ in _read_items(dump_file(rundir, name), "", frames=()))
 
 
 def iter_contacts(rundir, keep_zero: bool = False, frames=None) -> Iterator[ContactFrame]:

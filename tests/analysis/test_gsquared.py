@@ -49,3 +49,26 @@ def test_the_calibration_line_of_a_sheared_couette():
     assert np.nanmax(g.disk_g2[g.disk_force == 0], initial=0.0) < 1e-12
     with pytest.raises(AnalysisInputError, match="stress_optic"):
         GSquared(stress_optic=-1)
+
+
+def test_tile_by_tile_g2_equals_the_whole_image():
+    """Large images are analysed tile by tile (memory); the per-disk means must be those of
+    the whole image, disks on tile borders included."""
+    import lammpsgran
+    from lammpsgran.analysis.gsquared import disk_means, tiled_disk_g2
+    run = lammpsgran.open_run(couette_run())
+    k = 8
+    fr = next(run.frames(frames={k}))
+    cf = next(run.contacts(frames={k}))
+    snap = Snapshot(fr, cf, k, 0.0, run.roles())
+    kw = dict(pixels=600, stress_optic=2e-7, brightfield=False, interior=0.8)
+    whole, tot, npx, ext, h, img, g2 = tiled_disk_g2(snap, 3e-3, **kw)
+    assert img is not None and img.shape[1] == 600
+    tiled, tot_t, npx_t, _, h_t, none, _ = tiled_disk_g2(snap, 3e-3, tile=128, **kw)
+    assert none is None and h_t == h
+    assert np.isfinite(whole).sum() > 100 and np.nanmax(whole) > 0
+    np.testing.assert_allclose(tiled, whole, rtol=1e-9, atol=1e-15)
+    assert npx_t == npx and tot_t == pytest.approx(tot, rel=1e-9)
+    rows = np.flatnonzero(snap.free)
+    ref, _, _ = disk_means(g2, fr.x[rows], 0.8 * fr.radius[rows], ext[0], ext[2], h)
+    np.testing.assert_array_equal(ref, whole)
