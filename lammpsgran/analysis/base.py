@@ -316,6 +316,19 @@ def run_analyses(analyses, run, start=None, stop=None, step=None, *, t_start=Non
     (inclusive).  Returns the analyses."""
     analyses = list(analyses)
     run = as_run(run)
+    chosen = _chosen(run, start, stop, step, t_start, t_stop)
+    times = _loop(analyses, run, chosen)
+    if not times:
+        raise AnalysisInputError("traj.dump", str(run.path / "traj.dump"),
+                                 "complete frames in the window (the file is cut short)")
+    for a in analyses:
+        a._end(np.asarray(times))
+    return analyses
+
+
+def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None) -> list[int]:
+    """Frame indices of ``run`` in a window (as :func:`run_analyses` takes it); a clear
+    error when the window holds none."""
     _check_window(start, stop, step, t_start, t_stop)
     dt = float(run.manifest.get("dt", 0.0) or 0.0)
     steps = run.frame_steps()
@@ -328,17 +341,37 @@ def run_analyses(analyses, run, start=None, stop=None, step=None, *, t_start=Non
                              "t_stop": t_stop},
             f"a window holding at least one of the {n_all} frames of {run.path / 'traj.dump'}"
             + (f" (t = {steps[0] * dt:.4g} to {steps[-1] * dt:.4g} s)" if n_all else ""))
-    times = _loop(analyses, run, chosen)
-    if not times:
-        raise AnalysisInputError("traj.dump", str(run.path / "traj.dump"),
-                                 "complete frames in the window (the file is cut short)")
-    for a in analyses:
-        a._end(np.asarray(times))
-    return analyses
+    return chosen
 
 
-def _loop(analyses, run, chosen: list[int]) -> list[float]:
-    """Frames outside ``chosen`` are skipped by the run-directory reader without parsing."""
+def run_windows(groups, run):
+    """Several :func:`run_analyses` calls, each with its own window, in **one** pass over
+    the dumps: ``groups`` is a list of ``(analyses, window)`` with ``window`` a dict of
+    ``start, stop, step, t_start, t_stop``.  Every frame in the union of the windows is
+    parsed once and handed to the analyses whose window holds it (a 10^5-disk gzip run
+    decompresses its dumps once instead of once per figure).  Returns the groups' analyses,
+    in order, each finished exactly as :func:`run_analyses` would finish it."""
+    run = as_run(run)
+    plan = []
+    for analyses, window in groups:
+        plan.append((list(analyses), _chosen(run, **(window or {}))))
+    everything = sorted(set().union(*(set(c) for _, c in plan)))
+    member = [(a, set(c)) for analyses, c in plan for a in analyses]
+    got = _loop([a for a, _ in member], run, everything, only={id(a): c for a, c in member})
+    for analyses, c in plan:
+        times = [got[k] for k in c if k in got]
+        if not times:
+            raise AnalysisInputError("traj.dump", str(run.path / "traj.dump"),
+                                     "complete frames in the window (the file is cut short)")
+        for a in analyses:
+            a._end(np.asarray(times))
+    return [a for analyses, _ in plan for a in analyses]
+
+
+def _loop(analyses, run, chosen: list[int], only: dict | None = None):
+    """Frames outside ``chosen`` are skipped by the run-directory reader without parsing.
+    ``only``: id(analysis) -> the frame indices it takes (default every chosen frame); then
+    the return value is {index: time} of the frames read, else the list of their times."""
     dt = float(run.manifest.get("dt", 0.0) or 0.0)
     roles = run.roles()
     need_contacts = any(a.needs_contacts for a in analyses)
@@ -348,6 +381,7 @@ def _loop(analyses, run, chosen: list[int]) -> list[float]:
     contacts = run.contacts(frames=keep) if need_contacts else None
     pending = None
     times = []
+    read = {}
     for index, frame in zip(chosen, run.frames(frames=keep)):
         time = frame.step * dt
         cf = None
@@ -361,9 +395,11 @@ def _loop(analyses, run, chosen: list[int]) -> list[float]:
                 cf = pending
         snap = Snapshot(frame, cf, index, time, roles)
         for a in analyses:
-            a._frame(snap)
+            if only is None or index in only[id(a)]:
+                a._frame(snap)
         times.append(time)
-    return times
+        read[index] = time
+    return times if only is None else read
 
 
 class FrameAnalysis(Analysis):

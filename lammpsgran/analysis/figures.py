@@ -324,13 +324,15 @@ def _network_figures(N, out: Path, tag: str) -> list[dict]:
     return figs
 
 
-def _g2_figure(run, start: float, out: Path, tag: str) -> list[dict]:
-    from .gsquared import GSquared
+def _g2_window(run, start: float) -> dict:
+    """The frames the G^2 calibration renders: ``G2_FRAMES`` or so, evenly from ``start``."""
     from .base import frame_times
     first, last, n = frame_times(run)
     k0 = int(math.ceil((start - first) / max(last - first, 1e-300) * (n - 1)))
-    step = max(1, (n - k0) // G2_FRAMES)
-    G = GSquared().run(run, start=k0, step=step)
+    return {"start": k0, "step": max(1, (n - k0) // G2_FRAMES)}
+
+
+def _g2_figure(G, out: Path, tag: str) -> list[dict]:
     r = G.results
     if not r["disk_g2"].size or not math.isfinite(r["slope"]):
         return []
@@ -361,41 +363,57 @@ def _g2_figure(run, start: float, out: Path, tag: str) -> list[dict]:
 
 
 def granular_figures(run, out_dir, *, start: float | None = None, tag: str | None = None,
-                     gsquared: bool = True) -> list[dict]:
+                     gsquared: bool = True, also=()) -> list[dict]:
     """Write the granular-analysis figures of ``run`` (a Run or a path) into ``out_dir``;
     returns ``[{"src": png name, "caption": text, "csv": csv name or None}, ...]`` (names
     relative to ``out_dir``).  Nothing for a Lennard-Jones run (no contact network), a run
     with fewer than 2 frames or fewer than ``MIN_DISKS`` free disks.  ``start`` [s]: the averaging window's start (default
     :func:`.summary.default_start`); ``tag``: file-name prefix (default the run directory's name);
-    ``gsquared``: also render photoelastic images for the G^2 calibration."""
+    ``gsquared``: also render photoelastic images for the G^2 calibration; ``also``: more
+    ``(analyses, window)`` groups (:func:`.base.run_windows`) to run in the same pass over
+    the dumps (the report's velocity profile), run on their own when no figure is drawn."""
     from .base import as_run
     from .couette import CouetteProfiles
     from .fields import CoarseGrainedFields
     from .network import ContactNetwork
     from .base import frame_times
+    from .base import run_windows
     run = as_run(run)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tag = tag or run.path.name
+    also = list(also)
+
+    def nothing() -> list:
+        if also:
+            run_windows(also, run)
+        return []
     if run.manifest.get("law", {}).get("model") == "lennard-jones":
-        return []
+        return nothing()
     if int(run.manifest.get("n_free", MIN_DISKS)) < MIN_DISKS:
-        return []
+        return nothing()
     from lammpsgran.rundir.format import CONTACTS, TRAJ, dump_file
     if not dump_file(run.path, TRAJ).exists() or not dump_file(run.path, CONTACTS).exists():
-        return []
+        return nothing()
     first, last, n = frame_times(run)
     if n < 2:
-        return []
+        return nothing()
     if start is None:
         from .summary import default_start
         start = default_start(run)
     annulus = run.scene.get("domain", {}).get("shape") == "annulus"
     fields = CouetteProfiles() if annulus else CoarseGrainedFields()
     net = ContactNetwork()
-    run_analyses([fields, net], run, t_start=start)
+    groups = [([fields, net], {"t_start": start})]
+    G = None
+    if gsquared:
+        from .gsquared import GSquared
+        G = GSquared()
+        groups.append(([G], _g2_window(run, start)))
+    # one pass over the dumps for every analysis (each parsed frame feeds all that want it)
+    run_windows(groups + also, run)
     figs = _couette_figures(fields, out, tag) if annulus else _box_figures(fields, out, tag)
     figs += _network_figures(net, out, tag)
-    if gsquared:
-        figs += _g2_figure(run, start, out, tag)
+    if G is not None:
+        figs += _g2_figure(G, out, tag)
     return figs

@@ -101,14 +101,22 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
     rows = np.flatnonzero(snap.free)
     x, rad = fr.x[rows], fr.radius[rows]
     sol = [sols[k] for k in rows]
+    # an unloaded disk paints intensity(0) = the background (dark or bright field alike), so
+    # only loaded disks are drawn (a tenth of them in a 10^5-disk Couette cell: render is a
+    # Python loop over disks).  What differs is only where an unloaded disk overlapped a
+    # loaded one, at the rim: never within the masks (interior * R, interior <= 1, and
+    # overlaps far below (1 - interior) R), so the G^2 numbers are unchanged
+    loaded = np.array([s_ is not None for s_ in sol], bool)
     xlo, xhi, ylo, yhi = extent
     h = max(xhi - xlo, yhi - ylo) / pixels
     W = max(1, int(math.ceil((xhi - xlo) / h - 1e-9)))
     H = max(1, int(math.ceil((yhi - ylo) / h - 1e-9)))
     disk_g2 = np.full(rows.size, np.nan)
     tot, npx = 0.0, 0
+    lx, lr = x[loaded], rad[loaded]
+    lsol = [s_ for s_, k in zip(sol, loaded) if k]
     if W <= tile and H <= tile:
-        img, _ = render(x, rad, sol, pixels=pixels, extent=extent, thickness=thickness,
+        img, _ = render(lx, lr, lsol, pixels=pixels, extent=extent, thickness=thickness,
                         stress_optic=stress_optic, brightfield=brightfield)
         g2 = gsquared_image(img)
         disk_g2, tot, npx = disk_means(g2, x, interior * rad, xlo, ylo, h)
@@ -124,9 +132,9 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
             a, b = max(0, ti * tile - halo), min(W, (ti + 1) * tile + halo)
             c, d = max(0, tj * tile - halo), min(H, (tj + 1) * tile + halo)
             ext = (xlo + a * h, xlo + b * h, ylo + c * h, ylo + d * h)
-            near = np.flatnonzero((x[:, 0] + rad >= ext[0] - h) & (x[:, 0] - rad <= ext[1] + h)
-                                  & (x[:, 1] + rad >= ext[2] - h) & (x[:, 1] - rad <= ext[3] + h))
-            img, _ = render(x[near], rad[near], [sol[k] for k in near],
+            near = np.flatnonzero((lx[:, 0] + lr >= ext[0] - h) & (lx[:, 0] - lr <= ext[1] + h)
+                                  & (lx[:, 1] + lr >= ext[2] - h) & (lx[:, 1] - lr <= ext[3] + h))
+            img, _ = render(lx[near], lr[near], [lsol[k] for k in near],
                             pixels=max(b - a, d - c), extent=ext, thickness=thickness,
                             stress_optic=stress_optic, brightfield=brightfield)
             g2 = gsquared_image(img)      # NaN on the tile's border: halo, never masked

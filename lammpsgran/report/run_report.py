@@ -90,6 +90,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
                 theta + 0.5 * (prev + fr.omega) * dt_frame
             prev = fr.omega
         if idx in picks:
+            last_frame = fr
             shown[idx] = {"step": fr.step, "x": fr.x, "radius": fr.radius, "id": fr.id,
                           "free": np.isin(fr.type, free_types),
                           "theta": None if theta is None else theta.copy(),
@@ -99,6 +100,10 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
     picks = sorted(shown)
     for k, c in zip(picks, iter_contacts(run.path, frames=set(picks))):
         shown[k]["force"] = c.per_atom_force(shown[k]["id"])
+        if k == picks[-1] and c.step == last_frame.step:
+            # the photoelastic figure images this same last frame: hand it over rather than
+            # decompress both dumps to their end a second time
+            _LAST_PAIR[str(run.path.resolve())] = (last_frame, c)
     # colour scale: the 99th percentile of the frames after the first (the first can hold the
     # release of the generated packing's small overlaps and would wash out the rest)
     later = [shown[k]["force"] for k in (picks[1:] or picks)]
@@ -166,13 +171,27 @@ def energy_figure(run: Run, path: Path) -> str:
 PROFILE_FRAMES = 25   # frames of the second half the report's velocity profile averages
 
 
-def profile_figure(run: Run, path: Path) -> str:
-    """The binned azimuthal velocity profile (:class:`lammpsgran.analysis.AzimuthalProfile`,
-    with block errors), averaged over at most :data:`PROFILE_FRAMES` frames of the second
-    half, read one at a time (a 10^5-disk run stays quick)."""
+def profile_analysis(run: Run):
+    """(:class:`lammpsgran.analysis.AzimuthalProfile`, its window) of the report's velocity
+    profile: at most :data:`PROFILE_FRAMES` frames of the second half; None when the dump
+    has no velocities."""
     from lammpsgran.analysis import AzimuthalProfile
     from lammpsgran.analysis.base import frame_times
     if "vx" not in run.manifest.get("dump", {}).get("columns", ["vx"]):
+        return None
+    first, last, n = frame_times(run)
+    step = max(1, (n // 2) // PROFILE_FRAMES)
+    return AzimuthalProfile(), {"step": step, "t_start": first + 0.5 * (last - first)}
+
+
+def profile_figure(run: Run, path: Path, prepared=None) -> str:
+    """The binned azimuthal velocity profile (:class:`lammpsgran.analysis.AzimuthalProfile`,
+    with block errors), averaged over at most :data:`PROFILE_FRAMES` frames of the second
+    half, read one at a time (a 10^5-disk run stays quick).  ``prepared``: what
+    :func:`profile_analysis` gave, already run in a shared pass over the dumps (else it is
+    run here)."""
+    prepared = prepared or profile_analysis(run)
+    if prepared is None:
         plt = _plt()
         fig, ax = plt.subplots(figsize=(6, 3.6))
         ax.text(0.5, 0.5, "no velocities in the dump (run.dump.columns)", ha="center",
@@ -180,9 +199,9 @@ def profile_figure(run: Run, path: Path) -> str:
         fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
         return "No azimuthal velocity profile: run.dump.columns left out vx and vy."
-    first, last, n = frame_times(run)
-    step = max(1, (n // 2) // PROFILE_FRAMES)
-    p = AzimuthalProfile().run(run, step=step, t_start=first + 0.5 * (last - first))
+    p, window = prepared
+    if not p._computed:
+        p.run(run, **window)
     p.plot(path)
     return ("Azimuthal velocity of the disks against distance from the rotating wheel "
             f"(error bars: {p.blocks.describe()}), second half of the run (Howell & "
@@ -307,6 +326,9 @@ def cut_short(run: Run) -> str | None:
             f"the run reached step {done}; every figure here stops there too.")
 
 
+_LAST_PAIR: dict = {}     # run path -> (Frame, ContactFrame) of the last snapshot shown
+
+
 def _last_packing_frame(run: Run):
     """The last frame present in both dumps as a
     :class:`lammpsgran.elastic.packing.PackingFrame`, parsing only that frame of each dump
@@ -323,8 +345,10 @@ def _last_packing_frame(run: Run):
     both = sorted(set(traj) & set(con))
     if not both:
         return None
-    fr = next(run.frames(frames={traj.index(both[-1])}), None)
-    c = next(run.contacts(frames={con.index(both[-1])}), None)
+    fr, c = _LAST_PAIR.pop(str(run.path.resolve()), (None, None))
+    if fr is None or fr.step != both[-1]:
+        fr = next(run.frames(frames={traj.index(both[-1])}), None)
+        c = next(run.contacts(frames={con.index(both[-1])}), None)
     if fr is None or c is None or c.step != fr.step:
         return None
     out = PackingFrame(fr.step, fr.box, fr.id, fr.x, fr.radius, fr.mass, fr.v, fr.omega,
@@ -361,7 +385,11 @@ def _render_last(run: Run, pixels: int):
     hi = (fr.x + fr.radius[:, None]).max(0)
     pad = 0.01 * max(hi - lo)
     extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
-    img, extent = render(fr.x[keep], fr.radius[keep], [s for s, k in zip(sols, keep) if k],
+    # an unloaded disk would paint intensity(0), the background itself: drawing only the
+    # loaded ones gives the same picture (render loops over disks in Python: at 10^5 disks
+    # with a tenth loaded that is 10x less work)
+    draw = keep & np.array([s is not None for s in sols], bool)
+    img, extent = render(fr.x[draw], fr.radius[draw], [s for s, k in zip(sols, draw) if k],
                          pixels=pixels, extent=extent, thickness=t, stress_optic=stress_optic,
                          wavelength=WAVELENGTH)
     info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),
@@ -405,10 +433,13 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
     if len(run.thermo.get("time", [])) > 1:
         p = fig_dir / f"{tag}-energy.png"
         figs.append({"src": str(rel / p.name), "caption": energy_figure(run, p)})
+    profile = None
     if has_frames and run.scene.get("domain", {}).get("shape") == "annulus" \
             and run.scene.get("walls", {}).get("inner_omega"):
-        p = fig_dir / f"{tag}-profile.png"
-        figs.append({"src": str(rel / p.name), "caption": profile_figure(run, p)})
+        # drawn after the granular pass, which computes it too (one read of the dumps)
+        profile = {"path": fig_dir / f"{tag}-profile.png", "prepared": profile_analysis(run)}
+        profile["fig"] = {"src": str(rel / profile["path"].name)}
+        figs.append(profile["fig"])
     if has_frames and run.manifest.get("n_free") and run.manifest.get("law", {}).get(
             "model") != "lennard-jones":
         p = fig_dir / f"{tag}-photoelastic.png"
@@ -417,7 +448,11 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
             figs.append({"src": str(rel / p.name), "caption": caption})
     extra: list[dict] = []
     if has_frames:
-        figs += _granular(run, fig_dir, rel, extra, tag)
+        also = [([profile["prepared"][0]], profile["prepared"][1])] if (
+            profile and profile["prepared"]) else []
+        figs += _granular(run, fig_dir, rel, extra, tag, also)
+    if profile:
+        profile["fig"]["caption"] = profile_figure(run, profile["path"], profile["prepared"])
     for f in figs:
         f.setdefault("csv", None)
     m = run.manifest
@@ -431,7 +466,8 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
             "facts": _facts(run), "figures": figs, "extra": extra}
 
 
-def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str) -> list[dict]:
+def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str,
+              also=()) -> list[dict]:
     """The granular-analysis figures (:func:`lammpsgran.analysis.figures.granular_figures`),
     each with its CSV, their names prefixed with ``tag``; an analysis that cannot run on
     this run says why in a note."""
@@ -439,7 +475,7 @@ def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str) -> list
     from lammpsgran.analysis.figures import granular_figures
     from lammpsgran.report import blocks
     try:
-        figs = granular_figures(run, fig_dir, tag=tag)
+        figs = granular_figures(run, fig_dir, tag=tag, also=also)
     except AnalysisInputError as exc:
         extra.append(blocks.note(f"Granular analysis not drawn: {exc}"))
         return []
