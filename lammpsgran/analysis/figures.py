@@ -329,7 +329,9 @@ def _g2_window(run, start: float) -> dict:
     from .base import frame_times
     first, last, n = frame_times(run)
     k0 = int(math.ceil((start - first) / max(last - first, 1e-300) * (n - 1)))
-    return {"start": k0, "step": max(1, (n - k0) // G2_FRAMES)}
+    # ceil: (n - k0) // G2_FRAMES rendered G2_FRAMES + 1 frames whenever it divided evenly
+    # or nearly (5 of 51); each costs a full elastic solve and render
+    return {"start": k0, "step": max(1, -(-(n - k0) // G2_FRAMES))}
 
 
 def _g2_figure(G, out: Path, tag: str) -> list[dict]:

@@ -134,10 +134,23 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
             ext = (xlo + a * h, xlo + b * h, ylo + c * h, ylo + d * h)
             near = np.flatnonzero((lx[:, 0] + lr >= ext[0] - h) & (lx[:, 0] - lr <= ext[1] + h)
                                   & (lx[:, 1] + lr >= ext[2] - h) & (lx[:, 1] - lr <= ext[3] + h))
-            img, _ = render(lx[near], lr[near], [lsol[k] for k in near],
-                            pixels=max(b - a, d - c), extent=ext, thickness=thickness,
-                            stress_optic=stress_optic, brightfield=brightfield)
-            g2 = gsquared_image(img)      # NaN on the tile's border: halo, never masked
+            if near.size:
+                img, _ = render(lx[near], lr[near], [lsol[k] for k in near],
+                                pixels=max(b - a, d - c), extent=ext, thickness=thickness,
+                                stress_optic=stress_optic, brightfield=brightfield)
+                g2 = gsquared_image(img)  # NaN on the tile's border: halo, never masked
+            else:
+                # no loaded disk reaches the tile: a uniform background, G^2 = 0 but on the
+                # image's own one-pixel border (most of a 10^5-disk cell's tiles)
+                g2 = np.zeros((d - c, b - a))
+                if a == 0:
+                    g2[:, 0] = np.nan
+                if b == W:
+                    g2[:, -1] = np.nan
+                if c == 0:
+                    g2[0] = np.nan
+                if d == H:
+                    g2[-1] = np.nan
             vals, t_sum, t_n = disk_means(g2, x[mine], interior * rad[mine], ext[0], ext[2], h)
             disk_g2[mine] = vals
             tot += t_sum

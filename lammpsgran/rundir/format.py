@@ -219,30 +219,37 @@ def dump_file(rundir, name: str) -> Path:
 
 def _open_read(path: Path):
     if path.suffix == ".gz":
-        import gzip
         import io
+        try:   # ISA-L's inflate (the optional ``isal`` package): 2.5x zlib's speed here
+            from isal.igzip import IGzipFile as GzipFile
+        except ImportError:
+            from gzip import GzipFile
         # GzipFile.readline is Python code, one call per line (10^7 lines in a 10^5-disk,
         # 100-frame dump); a C BufferedReader on top splits lines itself and asks the
         # GzipFile for 1 MB at a time
-        return io.BufferedReader(gzip.GzipFile(path, "rb"), buffer_size=1 << 20)
-    return open(path, "rb")
-
-
-_SKIP_CHUNK = 8192
+        return io.BufferedReader(GzipFile(path, "rb"), buffer_size=1 << 20)
+    return open(path, "rb", buffering=1 << 20)
 
 
 def _skip_lines(fh, n: int) -> bool:
-    """Read past ``n`` lines of ``fh`` without parsing them; False when the file ends first.
-    The lines are taken in chunks by ``islice`` in C (a Python generator counting 10^5 lines
-    one at a time cost ~20 ms a frame), one chunk in memory at a time."""
-    from itertools import islice
+    """Read past ``n`` lines of ``fh`` (a buffered binary reader) without making a Python
+    object per line: the newlines of each buffered block are counted in C (``bytes.count``)
+    and the block consumed whole, the last one up to its n-th newline.  False when the file
+    ends first (a frame cut short)."""
     while n > 0:
-        k = min(n, _SKIP_CHUNK)
-        got = islice(fh, k)
-        chunk = list(got)
-        if len(chunk) < k or (chunk and not chunk[-1].endswith(b"\n")):
+        buf = fh.peek(1 << 20)
+        if not buf:
             return False
-        n -= k
+        c = buf.count(b"\n")
+        if c < n:
+            fh.read(len(buf))
+            n -= c
+            continue
+        pos = -1
+        for _ in range(n):
+            pos = buf.index(b"\n", pos + 1)
+        fh.read(pos + 1)
+        return True
     return True
 
 
@@ -257,11 +264,18 @@ def _read_items(path: Path, kind: str, frames=None
     # past the last wanted frame nothing more is yielded: stop reading (a report that wants
     # the first frame of a 10^5-disk gzip dump need not decompress the other 100)
     last = max(frames) if frames else None
+    path = Path(path)
+    key0 = _steps_key(path)
+    steps = []
     try:
-        with _open_read(Path(path)) as fh:
+        with _open_read(path) as fh:
             while True:
                 line = fh.readline()
                 if not line:
+                    # read to the end: the steps of every complete frame are known now, so
+                    # frame_steps need not read the file again while it is unchanged
+                    if key0 is not None and _steps_key(path) == key0:
+                        _remember_steps(key0, steps)
                     return
                 if not line.startswith(b"ITEM: TIMESTEP"):
                     continue
@@ -276,18 +290,20 @@ def _read_items(path: Path, kind: str, frames=None
                     header = [h.decode() for h in fh.readline().split()[2:]]
                 except ValueError:
                     return  # a frame cut short by a crash: keep the complete ones
-                index += 1
-                if last is not None and index > last:
+                if last is not None and index + 1 > last:
                     return
+                index += 1
                 box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
                 if frames is not None and index not in frames:
                     if not _skip_lines(fh, n):
                         return
+                    steps.append(step)
                     yield step, box, header, None
                     continue
                 rows = list(islice(fh, n))
                 if len(rows) < n or (n and not rows[-1].endswith(b"\n")):
                     return
+                steps.append(step)
                 yield step, box, header, b"".join(rows)
     except (EOFError, OSError) as exc:   # a gzip stream cut short: keep the complete frames
         if isinstance(exc, FileNotFoundError):
@@ -364,20 +380,30 @@ def frame_steps(rundir, name: str = TRAJ) -> list[int]:
     path = dump_file(rundir, name)
     if not path.exists():
         return []
-    st = path.stat()
     # every figure of a report asks for the steps; reading a 300 MB gzip dump through takes
-    # seconds, so the answer is kept while the file is unchanged (size and mtime)
-    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
-    hit = _STEPS_CACHE.get(key)
+    # seconds, so the answer is kept while the file is unchanged (size and mtime), and any
+    # full read of the file (a report's first pass) leaves it here too
+    hit = _STEPS_CACHE.get(_steps_key(path))
     if hit is None:
         hit = [step for step, *_ in _read_items(path, "", frames=())]
-        if len(_STEPS_CACHE) > 64:
-            _STEPS_CACHE.clear()
-        _STEPS_CACHE[key] = hit
     return list(hit)
 
 
 _STEPS_CACHE: dict[tuple, list[int]] = {}
+
+
+def _steps_key(path: Path):
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+
+
+def _remember_steps(key, steps: list[int]) -> None:
+    if len(_STEPS_CACHE) > 64:
+        _STEPS_CACHE.clear()
+    _STEPS_CACHE[key] = list(steps)
 
 
 def count_frames(rundir, name: str = TRAJ) -> int:
