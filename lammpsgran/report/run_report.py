@@ -453,6 +453,7 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
         figs += _granular(run, fig_dir, rel, extra, tag, also)
     if profile:
         profile["fig"]["caption"] = profile_figure(run, profile["path"], profile["prepared"])
+    _LAST_PAIR.pop(str(run.path.resolve()), None)   # not kept past its run's section
     for f in figs:
         f.setdefault("csv", None)
     m = run.manifest

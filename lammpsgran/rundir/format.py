@@ -14,7 +14,8 @@
 (always id type x y z), write fewer digits, and gzip both dumps (``traj.dump.gz``,
 ``contacts.dump.gz``); the readers here take any of these.  A column left out is ``None`` in
 the :class:`Frame`, except ``radius`` and ``mass``, which are per atom type and restored from
-the manifest's ``types`` table.
+the manifest's ``types`` table.  Gzipped dumps are inflated by ISA-L when the optional
+``isal`` package is installed (2.5x zlib's speed; the same bytes), else by :mod:`gzip`.
 
 ``contacts.dump`` rows: ``fn`` [N] is the signed normal force (positive repulsive), ``(fnx,
 fny)`` the normal force *on* ``id1``, ``(ftx, fty)`` the tangential force on ``id1``.  LAMMPS
