@@ -336,7 +336,7 @@ class ContactNetwork(FrameAnalysis):
             fig.draw_without_rendering()
             draw_disks(ax, fr.x, fr.radius, (0.92, 0.92, 0.92, 1.0),
                        extent=(lo[0], hi[0], lo[1], hi[1]), dpi=110,
-                       edge_rgba=(0.6, 0.6, 0.6, 1.0), edge_px=0.5)
+                       edge_rgba=(0.6, 0.6, 0.6, 1.0), edge_px=0.2 * 110 / 72)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_title(f"force chains at t = {fr.step * float(self.manifest.get('dt', 0)):.3g} "

@@ -60,11 +60,17 @@ def rasterize_disks(x: np.ndarray, radius: np.ndarray, rgba: np.ndarray, extent,
     ii, jj = i[k, 0, b], j[k, a, 0]
     colour = rgba[k]
     if edge_rgba is not None and edge_px > 0:
-        rpx = np.minimum(rx, ry)[k]
-        rim = rho[k, a, b] > 1.0 - edge_px / np.maximum(rpx, 1e-12)
-        rim &= rpx > 2.0 * edge_px       # no outline on a disk too small to show its face
-        colour = colour.copy()
-        colour[rim] = np.asarray(edge_rgba, float)
+        edge = np.asarray(edge_rgba, float)
+        rpx = np.minimum(rx, ry)
+        # a disk a few pixels wide cannot show a rim: it takes the mean of face and outline
+        # over its area (a stroke of width e is half inside: a fraction e / R of the disk),
+        # the grey a stroked patch collection averages to at that scale
+        small = rpx < 3.0 * edge_px
+        f = np.clip(edge_px / np.maximum(rpx, 1e-12), 0.0, 1.0)[:, None]
+        mixed = np.where(small[:, None], (1.0 - f) * rgba + f * edge, rgba)
+        colour = mixed[k]
+        rim = ~small[k] & (rho[k, a, b] > 1.0 - edge_px / np.maximum(rpx[k], 1e-12))
+        colour[rim] = edge
     img[jj, ii] = colour
     return img
 
