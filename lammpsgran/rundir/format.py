@@ -14,7 +14,8 @@
 (always id type x y z), write fewer digits, and gzip both dumps (``traj.dump.gz``,
 ``contacts.dump.gz``); the readers here take any of these.  A column left out is ``None`` in
 the :class:`Frame`, except ``radius`` and ``mass``, which are per atom type and restored from
-the manifest's ``types`` table.
+the manifest's ``types`` table.  Gzipped dumps are inflated by ISA-L when the optional
+``isal`` package is installed (2.5x zlib's speed; the same bytes), else by :mod:`gzip`.
 
 ``contacts.dump`` rows: ``fn`` [N] is the signed normal force (positive repulsive), ``(fnx,
 fny)`` the normal force *on* ``id1``, ``(ftx, fty)`` the tangential force on ``id1``.  LAMMPS
@@ -219,9 +220,38 @@ def dump_file(rundir, name: str) -> Path:
 
 def _open_read(path: Path):
     if path.suffix == ".gz":
-        import gzip
-        return gzip.open(path, "rb")
-    return open(path, "rb")
+        import io
+        try:   # ISA-L's inflate (the optional ``isal`` package): 2.5x zlib's speed here
+            from isal.igzip import IGzipFile as GzipFile
+        except ImportError:
+            from gzip import GzipFile
+        # GzipFile.readline is Python code, one call per line (10^7 lines in a 10^5-disk,
+        # 100-frame dump); a C BufferedReader on top splits lines itself and asks the
+        # GzipFile for 1 MB at a time
+        return io.BufferedReader(GzipFile(path, "rb"), buffer_size=1 << 20)
+    return open(path, "rb", buffering=1 << 20)
+
+
+def _skip_lines(fh, n: int) -> bool:
+    """Read past ``n`` lines of ``fh`` (a buffered binary reader) without making a Python
+    object per line: the newlines of each buffered block are counted in C (``bytes.count``)
+    and the block consumed whole, the last one up to its n-th newline.  False when the file
+    ends first (a frame cut short)."""
+    while n > 0:
+        buf = fh.peek(1 << 20)
+        if not buf:
+            return False
+        c = buf.count(b"\n")
+        if c < n:
+            fh.read(len(buf))
+            n -= c
+            continue
+        pos = -1
+        for _ in range(n):
+            pos = buf.index(b"\n", pos + 1)
+        fh.read(pos + 1)
+        return True
+    return True
 
 
 def _read_items(path: Path, kind: str, frames=None
@@ -232,11 +262,21 @@ def _read_items(path: Path, kind: str, frames=None
     short (a crash mid-write, a truncated gzip stream) ends the iteration."""
     from itertools import islice
     index = -1
+    # past the last wanted frame nothing more is yielded: stop reading (a report that wants
+    # the first frame of a 10^5-disk gzip dump need not decompress the other 100)
+    last = max(frames) if frames else None
+    path = Path(path)
+    key0 = _steps_key(path)
+    steps = []
     try:
-        with _open_read(Path(path)) as fh:
+        with _open_read(path) as fh:
             while True:
                 line = fh.readline()
                 if not line:
+                    # read to the end: the steps of every complete frame are known now, so
+                    # frame_steps need not read the file again while it is unchanged
+                    if key0 is not None and _steps_key(path) == key0:
+                        _remember_steps(key0, steps)
                     return
                 if not line.startswith(b"ITEM: TIMESTEP"):
                     continue
@@ -252,18 +292,19 @@ def _read_items(path: Path, kind: str, frames=None
                     box = (float(xb[0]), float(xb[1]), float(yb[0]), float(yb[1]))
                 except (ValueError, IndexError):
                     return  # a frame header cut short by a crash: keep the complete frames
+                if last is not None and index + 1 > last:
+                    return
                 index += 1
                 if frames is not None and index not in frames:
-                    got, last = 0, b"\n"
-                    for last in islice(fh, n):
-                        got += 1
-                    if got < n or not last.endswith(b"\n"):
-                        return     # its rows cut short: not a complete frame
+                    if not _skip_lines(fh, n):
+                        return
+                    steps.append(step)
                     yield step, box, header, None
                     continue
                 rows = list(islice(fh, n))
                 if len(rows) < n or (n and not rows[-1].endswith(b"\n")):
                     return
+                steps.append(step)
                 yield step, box, header, b"".join(rows)
     except (EOFError, OSError) as exc:   # a gzip stream cut short: keep the complete frames
         if isinstance(exc, FileNotFoundError):
@@ -340,12 +381,36 @@ def frame_steps(rundir, name: str = TRAJ) -> list[int]:
     path = dump_file(rundir, name)
     if not path.exists():
         return []
-    return [step for step, *_ in _read_items(path, "", frames=())]
+    # every figure of a report asks for the steps; reading a 300 MB gzip dump through takes
+    # seconds, so the answer is kept while the file is unchanged (size and mtime), and any
+    # full read of the file (a report's first pass) leaves it here too
+    hit = _STEPS_CACHE.get(_steps_key(path))
+    if hit is None:
+        hit = [step for step, *_ in _read_items(path, "", frames=())]
+    return list(hit)
+
+
+_STEPS_CACHE: dict[tuple, list[int]] = {}
+
+
+def _steps_key(path: Path):
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+
+
+def _remember_steps(key, steps: list[int]) -> None:
+    if len(_STEPS_CACHE) > 64:
+        _STEPS_CACHE.clear()
+    _STEPS_CACHE[key] = list(steps)
 
 
 def count_frames(rundir, name: str = TRAJ) -> int:
     """Complete frames in a dump (reads it through once without parsing the rows)."""
-    return sum(1 for _ in _read_items(dump_file(rundir, name), "", frames=()))
+    return len(frame_steps(rundir, name)) if dump_file(rundir, name).exists() else sum(
+        1 for _ in _read_items(dump_file(rundir, name), "", frames=()))
 
 
 def iter_contacts(rundir, keep_zero: bool = False, frames=None) -> Iterator[ContactFrame]:
