@@ -65,39 +65,38 @@ def read_frame(rundir, frame: int = -1) -> PackingFrame:
     the same step, through the one run-directory reader (:class:`lammpsgran.rundir.reader.Run`,
     which keeps the complete frames of a dump cut short by a crash).
     """
-    from collections import deque
-
+    from lammpsgran.rundir.format import CONTACTS, MANIFEST, SCENE, TRAJ, dump_file
     from lammpsgran.rundir.reader import Run
     rundir = Path(rundir)
-    for name in ("traj.dump", "contacts.dump", "scene.toml", "manifest.json"):
-        if not (rundir / name).exists():
+    for name in (TRAJ, CONTACTS, SCENE, MANIFEST):
+        path = dump_file(rundir, name) if name in (TRAJ, CONTACTS) else rundir / name
+        if not path.exists():
             raise ElasticInputError("RUNDIR", str(rundir), f"a run directory with {name}")
     run = Run(rundir)
     try:
         thickness = float(run.scene["particles"]["thickness"])
     except KeyError:
         raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
-    if frame >= 0:
-        picked, count = None, 0
-        for count, fr in enumerate(run.frames(), 1):
-            if count - 1 == frame:
-                picked = fr
-                break
-    else:
-        last = deque(run.frames(), maxlen=-frame)
-        count = len(last)
-        picked = last[0] if count == -frame else None
-    if picked is None:
-        total = sum(1 for _ in run.frames())
-        if not total:
-            raise ElasticInputError("RUNDIR", str(rundir), "a traj.dump with at least one frame")
+    # frame indices from the steps alone (no frame parsed), then only the one frame parsed
+    total = len(run.frame_steps())
+    if not total:
+        raise ElasticInputError("RUNDIR", str(rundir), "a traj.dump with at least one frame")
+    if not -total <= frame < total:
+        raise ElasticInputError("frame", frame, f"an index in [{-total}, {total - 1}]")
+    k = frame % total
+    picked = next(run.frames(frames={k}), None)
+    if picked is None:   # the dump changed under us (a run still writing it)
         raise ElasticInputError("frame", frame, f"an index in [{-total}, {total - 1}]")
     fr = picked
     out = PackingFrame(fr.step, fr.box, fr.id, fr.x, fr.radius, fr.mass, fr.v, fr.omega,
                        thickness)
     walls = [t for t, role in run.roles().items() if role in ("wall", "wheel")]
     out.wall = np.isin(fr.type, walls)
-    for c in run.contacts():
+    # both dumps are written on the same steps, so frame k of contacts.dump is the one; a
+    # scan over the rest is the fallback for a dump written otherwise
+    first = next(run.contacts(frames={k}), None)
+    candidates = [first] if first is not None and first.step == fr.step else run.contacts()
+    for c in candidates:
         if c.step != fr.step:
             continue
         out.contacts = {"id1": c.id1, "id2": c.id2, "dist": c.dist, "fn": c.fn,
