@@ -27,6 +27,7 @@ ordinary rows.  ``dist`` is the centre distance [m].
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 from dataclasses import dataclass
@@ -220,16 +221,66 @@ def dump_file(rundir, name: str) -> Path:
 
 def _open_read(path: Path):
     if path.suffix == ".gz":
-        import io
-        try:   # ISA-L's inflate (the optional ``isal`` package): 2.5x zlib's speed here
-            from isal.igzip import IGzipFile as GzipFile
-        except ImportError:
-            from gzip import GzipFile
         # GzipFile.readline is Python code, one call per line (10^7 lines in a 10^5-disk,
         # 100-frame dump); a C BufferedReader on top splits lines itself and asks the
-        # GzipFile for 1 MB at a time
-        return io.BufferedReader(GzipFile(path, "rb"), buffer_size=1 << 20)
+        # gzip stream for 1 MB at a time
+        return io.BufferedReader(_UntilCut(path), buffer_size=1 << 20)
     return open(path, "rb", buffering=1 << 20)
+
+
+class _UntilCut(io.RawIOBase):
+    """A gzip file read chunk by chunk (``read1``) that ends where the stream was cut (a
+    crash mid-write) instead of raising, keeping every byte before the cut: a buffered read
+    across the cut would raise ``EOFError`` and lose the complete frames before it.
+
+    ISA-L's inflate (the optional ``isal`` package, 2.5x zlib's speed here) reads it when
+    installed; at a cut it drops the chunk it was inflating, so the stream is reopened with
+    the standard library's ``gzip`` there, which gives up every byte, and read on from the
+    same offset."""
+
+    def __init__(self, path: Path):
+        self.path, self.pos, self.cut = Path(path), 0, False
+        try:
+            from isal.igzip import IGzipFile
+        except ImportError:
+            import gzip
+            self.gz, self.fallback = gzip.GzipFile(self.path, "rb"), False
+        else:
+            self.gz, self.fallback = IGzipFile(self.path, "rb"), True
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b) -> int:
+        if self.cut:
+            return 0
+        try:
+            data = self.gz.read1(len(b))
+        except EOFError:
+            if not self.fallback:
+                self.cut = True
+                return 0
+            import gzip
+            self.gz.close()
+            self.gz, self.fallback = gzip.GzipFile(self.path, "rb"), False
+            left = self.pos
+            try:
+                while left:
+                    got = len(self.gz.read1(min(left, 1 << 20)))
+                    if not got:
+                        break
+                    left -= got
+            except EOFError:
+                self.cut = True
+                return 0
+            return self.readinto(b)
+        b[:len(data)] = data
+        self.pos += len(data)
+        return len(data)
+
+    def close(self) -> None:
+        self.gz.close()
+        super().close()
 
 
 def _skip_lines(fh, n: int) -> bool:

@@ -5,6 +5,7 @@ never raises (issue 9: a run killed mid-write, a full disk)."""
 from __future__ import annotations
 
 import gzip
+import sys
 
 import numpy as np
 import pytest
@@ -22,8 +23,14 @@ def _two_frames(path):
     return one, second
 
 
-@pytest.mark.parametrize("gz", [False, True])
-def test_a_dump_cut_at_every_byte_of_its_last_frame_reads_as_the_whole_frames(tmp_path, gz):
+@pytest.mark.parametrize("gz, isal", [(False, True), (True, True), (True, False)])
+def test_a_dump_cut_at_every_byte_of_its_last_frame_reads_as_the_whole_frames(
+        tmp_path, monkeypatch, gz, isal):
+    """Gzip both with the optional ISA-L reader (when installed: it drops the chunk it was
+    inflating at a cut, and the reader falls back) and with the standard library's."""
+    if not isal:
+        monkeypatch.setitem(sys.modules, "isal", None)
+        monkeypatch.setitem(sys.modules, "isal.igzip", None)
     one, second = _two_frames(tmp_path / "r")
     whole = (one + second).encode()
     cuts = range(len(one), len(whole))
