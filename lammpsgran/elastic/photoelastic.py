@@ -145,10 +145,22 @@ def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
     fiction.  A run without free disks is an error (there is nothing to image).
     Returns (image, extent, info dict).
     """
-    from lammpsgran.elastic.packing import read_frame, solve_packing
+    from lammpsgran.elastic.packing import read_frame
     fr = read_frame(rundir, _frame_index(rundir, frame))
+    return render_frame(fr, pixels=pixels, width=width, modes=modes, stress_optic=stress_optic,
+                        wavelength=wavelength, thickness=thickness, brightfield=brightfield,
+                        walls=walls, where=str(rundir))
+
+
+def render_frame(fr, *, pixels=800, width=None, modes=None, stress_optic="auto",
+                 wavelength=WAVELENGTH, thickness=None, brightfield=False, walls=False,
+                 where="RUNDIR"):
+    """:func:`render_rundir` of a frame already read (a
+    :class:`~lammpsgran.elastic.packing.PackingFrame`), same arguments; ``where`` names the
+    run in errors."""
+    from lammpsgran.elastic.packing import solve_packing
     if fr.wall.all():
-        raise ElasticInputError("RUNDIR", str(rundir), f"a run with free disks: this one has "
+        raise ElasticInputError("RUNDIR", where, f"a run with free disks: this one has "
                                 f"none ({int(fr.wall.sum())} wall disks), so no disk carries a "
                                 "stress to image")
     t = fr.thickness if thickness is None else positive("thickness", thickness, "m")
@@ -173,7 +185,11 @@ def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
     hi = (fr.x + fr.radius[:, None]).max(0)
     pad = 0.01 * max(hi - lo)
     extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
-    img, extent = render(fr.x[keep], fr.radius[keep], [s for s, k in zip(sols, keep) if k],
+    # in dark field an unloaded disk paints intensity(0), the background itself: drawing
+    # only the loaded ones gives the same picture (render loops over disks in Python: at
+    # 10^5 disks with a tenth loaded that is 10x less work)
+    draw = keep & np.array([sol is not None for sol in sols], bool) if not brightfield else keep
+    img, extent = render(fr.x[draw], fr.radius[draw], [s for s, k in zip(sols, draw) if k],
                          pixels=pixels, extent=extent, thickness=t, stress_optic=stress_optic,
                          wavelength=wavelength, brightfield=brightfield)
     info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),

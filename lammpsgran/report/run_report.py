@@ -363,41 +363,14 @@ def _last_packing_frame(run: Run):
 
 def _render_last(run: Run, pixels: int):
     """(image, extent, info) as ``elastic.photoelastic.render_rundir(run.path, -1, pixels=,
-    stress_optic="auto")`` returns them (same solutions, exposure rule, extent and info),
-    from :func:`_last_packing_frame`; None when there is no frame pair or no free disk."""
-    from lammpsgran.elastic.packing import solve_packing
-    from lammpsgran.elastic.photoelastic import STRESS_OPTIC, WAVELENGTH, auto_stress_optic, render
+    stress_optic="auto")`` returns them, from :func:`_last_packing_frame` (the frame the
+    snapshots already parsed, when it is the last); None when there is no frame pair or no
+    free disk."""
+    from lammpsgran.elastic.photoelastic import render_frame
     fr = _last_packing_frame(run)
     if fr is None or fr.wall.all():
         return None
-    t = fr.thickness
-    sols = solve_packing(fr)
-    f = np.hypot(fr.contacts["fnx"] + fr.contacts["ftx"],
-                 fr.contacts["fny"] + fr.contacts["fty"]) / t
-    if f.size and np.median(f) > 0:
-        stress_optic = auto_stress_optic(f, fr.radius, t, WAVELENGTH)
-        exposure = "auto: one fringe at R/2 from a median contact"
-    else:
-        stress_optic = STRESS_OPTIC
-        exposure = "default: no contact carries a force in this frame (the image is dark)"
-    keep = ~fr.wall
-    lo = (fr.x - fr.radius[:, None]).min(0)
-    hi = (fr.x + fr.radius[:, None]).max(0)
-    pad = 0.01 * max(hi - lo)
-    extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
-    # an unloaded disk would paint intensity(0), the background itself: drawing only the
-    # loaded ones gives the same picture (render loops over disks in Python: at 10^5 disks
-    # with a tenth loaded that is 10x less work)
-    draw = keep & np.array([s is not None for s in sols], bool)
-    img, extent = render(fr.x[draw], fr.radius[draw], [s for s, k in zip(sols, draw) if k],
-                         pixels=pixels, extent=extent, thickness=t, stress_optic=stress_optic,
-                         wavelength=WAVELENGTH)
-    info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),
-            "contacts": int(fr.contacts["id1"].size), "thickness": t,
-            "stress_optic": stress_optic, "wavelength": WAVELENGTH,
-            "fringe_value": WAVELENGTH / stress_optic, "exposure": exposure,
-            "brightfield": False}
-    return img, extent, info
+    return render_frame(fr, pixels=pixels, where=str(run.path))
 
 
 def photoelastic_figure(run: Run, path: Path) -> str | None:
