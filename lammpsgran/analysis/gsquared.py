@@ -78,7 +78,7 @@ def render_snapshot(snap, thickness: float, *, pixels: int, stress_optic: float,
     fr = snap.frame
     sols, extent = _solutions(snap, thickness)
     keep = snap.free
-    return render(fr.x[keep], fr.radius[keep], [s for s, k in zip(sols, keep) if k],
+    return render(fr.x[keep], fr.radius[keep], sols.take(keep),
                   pixels=pixels, extent=extent, thickness=thickness,
                   stress_optic=stress_optic, brightfield=brightfield)
 
@@ -100,13 +100,13 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
     sols, extent = _solutions(snap, thickness)
     rows = np.flatnonzero(snap.free)
     x, rad = fr.x[rows], fr.radius[rows]
-    sol = [sols[k] for k in rows]
+    sol = sols.take(rows)
     # an unloaded disk paints intensity(0) = the background (dark or bright field alike), so
-    # only loaded disks are drawn (a tenth of them in a 10^5-disk Couette cell: render is a
-    # Python loop over disks).  What differs is only where an unloaded disk overlapped a
+    # only loaded disks are drawn (a tenth of them in a 10^5-disk Couette cell: a tenth of
+    # the pixels to evaluate).  What differs is only where an unloaded disk overlapped a
     # loaded one, at the rim: never within the masks (interior * R, interior <= 1, and
     # overlaps far below (1 - interior) R), so the G^2 numbers are unchanged
-    loaded = np.array([s_ is not None for s_ in sol], bool)
+    loaded = sol.loaded
     xlo, xhi, ylo, yhi = extent
     h = max(xhi - xlo, yhi - ylo) / pixels
     W = max(1, int(math.ceil((xhi - xlo) / h - 1e-9)))
@@ -114,7 +114,7 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
     disk_g2 = np.full(rows.size, np.nan)
     tot, npx = 0.0, 0
     lx, lr = x[loaded], rad[loaded]
-    lsol = [s_ for s_, k in zip(sol, loaded) if k]
+    lsol = sol.take(loaded)
     if W <= tile and H <= tile:
         img, _ = render(lx, lr, lsol, pixels=pixels, extent=extent, thickness=thickness,
                         stress_optic=stress_optic, brightfield=brightfield)
@@ -135,7 +135,7 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
             near = np.flatnonzero((lx[:, 0] + lr >= ext[0] - h) & (lx[:, 0] - lr <= ext[1] + h)
                                   & (lx[:, 1] + lr >= ext[2] - h) & (lx[:, 1] - lr <= ext[3] + h))
             if near.size:
-                img, _ = render(lx[near], lr[near], [lsol[k] for k in near],
+                img, _ = render(lx[near], lr[near], lsol.take(near),
                                 pixels=max(b - a, d - c), extent=ext, thickness=thickness,
                                 stress_optic=stress_optic, brightfield=brightfield)
                 g2 = gsquared_image(img)  # NaN on the tile's border: halo, never masked

@@ -265,15 +265,19 @@ def _rim_g_from_cartesian(sxx, syy, sxy, theta) -> np.ndarray:
     return srr - 1j * srt
 
 
-def _series_from_traction(G: np.ndarray, R: float, M: int):
-    """Michell coefficients (alpha (M+2,), beta (M+1,)) from rim Fourier coefficients G."""
-    alpha = np.zeros(M + 2, dtype=complex)
-    beta = np.zeros(M + 1, dtype=complex)
+def _series_from_traction(G: np.ndarray, R, M: int):
+    """Michell coefficients (alpha (..., M+2), beta (..., M+1)) from rim Fourier coefficients
+    G (..., Ng) of disks of radius R (scalar or (...,)): one disk, or many at once."""
+    G = np.asarray(G)
+    R = np.asarray(R, dtype=float)
+    Rc = R[..., None]
+    alpha = np.zeros(G.shape[:-1] + (M + 2,), dtype=complex)
+    beta = np.zeros(G.shape[:-1] + (M + 1,), dtype=complex)
     m = np.arange(1, M + 1)
-    alpha[m + 1] = R * np.conj(G[-m]) / (m + 1)
-    alpha[1] = R * G[0].real / 2
+    alpha[..., m + 1] = Rc * np.conj(G[..., -m]) / (m + 1)
+    alpha[..., 1] = R * G[..., 0].real / 2
     m = np.arange(2, M + 1)
-    beta[m - 1] = -(m + 1) * alpha[m + 1] - R * G[m] / (m - 1)
+    beta[..., m - 1] = -(m + 1) * alpha[..., m + 1] - Rc * G[..., m] / (m - 1)
     return alpha, beta
 
 

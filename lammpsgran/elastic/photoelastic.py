@@ -82,37 +82,52 @@ def render(centres, radii, solutions, *, pixels=800, extent=None, thickness,
     1]), or "dsigma" (sigma_1 - sigma_2 [Pa], NaN outside disks).  Returns (image (H, W) with
     row 0 at ``ylo``, extent).
     """
+    from lammpsgran.elastic.packing import PackingSolutions
     pixels = positive_int("pixels", pixels, 8, MAX_PIXELS)
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float)
+    sols = PackingSolutions.of(solutions)
+    if len(sols) != len(radii):
+        raise ElasticInputError("solutions", f"{len(sols)} of them",
+                                f"one per disk ({len(radii)} disks)")
     if extent is None:
         extent = bounding_extent(centres, radii, 0.01)
     h, W, H = _grid(extent, pixels)
     xlo, _, ylo, _ = extent
     bg = np.nan if quantity == "dsigma" else (1.0 if brightfield else 0.0)
     img = np.full((H, W), bg)
-    for (cx, cy), R, sol in zip(centres, radii, solutions):
-        i0 = max(0, int((cx - R - xlo) / h))
-        i1 = min(W, int((cx + R - xlo) / h) + 2)
-        j0 = max(0, int((cy - R - ylo) / h))
-        j1 = min(H, int((cy + R - ylo) / h) + 2)
-        if i0 >= i1 or j0 >= j1:
-            continue
-        px = xlo + (np.arange(i0, i1) + 0.5) * h - cx
-        py = ylo + (np.arange(j0, j1) + 0.5) * h - cy
-        X, Y = np.meshgrid(px, py)
-        inside = X * X + Y * Y < R * R
-        if not inside.any():
-            continue
-        if sol is None:
-            ds = np.zeros(int(inside.sum()))
-        else:
-            ds = sol.principal_difference(X[inside], Y[inside])
-        block = img[j0:j1, i0:i1]
-        if quantity == "dsigma":
-            block[inside] = ds
-        else:
-            block[inside] = intensity(ds, thickness, stress_optic, wavelength, brightfield)
+    if not len(radii):
+        return img, extent
+    # each disk's box of pixel columns [i0, i1) and rows [j0, j1); every pixel of every box
+    # at once (a Python loop over 10^5 disks cost seconds), disks in order so that where two
+    # overlap the later one paints the pixel, as a loop over the disks would
+    cx, cy = centres[:, 0], centres[:, 1]
+    i0 = np.maximum(0, np.trunc((cx - radii - xlo) / h).astype(np.int64))
+    i1 = np.minimum(W, np.trunc((cx + radii - xlo) / h).astype(np.int64) + 2)
+    j0 = np.maximum(0, np.trunc((cy - radii - ylo) / h).astype(np.int64))
+    j1 = np.minimum(H, np.trunc((cy + radii - ylo) / h).astype(np.int64) + 2)
+    w, ht = np.maximum(i1 - i0, 0), np.maximum(j1 - j0, 0)
+    area = w * ht
+    ends = np.cumsum(area)
+    budget = 1 << 19                                  # pixels per pass: ~10 MB temporaries
+    first = 0
+    while first < len(radii):
+        last = int(np.searchsorted(ends, (ends[first - 1] if first else 0) + budget, "right"))
+        last = max(last, first + 1)
+        sel = np.arange(first, last)
+        cnt = area[sel]
+        owner = np.repeat(sel, cnt)
+        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        ii = i0[owner] + local % w[owner]
+        jj = j0[owner] + local // w[owner]
+        px = xlo + (ii + 0.5) * h - cx[owner]
+        py = ylo + (jj + 0.5) * h - cy[owner]
+        inside = px * px + py * py < radii[owner] * radii[owner]
+        owner, ii, jj, px, py = owner[inside], ii[inside], jj[inside], px[inside], py[inside]
+        ds = sols.principal_difference(owner, px, py)
+        img[jj, ii] = ds if quantity == "dsigma" else \
+            intensity(ds, thickness, stress_optic, wavelength, brightfield)
+        first = last
     return img, extent
 
 
@@ -186,10 +201,10 @@ def render_frame(fr, *, pixels=800, width=None, modes=None, stress_optic="auto",
     pad = 0.01 * max(hi - lo)
     extent = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad)
     # in dark field an unloaded disk paints intensity(0), the background itself: drawing
-    # only the loaded ones gives the same picture (render loops over disks in Python: at
-    # 10^5 disks with a tenth loaded that is 10x less work)
-    draw = keep & np.array([sol is not None for sol in sols], bool) if not brightfield else keep
-    img, extent = render(fr.x[draw], fr.radius[draw], [s for s, k in zip(sols, draw) if k],
+    # only the loaded ones gives the same picture (at 10^5 disks with a tenth loaded, 10x
+    # fewer pixels to evaluate)
+    draw = keep & sols.loaded if not brightfield else keep
+    img, extent = render(fr.x[draw], fr.radius[draw], sols.take(draw),
                          pixels=pixels, extent=extent, thickness=t, stress_optic=stress_optic,
                          wavelength=wavelength, brightfield=brightfield)
     info = {"step": fr.step, "disks": int(keep.sum()), "walls": int(fr.wall.sum()),
