@@ -326,14 +326,22 @@ def run_analyses(analyses, run, start=None, stop=None, step=None, *, t_start=Non
     return analyses
 
 
-def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None) -> list[int]:
-    """Frame indices of ``run`` in a window (as :func:`run_analyses` takes it); a clear
-    error when the window holds none."""
+def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None,
+            frames=None) -> list[int]:
+    """Frame indices of ``run`` in a window (as :func:`run_analyses` takes it; ``frames``, an
+    explicit collection of frame indices, narrows it further); a clear error when the window
+    holds none."""
     _check_window(start, stop, step, t_start, t_stop)
+    if frames is not None:
+        frames = set(frames)
+        if not all(isinstance(k, (int, np.integer)) and k >= 0 for k in frames):
+            raise AnalysisInputError("frames", sorted(frames, key=str),
+                                     "frame indices >= 0 (0 = the first frame of traj.dump)")
     dt = float(run.manifest.get("dt", 0.0) or 0.0)
     steps = run.frame_steps()
     chosen = [k for k, s in enumerate(steps)
-              if _select(k, s * dt, start, stop, step, t_start, t_stop)]
+              if (frames is None or k in frames)
+              and _select(k, s * dt, start, stop, step, t_start, t_stop)]
     if not chosen:
         n_all = len(steps)
         raise AnalysisInputError(
@@ -347,7 +355,7 @@ def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None) ->
 def run_windows(groups, run):
     """Several :func:`run_analyses` calls, each with its own window, in **one** pass over
     the dumps: ``groups`` is a list of ``(analyses, window)`` with ``window`` a dict of
-    ``start, stop, step, t_start, t_stop``.  Every frame in the union of the windows is
+    ``start, stop, step, t_start, t_stop`` (and ``frames``, explicit frame indices).  Every frame in the union of the windows is
     parsed once and handed to the analyses whose window holds it (a 10^5-disk gzip run
     decompresses its dumps once instead of once per figure).  Returns the groups' analyses,
     in order, each finished exactly as :func:`run_analyses` would finish it."""

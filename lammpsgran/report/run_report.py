@@ -23,18 +23,6 @@ BARS_MAX_DISKS = 5000    # rotation bars only where a disk is big enough on the 
 PROFILE_FRAMES = 25      # frames of the second half averaged into the velocity profile (at most)
 
 
-def rotation_angles(frames, dt_frame: float) -> list[np.ndarray]:
-    """Each disk's rotation angle [rad] at each frame: the trapezoidal integral of omega
-    over the dumped frames (LAMMPS keeps no angle for disks; exact while omega varies
-    slowly between frames)."""
-    theta = np.zeros(len(frames[0].omega))
-    out = [theta.copy()]
-    for a, b in zip(frames[:-1], frames[1:]):
-        theta = theta + 0.5 * (a.omega + b.omega) * dt_frame
-        out.append(theta.copy())
-    return out
-
-
 def frame_count(run: Run) -> int:
     """Frames in the run's dump: from the manifest of a finished run (steps done / dump
     interval + 1), else counted by reading the dump through once without parsing it."""
@@ -63,47 +51,78 @@ def _disks(ax, x: np.ndarray, radius: np.ndarray, colors: np.ndarray, edges: boo
                                         linewidths=0.2 if edges else 0.0))
 
 
-def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS) -> str:
+class SnapshotFrames:
+    """The frames the snapshot figure shows, gathered as an analysis of the report's one pass
+    over the dumps (:func:`lammpsgran.analysis.base.run_windows`: a 10^5-disk gzip run
+    decompressed its dumps once for the snapshots and again for the granular figures).
+
+    ``window`` is every frame for runs of up to ``BARS_MAX_DISKS`` disks (their spins are
+    integrated for the rotation bars), else only the ``n`` frames shown; each shown frame
+    keeps positions, radii, ids and the per-disk contact force, and the last one is handed to
+    the photoelastic figure (``_LAST_PAIR``), which images that same frame."""
+
+    needs_contacts = True
+
+    def __init__(self, run: Run, n: int = SNAPSHOTS):
+        self.picks = _picks(frame_count(run), n)
+        self.bars = int(run.manifest.get("n_atoms", 0)) <= BARS_MAX_DISKS
+        self.window = {} if self.bars else {"frames": self.picks}
+        self.done = False
+
+    def _begin(self, run) -> None:
+        self.run_ = run
+        self.dt_frame = run.dt * run.manifest.get("dump_every", 1)
+        self.free_types = np.array(sorted(t for t, r in run.roles().items() if r == "free"))
+        self.shown, self.last = {}, None
+        self.theta = self.prev = None
+        self.done = False
+
+    def _frame(self, snap) -> None:
+        fr, c = snap.frame, snap.contacts
+        if self.bars and fr.omega is not None:
+            # each disk's rotation angle: the trapezoidal integral of omega over the dumped
+            # frames (LAMMPS keeps no angle for disks; exact while omega varies slowly)
+            self.theta = np.zeros(len(fr.id)) if self.theta is None else \
+                self.theta + 0.5 * (self.prev + fr.omega) * self.dt_frame
+            self.prev = fr.omega
+        if snap.index in self.picks:
+            self.shown[snap.index] = {
+                "step": fr.step, "x": fr.x, "radius": fr.radius, "id": fr.id,
+                "free": np.isin(fr.type, self.free_types),
+                "theta": None if self.theta is None else self.theta.copy(),
+                "force": np.zeros(len(fr.id)) if c is None else c.per_atom_force(fr.id)}
+            self.last = (fr, c) if c is not None and c.step == fr.step else None
+
+    def _end(self, times) -> None:
+        self.done = True
+        if self.last is not None and max(self.shown) == self.picks[-1]:
+            # the photoelastic figure images this same last frame: hand it over rather than
+            # decompress both dumps to their end a second time
+            _LAST_PAIR[str(self.run_.path.resolve())] = self.last
+
+
+def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
+                    frames: "SnapshotFrames | None" = None) -> str:
     """Disks coloured by contact-force magnitude, a bar showing each disk's rotation.
 
-    Streams the dumps: frames are read one at a time and only the ``n`` shown are kept (with
-    up to ``BARS_MAX_DISKS`` disks every frame is read, to integrate the spins for the
-    rotation bars; above that a disk is a pixel or two on the page, no bar is drawn and the
-    frames in between are skipped unparsed)."""
+    ``frames``: the :class:`SnapshotFrames` of a pass over the dumps already made (the
+    report's); without it the dumps are read here, one frame at a time, keeping only the
+    ``n`` shown (above ``BARS_MAX_DISKS`` disks a disk is a pixel or two on the page, no bar
+    is drawn and the frames in between are skipped unparsed)."""
     plt = _plt()
     from matplotlib.collections import LineCollection
-    from lammpsgran.rundir.format import iter_contacts, iter_frames
-
-    n_frames = frame_count(run)
-    picks = _picks(n_frames, n)
-    dt_frame = run.dt * run.manifest.get("dump_every", 1)
-    roles = run.roles()
-    free_types = np.array(sorted(t for t, r in roles.items() if r == "free"))
+    if frames is None or not frames.done:
+        from lammpsgran.analysis.base import AnalysisInputError, run_windows
+        frames = frames or SnapshotFrames(run, n)
+        try:
+            run_windows([([frames], frames.window)], run)
+        except AnalysisInputError:
+            frames.shown = {}
+    shown, bars = frames.shown, frames.bars
     n_atoms = int(run.manifest.get("n_atoms", 0))
-    bars = n_atoms <= BARS_MAX_DISKS
-    wanted = None if bars else set(picks)
-    shown, theta, prev = {}, None, None
-    for k, fr in enumerate(iter_frames(run.path, frames=wanted)):
-        idx = k if bars else sorted(wanted)[k]
-        if bars and fr.omega is not None:
-            theta = np.zeros(len(fr.id)) if theta is None else \
-                theta + 0.5 * (prev + fr.omega) * dt_frame
-            prev = fr.omega
-        if idx in picks:
-            last_frame = fr
-            shown[idx] = {"step": fr.step, "x": fr.x, "radius": fr.radius, "id": fr.id,
-                          "free": np.isin(fr.type, free_types),
-                          "theta": None if theta is None else theta.copy(),
-                          "force": np.zeros(len(fr.id))}
     if not shown:
         raise FileNotFoundError(f"{run.path}: no complete frame in the trajectory dump")
     picks = sorted(shown)
-    for k, c in zip(picks, iter_contacts(run.path, frames=set(picks))):
-        shown[k]["force"] = c.per_atom_force(shown[k]["id"])
-        if k == picks[-1] and c.step == last_frame.step:
-            # the photoelastic figure images this same last frame: hand it over rather than
-            # decompress both dumps to their end a second time
-            _LAST_PAIR[str(run.path.resolve())] = (last_frame, c)
     # colour scale: the 99th percentile of the frames after the first (the first can hold the
     # release of the generated packing's small overlaps and would wash out the rest)
     later = [shown[k]["force"] for k in (picks[1:] or picks)]
@@ -166,9 +185,6 @@ def energy_figure(run: Run, path: Path) -> str:
     plt.close(fig)
     return ("Energy against time. Potential = pair energy (Lennard-Jones) + gravity; the "
             "springs of the Hooke-family laws store energy that LAMMPS does not tally.")
-
-
-PROFILE_FRAMES = 25   # frames of the second half the report's velocity profile averages
 
 
 def profile_analysis(run: Run):
@@ -400,9 +416,11 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
     figs = []
     from lammpsgran.rundir.format import TRAJ, dump_file
     has_frames = dump_file(run.path, TRAJ).exists() and next(run.frames(), None) is not None
+    snaps = SnapshotFrames(run) if has_frames else None
+    snap_fig = None
     if has_frames:
-        p = fig_dir / f"{tag}-snapshots.png"
-        figs.append({"src": str(rel / p.name), "caption": snapshot_figure(run, p)})
+        snap_fig = {"src": str(rel / f"{tag}-snapshots.png")}
+        figs.append(snap_fig)
     if len(run.thermo.get("time", [])) > 1:
         p = fig_dir / f"{tag}-energy.png"
         figs.append({"src": str(rel / p.name), "caption": energy_figure(run, p)})
@@ -413,17 +431,25 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
         profile = {"path": fig_dir / f"{tag}-profile.png", "prepared": profile_analysis(run)}
         profile["fig"] = {"src": str(rel / profile["path"].name)}
         figs.append(profile["fig"])
+    photo = None
     if has_frames and run.manifest.get("n_free") and run.manifest.get("law", {}).get(
             "model") != "lennard-jones":
-        p = fig_dir / f"{tag}-photoelastic.png"
-        caption = photoelastic_figure(run, p)
-        if caption:
-            figs.append({"src": str(rel / p.name), "caption": caption})
+        photo = {"src": str(rel / f"{tag}-photoelastic.png")}
+        figs.append(photo)
     extra: list[dict] = []
     if has_frames:
+        # one pass over the dumps: the granular analyses, the velocity profile and the
+        # snapshots' frames (whose last one the photoelastic figure images)
         also = [([profile["prepared"][0]], profile["prepared"][1])] if (
             profile and profile["prepared"]) else []
+        also.append(([snaps], snaps.window))
         figs += _granular(run, fig_dir, rel, extra, tag, also)
+        snap_fig["caption"] = snapshot_figure(run, fig_dir / f"{tag}-snapshots.png",
+                                              frames=snaps)
+    if photo is not None:
+        photo["caption"] = photoelastic_figure(run, fig_dir / f"{tag}-photoelastic.png")
+        if not photo["caption"]:
+            figs.remove(photo)
     if profile:
         profile["fig"]["caption"] = profile_figure(run, profile["path"], profile["prepared"])
     _LAST_PAIR.pop(str(run.path.resolve()), None)   # not kept past its run's section
