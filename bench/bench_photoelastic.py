@@ -82,10 +82,26 @@ def main(argv=None):
     ps = [r[1] for r in rows]
     tr_ = [r[3] for r in rows]
     print(f"render time ~ (image pixels)^{slope(ps, tr_):.2f} over all sizes, "
-          f"^{slope(ps[-2:], tr_[-2:]):.2f} between the two largest: a fixed per-disk cost "
-          f"(~{tr_[0] / n_in * 1e6:.0f} us/disk) plus "
+          f"^{slope(ps[-2:], tr_[-2:]):.2f} between the two largest: "
           f"{(tr_[-1] - tr_[-2]) / (ps[-1] - ps[-2]) * 1e9:.0f} ns per image pixel; solving "
           "the disks does not depend on the image")
+
+    print(f"\n(a') point loads, every disk at once against disk by disk "
+          f"({args.mode_pixels} px, side by side)")
+    from lammpsgran.elastic.disk import solve_disk
+    from lammpsgran.elastic.packing import contact_loads
+
+    def one_by_one():
+        return [solve_disk(R_, lds, balance="inertial") if lds else None
+                for R_, lds in zip(fr.radius, contact_loads(fr))]
+    tb, batch = best(lambda: solve_packing(fr), args.repeat)
+    t1, single = best(one_by_one, args.repeat)
+    rb, _ = best(lambda: render(fr.x, fr.radius, batch, pixels=args.mode_pixels,
+                                thickness=fr.thickness, stress_optic=C), args.repeat)
+    r1, _ = best(lambda: render(fr.x, fr.radius, single, pixels=args.mode_pixels,
+                                thickness=fr.thickness, stress_optic=C), args.repeat)
+    print(f"solve: {tb:.3f} s at once, {t1:.3f} s disk by disk ({t1 / tb:.1f}x); "
+          f"render: {rb:.3f} s against {r1:.3f} s ({r1 / rb:.1f}x)")
 
     print(f"\n(b) Gaussian contacts, width = 7 / modes, {args.mode_pixels} px")
     print(f"{'modes':>8} {'width rad':>10} {'solve s':>8} {'render s':>9} {'total s':>8}")

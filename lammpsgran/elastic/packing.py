@@ -216,6 +216,7 @@ class PackingSolutions:
         out = {k: (v[rows] if isinstance(v, np.ndarray) and v.shape[:1] == (self._n,) else v)
                for k, v in a.items()}
         out.update(ptr=ptr, count=cnt, zk=a["zk"][src], Fk=a["Fk"][src])
+        out.update({k: a[k][src] for k in ("zkx", "zky", "gx", "gy")})
         return PackingSolutions(rows.size, arrays=out)
 
     def principal_difference(self, disk, x, y) -> np.ndarray:
@@ -260,14 +261,30 @@ class PackingSolutions:
         D = 2 * (np.conj(z) * ddphi + dpsi)
         sxx, syy, sxy = 0.5 * (tr - D.real), 0.5 * (tr + D.real), 0.5 * D.imag
         cnt, ptr = a["count"][d], a["ptr"][d]
-        idx = np.arange(d.size)
+        zx, zy, gx, gy = a["zkx"], a["zky"], a["gx"], a["gy"]
+        idx = None
         with np.errstate(divide="ignore", invalid="ignore"):
             for k in range(int(cnt.max(initial=0))):
-                idx = idx[cnt[idx] > k]           # the points whose disk has a k-th load
-                zc, F = a["zk"][ptr[idx] + k], a["Fk"][ptr[idx] + k]
-                wx, wy = x[idx] - zc.real, y[idx] - zc.imag
+                if idx is None and 2 * np.count_nonzero(cnt > k) >= cnt.size:
+                    # most points' disks have a k-th load: a pass over every point, a disk
+                    # without one repeating its last load with zero force (gathers only; no
+                    # scatter, no compaction)
+                    j = ptr + np.minimum(k, cnt - 1)
+                    on = cnt > k
+                    wx, wy = x - zx[j], y - zy[j]
+                    r2 = wx * wx + wy * wy
+                    f = np.where(on, (gx[j] * wx + gy[j] * wy) / (r2 * r2), 0.0)
+                    fx = f * wx
+                    sxx += fx * wx
+                    sxy += fx * wy
+                    syy += f * wy * wy
+                    continue
+                # the few points left: only those whose disk has a k-th load
+                idx = np.flatnonzero(cnt > k) if idx is None else idx[cnt[idx] > k]
+                j = ptr[idx] + k
+                wx, wy = x[idx] - zx[j], y[idx] - zy[j]
                 r2 = wx * wx + wy * wy
-                f = -(2.0 / np.pi) * (F.real * wx + F.imag * wy) / (r2 * r2)
+                f = (gx[j] * wx + gy[j] * wy) / (r2 * r2)
                 sxx[idx] += f * wx * wx
                 syy[idx] += f * wy * wy
                 sxy[idx] += f * wx * wy
@@ -356,6 +373,9 @@ def _solve_point_loads(frame: PackingFrame, *, modes=None, youngs_modulus=None,
     c3 = (nb * beta)[:, 1:lastb] / R[:, None]
     return PackingSolutions(n, arrays={
         "R": R, "count": count, "ptr": ptr, "zk": zk, "Fk": F, "alpha": alpha, "beta": beta,
+        # the Flamant fields' load points and -(2/pi) F, as real arrays (the stress loop's)
+        "zkx": zk.real.copy(), "zky": zk.imag.copy(), "gx": -(2.0 / np.pi) * F.real,
+        "gy": -(2.0 / np.pi) * F.imag,
         "body": body, "beta_rot": beta_rot, "S": S, "T": T, "c1": c1, "c2": c2, "c3": c3,
         "modes": M, "E": E, "nu": nu})
 
