@@ -352,20 +352,22 @@ def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None,
     return chosen
 
 
-def run_windows(groups, run):
+def run_windows(groups, run, *, progress: bool = False):
     """Several :func:`run_analyses` calls, each with its own window, in **one** pass over
     the dumps: ``groups`` is a list of ``(analyses, window)`` with ``window`` a dict of
     ``start, stop, step, t_start, t_stop`` (and ``frames``, explicit frame indices).  Every frame in the union of the windows is
     parsed once and handed to the analyses whose window holds it (a 10^5-disk gzip run
     decompresses its dumps once instead of once per figure).  Returns the groups' analyses,
-    in order, each finished exactly as :func:`run_analyses` would finish it."""
+    in order, each finished exactly as :func:`run_analyses` would finish it.  ``progress``:
+    a bar over the frames on stderr, shown once the pass has taken 2 s."""
     run = as_run(run)
     plan = []
     for analyses, window in groups:
         plan.append((list(analyses), _chosen(run, **(window or {}))))
     everything = sorted(set().union(*(set(c) for _, c in plan)))
     member = [(a, set(c)) for analyses, c in plan for a in analyses]
-    got = _loop([a for a, _ in member], run, everything, only={id(a): c for a, c in member})
+    got = _loop([a for a, _ in member], run, everything, only={id(a): c for a, c in member},
+                progress=progress)
     for analyses, c in plan:
         times = [got[k] for k in c if k in got]
         if not times:
@@ -376,7 +378,7 @@ def run_windows(groups, run):
     return [a for analyses, _ in plan for a in analyses]
 
 
-def _loop(analyses, run, chosen: list[int], only: dict | None = None):
+def _loop(analyses, run, chosen: list[int], only: dict | None = None, progress: bool = False):
     """Frames outside ``chosen`` are skipped by the run-directory reader without parsing.
     ``only``: id(analysis) -> the frame indices it takes (default every chosen frame); then
     the return value is {index: time} of the frames read, else the list of their times."""
@@ -390,7 +392,11 @@ def _loop(analyses, run, chosen: list[int], only: dict | None = None):
     pending = None
     times = []
     read = {}
+    from tqdm import tqdm
+    bar = tqdm(total=len(chosen), desc=f"{run.path.name}: frames", unit="frame", delay=2.0,
+               leave=False, disable=not progress)
     for index, frame in zip(chosen, run.frames(frames=keep)):
+        bar.update()
         time = frame.step * dt
         cf = None
         if contacts is not None:
@@ -407,6 +413,7 @@ def _loop(analyses, run, chosen: list[int], only: dict | None = None):
                 a._frame(snap)
         times.append(time)
         read[index] = time
+    bar.close()
     return times if only is None else read
 
 

@@ -365,7 +365,7 @@ def _g2_figure(G, out: Path, tag: str) -> list[dict]:
 
 
 def granular_figures(run, out_dir, *, start: float | None = None, tag: str | None = None,
-                     gsquared: bool = True, also=()) -> list[dict]:
+                     gsquared: bool = True, also=(), progress: bool = False) -> list[dict]:
     """Write the granular-analysis figures of ``run`` (a Run or a path) into ``out_dir``;
     returns ``[{"src": png name, "caption": text, "csv": csv name or None}, ...]`` (names
     relative to ``out_dir``).  Nothing for a Lennard-Jones run (no contact network), a run
@@ -373,7 +373,8 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     :func:`.summary.default_start`); ``tag``: file-name prefix (default the run directory's name);
     ``gsquared``: also render photoelastic images for the G^2 calibration; ``also``: more
     ``(analyses, window)`` groups (:func:`.base.run_windows`) to run in the same pass over
-    the dumps (the report's velocity profile), run on their own when no figure is drawn."""
+    the dumps (the report's velocity profile), run on their own when no figure is drawn;
+    ``progress``: a bar over the frames of that pass (:func:`.base.run_windows`)."""
     from .base import as_run
     from .couette import CouetteProfiles
     from .fields import CoarseGrainedFields
@@ -388,7 +389,7 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
 
     def nothing() -> list:
         if also:
-            run_windows(also, run)
+            run_windows(also, run, progress=progress)
         return []
     if run.manifest.get("law", {}).get("model") == "lennard-jones":
         return nothing()
@@ -413,7 +414,7 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
         G = GSquared()
         groups.append(([G], _g2_window(run, start)))
     # one pass over the dumps for every analysis (each parsed frame feeds all that want it)
-    run_windows(groups + also, run)
+    run_windows(groups + also, run, progress=progress)
     figs = _couette_figures(fields, out, tag) if annulus else _box_figures(fields, out, tag)
     figs += _network_figures(net, out, tag)
     if G is not None:

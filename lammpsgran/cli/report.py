@@ -27,7 +27,8 @@ def cmd(args) -> int:
         error("report: give one or more RUNDIRs, or --compare SCENE")
         return EXIT_INPUT
     from lammpsgran.report.run_report import write_report
-    path = write_report([Path(d) for d in args.rundirs], Path(args.out) if args.out else None)
+    path = write_report([Path(d) for d in args.rundirs], Path(args.out) if args.out else None,
+                        progress=not args.quiet)
     print(f"report: {path}")
     return EXIT_OK
 
@@ -44,5 +45,6 @@ def register(sub) -> None:
     q.add_argument("--steps", type=int, help="--compare: steps of the engine comparison")
     q.add_argument("--cases", type=int, default=8, help="--compare: stability cases per engine")
     q.add_argument("--points", type=int, default=4, help="--compare: trade-off dts per engine")
+    q.add_argument("--quiet", action="store_true", help="no progress bar while reading frames")
     set_arg(q)
     q.set_defaults(func=cmd)

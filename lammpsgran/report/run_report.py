@@ -102,7 +102,7 @@ class SnapshotFrames:
 
 
 def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
-                    frames: "SnapshotFrames | None" = None) -> str:
+                    frames: "SnapshotFrames | None" = None, progress: bool = False) -> str:
     """Disks coloured by contact-force magnitude, a bar showing each disk's rotation.
 
     ``frames``: the :class:`SnapshotFrames` of a pass over the dumps already made (the
@@ -115,7 +115,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
         from lammpsgran.analysis.base import AnalysisInputError, run_windows
         frames = frames or SnapshotFrames(run, n)
         try:
-            run_windows([([frames], frames.window)], run)
+            run_windows([([frames], frames.window)], run, progress=progress)
         except AnalysisInputError:
             frames.shown = {}
     shown, bars = frames.shown, frames.bars
@@ -410,7 +410,7 @@ def photoelastic_figure(run: Run, path: Path) -> str | None:
             f"median contact shows one fringe at R/2 (the scale gives σ₁ − σ₂ per fringe).")
 
 
-def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
+def run_section(run: Run, fig_dir: Path, rel: Path, progress: bool = False) -> dict:
     fig_dir.mkdir(parents=True, exist_ok=True)
     tag = figure_tag(run)
     figs = []
@@ -443,9 +443,9 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
         also = [([profile["prepared"][0]], profile["prepared"][1])] if (
             profile and profile["prepared"]) else []
         also.append(([snaps], snaps.window))
-        figs += _granular(run, fig_dir, rel, extra, tag, also)
+        figs += _granular(run, fig_dir, rel, extra, tag, also, progress)
         snap_fig["caption"] = snapshot_figure(run, fig_dir / f"{tag}-snapshots.png",
-                                              frames=snaps)
+                                              frames=snaps, progress=progress)
     if photo is not None:
         photo["caption"] = photoelastic_figure(run, fig_dir / f"{tag}-photoelastic.png")
         if not photo["caption"]:
@@ -467,7 +467,7 @@ def run_section(run: Run, fig_dir: Path, rel: Path) -> dict:
 
 
 def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str,
-              also=()) -> list[dict]:
+              also=(), progress: bool = False) -> list[dict]:
     """The granular-analysis figures (:func:`lammpsgran.analysis.figures.granular_figures`),
     each with its CSV, their names prefixed with ``tag``; an analysis that cannot run on
     this run says why in a note."""
@@ -475,7 +475,7 @@ def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str,
     from lammpsgran.analysis.figures import granular_figures
     from lammpsgran.report import blocks
     try:
-        figs = granular_figures(run, fig_dir, tag=tag, also=also)
+        figs = granular_figures(run, fig_dir, tag=tag, also=also, progress=progress)
     except AnalysisInputError as exc:
         extra.append(blocks.note(f"Granular analysis not drawn: {exc}"))
         return []
@@ -484,10 +484,11 @@ def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str,
 
 
 def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] | None = None,
-                 title: str | None = None) -> Path:
+                 title: str | None = None, progress: bool = False) -> Path:
     """Write ``report.html`` with its figures in a ``figures/`` folder beside it; returns the
     report's path.  ``out`` defaults to ``RUNDIR/report.html`` for one run; a report of
-    several runs needs ``out`` (it is written into none of them)."""
+    several runs needs ``out`` (it is written into none of them).  ``progress``: a bar on
+    stderr over each run's frames, once reading them has taken 2 s."""
     from lammpsgran._version import __version__
     from lammpsgran.rundir.lifecycle import RunDirError
     runs = [Run(d) for d in rundirs]
@@ -497,7 +498,7 @@ def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] 
     out = Path(out) if out else runs[0].path / "report.html"
     out.parent.mkdir(parents=True, exist_ok=True)
     fig_dir = out.parent / "figures"
-    sections = [run_section(r, fig_dir, Path("figures")) for r in runs]
+    sections = [run_section(r, fig_dir, Path("figures"), progress) for r in runs]
     if extra:
         sections[-1]["extra"] = extra
     from lammpsgran.jinja import render
