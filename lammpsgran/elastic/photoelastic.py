@@ -229,8 +229,9 @@ def save_png(image, path, *, dpi_scale=1):
 
 def save_figure(image, extent, info: dict, path, *, fringes: float = 3.0):
     """The image with its fringe scale: a strip below it showing the intensity the
-    polariscope gives for ``sigma_1 - sigma_2`` from 0 to ``fringes`` fringes, labelled in kPa
-    (one fringe = ``lambda / (C t)``), so the reader can turn a band count into a stress.
+    polariscope gives for ``sigma_1 - sigma_2`` from 0 to ``fringes`` fringes, labelled in
+    the stress unit (MPa ... mPa) that keeps its numbers readable (one fringe = ``lambda / (C
+    t)``), so the reader can turn a band count into a stress.
     ``info`` is :func:`render_rundir`'s.  Writes a PNG; returns ``path``."""
     import matplotlib
     matplotlib.use("Agg", force=False)
@@ -250,18 +251,21 @@ def save_figure(image, extent, info: dict, path, *, fringes: float = 3.0):
                  f"C = {info['stress_optic']:.3g} 1/Pa, t = {info['thickness']:g} m",
                  fontsize=9)
     sc = fig.add_axes([0.08, 0.5 / height, 0.84, 0.3 / height])
+    # the stress unit that keeps the scale's numbers between ~0.1 and ~1000
+    unit, u = next(((n, f) for n, f in (("MPa", 1e6), ("kPa", 1e3), ("Pa", 1.0), ("mPa", 1e-3))
+                    if fringes * per >= 0.5 * f), ("µPa", 1e-6))
     ds = np.linspace(0.0, fringes * per, 600)
     strip = intensity(ds, info["thickness"], info["stress_optic"], info["wavelength"],
                       info.get("brightfield", False))
-    sc.imshow(strip[None, :], extent=(0, fringes * per / 1e3, 0, 1), aspect="auto",
+    sc.imshow(strip[None, :], extent=(0, fringes * per / u, 0, 1), aspect="auto",
               cmap="gray", vmin=0, vmax=1)
     sc.set_yticks([])
-    ticks = np.arange(0, fringes + 0.01, 0.5) * per / 1e3
+    ticks = np.arange(0, fringes + 0.01, 0.5) * per / u
     sc.set_xticks(ticks)
     sc.set_xticklabels([f"{t:.3g}" for t in ticks], fontsize=8)
-    sc.set_xlabel(f"σ₁ − σ₂ [kPa]   (one fringe = {per / 1e3:.3g} kPa; {info.get('exposure', '')})",
-                  fontsize=8)
-    top = sc.secondary_xaxis("top", functions=(lambda k: k * 1e3 / per, lambda n: n * per / 1e3))
+    sc.set_xlabel(f"σ₁ − σ₂ [{unit}]   (one fringe = {per / u:.3g} {unit}; "
+                  f"{info.get('exposure', '')})", fontsize=8)
+    top = sc.secondary_xaxis("top", functions=(lambda k: k * u / per, lambda n: n * per / u))
     top.set_xticks(np.arange(0, fringes + 0.01, 1.0))
     top.tick_params(labelsize=8)
     top.set_xlabel("fringe order", fontsize=8, labelpad=1)
