@@ -172,17 +172,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
 
 def energy_figure(run: Run, path: Path) -> str:
     from lammpsgran.analysis import EnergySeries
-    plt = _plt()
-    e = EnergySeries().compute(run)
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    for label, y in e.parts.items():
-        ax.plot(e.time, y, label=label, lw=1.4 if label == "total" else 1.0)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("energy of the free disks [J]")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    EnergySeries().compute(run).plot(path)
     return ("Energy against time. Potential = pair energy (Lennard-Jones) + gravity; the "
             "springs of the Hooke-family laws store energy that LAMMPS does not tally.")
 
