@@ -87,9 +87,10 @@ def frames_run(radius: float, work: Path, env: dict) -> dict:
     code = ("import sys, time, lammpsgran; t = time.perf_counter(); "
             f"u = lammpsgran.open_run({str(out)!r}).universe(); n = 0\n"
             "for ts in u.trajectory: n += 1\n"
-            "print(n, len(u.atoms), time.perf_counter() - t)")
-    md, md_rss, _ = timed([PY, "-c", code], env)
-    out_md = subprocess.run([PY, "-c", code], env=env, capture_output=True, text=True).stdout.split()
+            "print('MDANALYSIS', n, len(u.atoms), time.perf_counter() - t, file=sys.stderr)")
+    md, md_rss, err = timed([PY, "-c", code], env)      # one read, timed (it takes minutes)
+    got = re.search(r"MDANALYSIS (\d+) (\d+)", err)
+    out_md = [got.group(1)] if got else []
     return {"R": radius, "n": m["n_atoms"], "frames": m["dump"]["frames"], "whole": wall,
             "rss_mb": rss, "loop": m["timings"]["loop_time"], "report": rep,
             "report_rss_mb": rep_rss, "bytes_traj_gz": m["dump"]["traj_bytes_per_atom_frame"],
