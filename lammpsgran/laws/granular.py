@@ -27,7 +27,10 @@ import numpy as np
 
 @dataclass
 class Kinematics:
-    """Geometry and relative motion of M touching pairs, all (M,) arrays, SI units."""
+    """Geometry and relative motion of M touching pairs, all (M,) arrays, SI units.
+
+    ``d`` and ``vtr``, when given, are the (2, M) arrays whose rows are ``(dx, dy)`` and
+    ``(vtr1, vtr2)``: one NumPy call then treats both components."""
 
     dx: np.ndarray       # del_x = x_i - x_j [m]
     dy: np.ndarray
@@ -39,6 +42,8 @@ class Kinematics:
     vtr1: np.ndarray     # relative tangential surface velocity [m/s]
     vtr2: np.ndarray
     meff: np.ndarray     # effective mass [kg]
+    d: np.ndarray | None = None      # (2, M) rows dx, dy
+    vtr: np.ndarray | None = None    # (2, M) rows vtr1, vtr2
 
 
 def kinematics(dx, dy, rsq, radsum, vrx, vry, wsum, meff) -> Kinematics:
@@ -46,27 +51,39 @@ def kinematics(dx, dy, rsq, radsum, vrx, vry, wsum, meff) -> Kinematics:
 
     dx, dy : ``x_i - x_j`` [m];  rsq : ``dx^2 + dy^2`` [m^2];  radsum : ``r_i + r_j`` [m];
     vrx, vry : ``v_i - v_j`` [m/s];  wsum : ``r_i w_i + r_j w_j`` [m/s];  meff : [kg].
+    The arguments are left untouched (:func:`kinematics_owned` does the work on copies).
     """
-    # Written with in-place operations (the same arithmetic, in the same order, as the
-    # expressions in the comments): each fresh temporary costs a pass through memory, and
-    # measured on 200,000 contacts the chained form was ~1.5x slower.
+    return kinematics_owned(np.vstack([dx, dy]), rsq, np.array(radsum, dtype=float),
+                            np.vstack([vrx, vry]), np.array(wsum, dtype=float), meff)
+
+
+def kinematics_owned(d, rsq, radsum, vr, wsum, meff) -> Kinematics:
+    """:func:`kinematics` for arrays the caller hands over: ``d`` (2, M) rows ``dx, dy``
+    [m], ``rsq`` (M,) [m^2], ``radsum`` (M,) [m], ``vr`` (2, M) ``v_i - v_j`` [m/s],
+    ``wsum`` (M,) [m/s], ``meff`` (M,) [kg].  ``radsum``, ``vr`` and ``wsum`` are
+    overwritten (they become ``overlap``, ``vtr`` and scratch); ``d``, ``rsq`` and ``meff``
+    are kept and referenced by the result.
+
+    Every operation writes into one of its own operands where it can: on this machine an
+    array operation whose output is a third array costs ~1.7x one done in place (it
+    streams one more array through the cache), and the kinematics are most of a step.
+    The arithmetic is the same, in the same order, as the expressions in the comments."""
     r = np.sqrt(rsq)
     rinv = np.divide(1.0, r)
     rsqinv = np.divide(1.0, rsq)
-    vnnr = vrx * dx                                 # vnnr = vrx dx + vry dy
-    t = vry * dy
-    vnnr += t
-    vn_scale = vnnr * rsqinv
-    wr = wsum * rinv
-    # v_t = v_r - v_n, then subtract the rolling part (z x n) (r_i w_i + r_j w_j):
-    vtr1 = dx * vn_scale                            # vtr1 = (vrx - dx vn_scale) + dy wr
-    np.subtract(vrx, vtr1, out=vtr1)
-    vtr1 += np.multiply(dy, wr, out=t)
-    vtr2 = np.multiply(dy, vn_scale, out=vn_scale)  # vtr2 = (vry - dy vn_scale) - dx wr
-    np.subtract(vry, vtr2, out=vtr2)
-    vtr2 -= np.multiply(dx, wr, out=wr)
-    overlap = np.subtract(radsum, r, out=t)
-    return Kinematics(dx, dy, r, rinv, rsqinv, overlap, vnnr, vtr1, vtr2, meff)
+    p = np.multiply(vr, d)                          # (vrx dx, vry dy)
+    vnnr = p[0]
+    vnnr += p[1]                                    # vnnr = vrx dx + vry dy
+    vn_scale = np.multiply(vnnr, rsqinv, out=p[1])
+    s = np.multiply(d, vn_scale)                    # v_t = v_r - del vn_scale
+    vr -= s
+    wr = np.multiply(wsum, rinv, out=wsum)
+    # then subtract the rolling part (z x n) (r_i w_i + r_j w_j):
+    np.multiply(d, wr, out=s)
+    vr[0] += s[1]                                   # vtr1 = (vrx - dx vn_scale) + dy wr
+    vr[1] -= s[0]                                   # vtr2 = (vry - dy vn_scale) - dx wr
+    overlap = np.subtract(radsum, r, out=radsum)
+    return Kinematics(d[0], d[1], r, rinv, rsqinv, overlap, vnnr, vr[0], vr[1], meff, d, vr)
 
 
 def viscous_coulomb(k: Kinematics, ccel, gamma_t: float, mu: float):
@@ -75,18 +92,20 @@ def viscous_coulomb(k: Kinematics, ccel, gamma_t: float, mu: float):
     fn = np.multiply(ccel, k.r)                     # fn = mu |ccel r|
     np.abs(fn, out=fn)
     fn *= mu
-    vrel = k.vtr1 * k.vtr1                          # |v_t|
-    t = k.vtr2 * k.vtr2
-    vrel += t
+    vtr = k.vtr if k.vtr is not None else np.vstack([k.vtr1, k.vtr2])
+    q = np.multiply(vtr, vtr)                       # |v_t|
+    vrel = q[0]
+    vrel += q[1]
     np.sqrt(vrel, out=vrel)
     # LAMMPS: ft = min(fn, m_eff gamma_t vrel) / vrel, or 0 when vrel == 0.  Written as
     # min(fn / vrel, m_eff gamma_t) it needs no branch: at vrel == 0 the quotient is inf or
     # NaN, np.fmin drops the NaN, and ft * vtr = 0 either way.
     with np.errstate(divide="ignore", invalid="ignore"):
         ft = np.divide(fn, vrel, out=fn)
-    np.fmin(ft, np.multiply(k.meff, gamma_t, out=t), out=ft)
+    np.fmin(ft, np.multiply(k.meff, gamma_t, out=q[1]), out=ft)
     np.negative(ft, out=ft)
-    return np.multiply(ft, k.vtr1, out=vrel), np.multiply(ft, k.vtr2, out=ft)
+    fs = np.multiply(vtr, ft, out=q)                # (2, M): both components in one call
+    return fs[0], fs[1]
 
 
 def normal_force(k: Kinematics, kn: float, gamma_n: float, approach) -> np.ndarray:

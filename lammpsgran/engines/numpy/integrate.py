@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lammpsgran.laws import ContactLaw
-from lammpsgran.laws.granular import kinematics
+from lammpsgran.laws.granular import kinematics_owned
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 from lammpsgran.engines.numpy import cells
 
@@ -58,6 +58,7 @@ class Model:
     wheel_x0: np.ndarray = field(default_factory=lambda: np.zeros((2, 0)))
     neg_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))   # -r: torque lever
     gforce: tuple = (0.0, 0.0)   # (2, n_free) m g of the free disks [N]
+    wheel_reach: float = 0.0   # largest distance of a wheel disk from the wheel's centre [m]
 
     @property
     def n(self) -> int:
@@ -96,6 +97,10 @@ class State:
     iout: np.ndarray | None = None         # (2, P) scratch: i, j of the contacts
     tmp: np.ndarray | None = None          # (3, N) scratch of a step
     free_views: tuple | None = None        # views of the free disks' slices, see _free
+    # upper bound [m] on how far any disk has moved along x or y since the last neighbour
+    # build, kept by step() (see _maybe_rebuild); inf = unknown, check exactly
+    drift: float = math.inf
+    drift_step: int = -1                   # the step the bound was last brought to
 
 
 def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
@@ -132,6 +137,8 @@ def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
             period = MY_2PI / abs(w)            # the deck's `fix move rotate ... period`
             model.wheel_rate = MY_2PI / period  # LAMMPS: omega_rotate = MY_2PI / period
         model.wheel_x0 = x[:, model.wheel].copy()
+        rel = model.wheel_x0 - model.wheel_point[:, None]
+        model.wheel_reach = float(np.sqrt((rel * rel).sum(axis=0)).max())
     v = np.ascontiguousarray(system.v[perm].T)
     omega = system.omega[perm].copy()
     walls = slice(n_free, n_free + n_wall)
@@ -186,6 +193,7 @@ def build_neighbors(state: State, model: Model) -> None:
         np.full(len(nl), law.cutoff * law.cutoff)
     state.x_build = state.x.copy()
     state.rebuilds += 1
+    state.drift, state.drift_step = 0.0, state.step
 
 
 def needs_rebuild(state: State, model: Model) -> bool:
@@ -194,6 +202,29 @@ def needs_rebuild(state: State, model: Model) -> bool:
     if not d.shape[1]:
         return False
     return bool(np.add(d[0], d[1], out=d[0]).max() > 0.25 * model.skin**2)
+
+
+def _maybe_rebuild(state: State, model: Model, moved: float) -> None:
+    """Rebuild the list when :func:`needs_rebuild` says so, skipping that exact test while a
+    cheap bound proves it false.  ``moved`` is the largest ``|dt v_x|`` or ``|dt v_y|`` the
+    free disks just drifted by (``x += dt v``); wheel disks move along their circle by at
+    most ``wheel_rate * wheel_reach * dt``.  Summed over the steps since the build, ``drift``
+    bounds every disk's displacement per component, so ``|dx|^2 <= 2 drift^2``: while that
+    is below the threshold no disk can have moved half the skin and the exact test (four
+    passes over the positions) would say no.  The steps on which the list is rebuilt are
+    therefore the exact test's, LAMMPS's, and the trajectory is the same bit for bit."""
+    if state.drift_step == state.step - 1:
+        reach = model.wheel_rate * model.wheel_reach * model.dt \
+            if model.wheel.start < model.n else 0.0
+        state.drift += max(moved, reach)
+    else:                       # positions changed outside step(): the bound is lost
+        state.drift = math.inf
+    state.drift_step = state.step
+    # 0.99: a margin for the rounding of the sums, far larger than it can be
+    if 2.0 * state.drift * state.drift < 0.99 * 0.25 * model.skin ** 2:
+        return
+    if needs_rebuild(state, model):
+        build_neighbors(state, model)
 
 
 def _scratch(state: State) -> np.ndarray:
@@ -268,24 +299,31 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     # (flatnonzero then take(mode="clip") is ~1.7x faster than compress, measured.)
     # (.nonzero()[0] is np.flatnonzero without its two Python wrappers.)
     cm = np.less(g[2], state.pair_cut2[a:b]).nonzero()[0]
-    dx, dy, rsq = g.take(cm, axis=1, mode=CLIP)
+    gc = g.take(cm, axis=1, mode=CLIP)
+    dx, dy, rsq = gc
     if iout is None:
         ci, cj = pij.take(cm, axis=1, mode=CLIP)
     else:           # row by row: take(out=) wants a contiguous destination
         ci = pij[0].take(cm, mode=CLIP, out=iout[0, :len(cm)])
         cj = pij[1].take(cm, mode=CLIP, out=iout[1, :len(cm)])
-    cc = cm + a if a else cm
+    # the list indices of the contacts: only history laws and callers that ask for
+    # every field need them (the shift costs a pass over the contacts); None otherwise
+    cc = (cm + a if a else cm) if iout is None or law.has_history else None
     if not law.granular:
         fpair, e = law.central_force(rsq, energy)
         z = np.zeros(len(rsq))
         return [cc, ci, cj, dx, dy, rsq, fpair, z, z, dx * fpair, dy * fpair, None, e, None]
-    radsum, meff = state.pair_rm[:, a:b].take(cm, axis=1, mode=CLIP)
+    # row by row: a (2, b - a) slice of the (2, P) array is not contiguous, and take()
+    # would copy it whole first (measured: 2.4x the cost of the two row takes)
+    radsum = state.pair_radsum[a:b].take(cm, mode=CLIP)
+    meff = state.pair_meff[a:b].take(cm, mode=CLIP)
     vr = state.v.take(ci, axis=1, mode=CLIP)
     vr -= state.v.take(cj, axis=1, mode=CLIP)
     rw = state.rw
     wsum = rw.take(ci, mode=CLIP)
     wsum += rw.take(cj, mode=CLIP)
-    k = kinematics(dx, dy, rsq, radsum, vr[0], vr[1], wsum, meff)
+    # radsum, vr and wsum are this block's own: the kinematics overwrite them
+    k = kinematics_owned(gc[:2], rsq, radsum, vr, wsum, meff)
     history = (_at(state.shear[0], cc), _at(state.shear[1], cc)) if law.has_history else None
     ccel, fs1, fs2, new = law.pair_force(k, history, model.dt, update_history)
     shear = None if new is None else np.vstack(new)
@@ -408,14 +446,19 @@ def setup(state: State, model: Model) -> PairTerms:
 def step(state: State, model: Model, *, energy: bool = False) -> State:
     """Advance one timestep (velocity Verlet, LAMMPS order); returns ``state``."""
     v, f, x, omega, torque, dtfm, dtirot, t2, t1 = _free(state, model)
-    np.add(v, np.multiply(dtfm, f, out=t2), out=v)            # v += dt/2 f/m
+    # The first half kick scales f and torque in place: compute_forces overwrites both
+    # before anything reads them again, and an update in place streams one array less.
+    f *= dtfm
+    v += f                                                    # v += dt/2 f/m
     np.add(x, np.multiply(model.dt, v, out=t2), out=x)        # x += dt v
+    # the largest move of a free disk along x or y this step (for _maybe_rebuild)
+    moved = float(np.abs(t2, out=t2).max()) if t2.size else 0.0
     if model.granular:
-        np.add(omega, np.multiply(dtirot, torque, out=t1), out=omega)
+        torque *= dtirot
+        omega += torque
     state.step += 1
     place_wheel(state, model, state.step)
-    if needs_rebuild(state, model):
-        build_neighbors(state, model)
+    _maybe_rebuild(state, model, moved)
     compute_forces(state, model, energy=energy)
     np.add(v, np.multiply(dtfm, f, out=t2), out=v)
     if model.granular:
