@@ -289,18 +289,19 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     # touching pairs kept with one take per stacked array: half the NumPy calls of gathering
     # component by component, which is most of what a small system's step costs.
     pij = state.ij[:, a:b]
-    g = np.empty((3, b - a))
     x = state.x
-    x.take(pij[0], axis=1, out=g[:2], mode=CLIP)
+    g = x.take(pij[0], axis=1, mode=CLIP)
     d = x.take(pij[1], axis=1, mode=CLIP)
-    np.subtract(g[:2], d, out=g[:2])                   # dx, dy
-    np.multiply(g[:2], g[:2], out=d)
-    np.add(d[0], d[1], out=g[2])                      # rsq = dx dx + dy dy
+    g -= d                                            # dx, dy
+    np.multiply(g, g, out=d)
+    rsq_all = d[0]
+    rsq_all += d[1]                                   # rsq = dx dx + dy dy
     # (flatnonzero then take(mode="clip") is ~1.7x faster than compress, measured.)
     # (.nonzero()[0] is np.flatnonzero without its two Python wrappers.)
-    cm = np.less(g[2], state.pair_cut2[a:b]).nonzero()[0]
+    cm = np.less(rsq_all, state.pair_cut2[a:b]).nonzero()[0]
     gc = g.take(cm, axis=1, mode=CLIP)
-    dx, dy, rsq = gc
+    dx, dy = gc
+    rsq = rsq_all.take(cm, mode=CLIP)
     if iout is None:
         ci, cj = pij.take(cm, axis=1, mode=CLIP)
     else:           # row by row: take(out=) wants a contiguous destination
@@ -323,7 +324,7 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     wsum = rw.take(ci, mode=CLIP)
     wsum += rw.take(cj, mode=CLIP)
     # radsum, vr and wsum are this block's own: the kinematics overwrite them
-    k = kinematics_owned(gc[:2], rsq, radsum, vr, wsum, meff)
+    k = kinematics_owned(gc, rsq, radsum, vr, wsum, meff)
     history = (_at(state.shear[0], cc), _at(state.shear[1], cc)) if law.has_history else None
     ccel, fs1, fs2, new = law.pair_force(k, history, model.dt, update_history)
     shear = None if new is None else np.vstack(new)
@@ -334,7 +335,10 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     np.multiply(dy, ccel, out=fy)
     fy += fs2
     np.multiply(dx, fs2, out=tor)
-    tor -= dy * fs1
+    if out is None:
+        tor -= dy * fs1
+    else:           # only fx, fy, tor are wanted: fs1 is free to hold dy fs1
+        tor -= np.multiply(fs1, dy, out=fs1)
     tor *= k.rinv
     return [cc, ci, cj, dx, dy, rsq, ccel, fs1, fs2, fx, fy, tor, None, shear]
 
