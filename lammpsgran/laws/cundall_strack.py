@@ -80,35 +80,49 @@ class CundallStrack(GranularLaw):
         """
         kt, gamma_t, mu = self.kt, self.gamma_t, self.mu
         ccel = normal_force(k, self.kn, self.gamma_n, k.vnnr)
-        s1 = np.array(history[0], dtype=float, copy=True)
-        s2 = np.array(history[1], dtype=float, copy=True)
+        # Both components as one (2, M) array, updated in place: the same arithmetic, in the
+        # same order, as the per-component expressions in the comments (half the NumPy
+        # calls, and an update in place streams one array less through the cache).
+        d = k.d if k.d is not None else np.vstack([k.dx, k.dy])
+        vtr = k.vtr if k.vtr is not None else np.vstack([k.vtr1, k.vtr2])
+        s = np.array(history, dtype=float)           # (2, M), a copy: (s1, s2)
         if update is True:
-            s1 += k.vtr1 * dt
-            s2 += k.vtr2 * dt
-        shrmag = np.sqrt(s1 * s1 + s2 * s2)
+            s += np.multiply(vtr, dt)                 # s1 += vtr1 dt
+        q = np.multiply(s, s)
+        shrmag = q[0]
+        shrmag += q[1]
+        np.sqrt(shrmag, out=shrmag)                   # shrmag = sqrt(s1 s1 + s2 s2)
         if update is True:
-            rsht = (s1 * k.dx + s2 * k.dy) * k.rsqinv
-            s1 -= rsht * k.dx
-            s2 -= rsht * k.dy
-        damp1 = k.meff * gamma_t * k.vtr1
-        damp2 = k.meff * gamma_t * k.vtr2
-        fs1 = -(kt * s1 + damp1)
-        fs2 = -(kt * s2 + damp2)
-        fs = np.sqrt(fs1 * fs1 + fs2 * fs2)
-        fn = mu * np.abs(ccel * k.r)
-        over = fs > fn
+            p = np.multiply(s, d)
+            rsht = p[0]
+            rsht += p[1]
+            rsht *= k.rsqinv                          # rsht = (s1 dx + s2 dy) / r^2
+            s -= np.multiply(d, rsht)                 # s1 -= rsht dx
+        damp = np.multiply(vtr, k.meff * gamma_t)     # damp1 = m_eff gamma_t vtr1
+        fs = np.multiply(s, kt)
+        fs += damp
+        np.negative(fs, out=fs)                       # fs1 = -(kt s1 + damp1)
+        fsq = np.multiply(fs, fs)
+        fsm = fsq[0]
+        fsm += fsq[1]
+        np.sqrt(fsm, out=fsm)                         # |F_t|
+        fn = np.multiply(ccel, k.r)
+        np.abs(fn, out=fn)
+        fn *= mu                                      # fn = mu |ccel r|
+        over = fsm > fn
         if over.any():
+            s1, s2, fs1, fs2 = s[0], s[1], fs[0], fs[1]
             idx = np.flatnonzero(over)
             slip = idx[shrmag[idx] != 0.0]
             stuck = idx[shrmag[idx] == 0.0]
-            scale = fn[slip] / fs[slip]
+            scale = fn[slip] / fsm[slip]
             if update and kt != 0.0:
-                d1 = damp1[slip] / kt
-                d2 = damp2[slip] / kt
+                d1 = damp[0, slip] / kt
+                d2 = damp[1, slip] / kt
                 s1[slip] = scale * (s1[slip] + d1) - d1
                 s2[slip] = scale * (s2[slip] + d2) - d2
             fs1[slip] *= scale
             fs2[slip] *= scale
             fs1[stuck] = 0.0
             fs2[stuck] = 0.0
-        return ccel, fs1, fs2, (s1, s2)
+        return ccel, fs[0], fs[1], s
