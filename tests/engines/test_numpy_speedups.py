@@ -54,14 +54,18 @@ def _flying_system(seed: int = 1) -> System:
                   role=role, box=(-0.05, 0.35, -0.05, 0.35), wheel_center=c, wheel_omega=w)
 
 
-def _run(system: System, steps: int, exact_every_step: bool):
+def _exact_every_step(state, model, moved):
+    """What step() did before the bound: LAMMPS's test on every step."""
+    if integrate.needs_rebuild(state, model):
+        integrate.build_neighbors(state, model)
+
+
+def _run(system: System, steps: int):
     m_eff = AREAL * math.pi * 0.0048**2 / 2
     model, state = integrate.make_model(system, HOOKE, HOOKE.contact_time(m_eff) / 50)
     integrate.setup(state, model)
     rebuilt_at = []
     for _ in range(steps):
-        if exact_every_step:
-            state.drift_step = -10      # the bound is "lost": the exact test runs
         before = state.rebuilds
         integrate.step(state, model)
         if state.rebuilds != before:
@@ -71,7 +75,9 @@ def _run(system: System, steps: int, exact_every_step: bool):
 
 def test_rebuild_bound_rebuilds_on_the_exact_tests_steps_and_changes_no_bit(monkeypatch):
     system = _flying_system()
-    reference, ref_steps = _run(system, 600, exact_every_step=True)
+    with monkeypatch.context() as m:
+        m.setattr(integrate, "_maybe_rebuild", _exact_every_step)
+        reference, ref_steps = _run(system, 600)
     calls = []
     exact = integrate.needs_rebuild
 
@@ -80,7 +86,7 @@ def test_rebuild_bound_rebuilds_on_the_exact_tests_steps_and_changes_no_bit(monk
         return exact(state, model)
 
     monkeypatch.setattr(integrate, "needs_rebuild", counted)
-    state, steps = _run(system, 600, exact_every_step=False)
+    state, steps = _run(system, 600)
     assert len(ref_steps) >= 3, "the test system must rebuild its list several times"
     assert steps == ref_steps
     for k in ("x", "v", "omega", "f", "torque"):
@@ -90,19 +96,28 @@ def test_rebuild_bound_rebuilds_on_the_exact_tests_steps_and_changes_no_bit(monk
     assert set(steps) <= set(calls)
 
 
-def test_rebuild_bound_is_lost_when_positions_change_outside_step():
+def test_rebuild_bound_starts_afresh_when_positions_change_outside_step():
     """A state whose step counter did not come through step() (e.g. a checkpoint loaded into
-    it) gets the exact test on its next step."""
+    it) has its bound measured from the displacements on its next step, and is rebuilt
+    at once when a disk has moved past half the skin."""
     system = _flying_system(seed=2)
     m_eff = AREAL * math.pi * 0.0048**2 / 2
     model, state = integrate.make_model(system, HOOKE, HOOKE.contact_time(m_eff) / 50)
     integrate.setup(state, model)
     integrate.step(state, model)
     assert math.isfinite(state.drift) and state.drift > 0.0
+    rebuilds = state.rebuilds
     state.step += 5                      # as if the state had been replaced
-    state.x[0, 0] += 0.6 * model.skin    # one disk moved past half the skin meanwhile
+    state.x[0, 0] += 0.1 * model.skin    # a disk moved a little meanwhile: no rebuild yet,
+    integrate.step(state, model)         # but the bound holds that displacement
+    assert state.rebuilds == rebuilds
+    assert state.drift == float(np.abs(state.x - state.x_build).max())   # measured afresh
+    assert state.drift > 0.05 * model.skin
+    state.step += 5
+    state.x[0, 0] += 0.5 * model.skin    # now past half the skin: rebuilt at once
     integrate.step(state, model)
-    assert state.drift == 0.0 and state.drift_step == state.step   # rebuilt at once
+    assert state.rebuilds == rebuilds + 1
+    assert state.drift == 0.0 and state.drift_step == state.step
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

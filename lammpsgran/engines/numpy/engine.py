@@ -168,7 +168,7 @@ def load_state(state: State, model: Model, path: Path) -> dict:
     if "shear" in data:
         state.shear = data["shear"].copy()
     state.step, state.rebuilds = (int(v) for v in data["scalars"])
-    state.drift = math.inf      # positions moved since the build: test exactly next step
+    state.drift_step = -1       # positions moved since the build: the bound starts afresh
     state.pair_energy = float(data["pair_energy"])
     return {k[len(SCHEME_PREFIX):]: v for k, v in data.items() if k.startswith(SCHEME_PREFIX)}
 

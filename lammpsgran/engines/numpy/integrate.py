@@ -217,7 +217,12 @@ def _maybe_rebuild(state: State, model: Model, moved: float) -> None:
         reach = model.wheel_rate * model.wheel_reach * model.dt \
             if model.wheel.start < model.n else 0.0
         state.drift += max(moved, reach)
-    else:                       # positions changed outside step(): the bound is lost
+    elif state.x_build is not None and state.x.size:
+        # positions changed outside step() (a checkpoint loaded, another integrator): the
+        # bound starts afresh from the displacements themselves
+        d = np.subtract(state.x, state.x_build, out=_scratch(state)[:2])
+        state.drift = float(np.abs(d, out=d).max())
+    else:
         state.drift = math.inf
     state.drift_step = state.step
     # 0.99: a margin for the rounding of the sums, far larger than it can be
