@@ -191,16 +191,18 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def size_point(n: int, steps: int) -> dict:
-    """NumPy engine alone at n disks (run in a fresh process for its peak memory)."""
+def size_point(n: int, steps: int, repeats: int = 3) -> dict:
+    """NumPy engine alone at n disks (run in a fresh process for its peak memory), the
+    fastest of ``repeats`` runs: on this shared machine one run's cost drifts by 30% from
+    one second to the next, far more than the sizes differ."""
     dt = timestep()
     s = settle(packing(n), dt, SETTLE)
-    ns, info = time_numpy(s, dt, steps)
-    ns2, info2 = time_numpy(s, dt, steps)
+    runs = [time_numpy(s, dt, steps) for _ in range(max(1, repeats))]
+    ns, info = min(runs, key=lambda t: t[0])
     peak_mb = peak_rss_mb()
-    return {"n": n, "atoms": s.n, "ns_per_atom_step": min(ns, ns2), "peak_mb": peak_mb,
-            "contacts_per_disk": contacts_per_disk(s),
-            **info, "cpu_ns": min(info["cpu_ns"], info2["cpu_ns"])}
+    return {"n": n, "atoms": s.n, "ns_per_atom_step": ns, "peak_mb": peak_mb,
+            "contacts_per_disk": contacts_per_disk(s), "runs": [t[0] for t in runs],
+            **info, "cpu_ns": min(t[1]["cpu_ns"] for t in runs)}
 
 
 def main(argv=None) -> int:
@@ -211,11 +213,13 @@ def main(argv=None) -> int:
     p.add_argument("--sizes", default="1000,10000,100000")
     p.add_argument("--repeats", type=int, default=3,
                    help="alternating runs of each engine at --n (default 3)")
+    p.add_argument("--size-repeats", type=int, default=3,
+                   help="runs per size, the fastest kept (default 3)")
     p.add_argument("--size-point", type=int, help=argparse.SUPPRESS)
     p.add_argument("--json", help="also write the figures to this file")
     args = p.parse_args(argv)
     if args.size_point:
-        print(json.dumps(size_point(args.size_point, args.steps)))
+        print(json.dumps(size_point(args.size_point, args.steps, args.size_repeats)))
         return 0
 
     dt = timestep()
@@ -249,7 +253,8 @@ def main(argv=None) -> int:
     for n in [int(s) for s in args.sizes.split(",") if s]:
         steps = max(100, min(args.steps, int(5e7 / n)))
         out = subprocess.run([sys.executable, __file__, "--size-point", str(n),
-                              "--steps", str(steps)], capture_output=True, text=True, check=True)
+                              "--steps", str(steps), "--size-repeats", str(args.size_repeats)],
+                             capture_output=True, text=True, check=True)
         sizes.append(json.loads(out.stdout.strip().splitlines()[-1]))
         q = sizes[-1]
         print(f"NumPy at {n:>7d} disks: {q['ns_per_atom_step']:7.1f} ns/atom-step "
