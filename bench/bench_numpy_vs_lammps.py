@@ -1,6 +1,7 @@
 """NumPy reference engine versus LAMMPS (1 MPI rank), measured side by side in one run.
 
     python bench/bench_numpy_vs_lammps.py [--n 20000] [--steps 1000] [--sizes 1000,10000,100000]
+    python bench/bench_numpy_vs_lammps.py --against /tmp/base [--n 20000] [--rounds 40]
 
 1. A dense packing of N disks (a triangular lattice of spacing d0 with 5% vacancies, three
    radii 0.96/1.00/1.04 r0, inside a box of ghost wall disks), settled under gravity with the
@@ -205,6 +206,71 @@ def size_point(n: int, steps: int, repeats: int = 3) -> dict:
             **info, "cpu_ns": min(t[1]["cpu_ns"] for t in runs)}
 
 
+def _load_tree(root: Path) -> dict:
+    """The NumPy engine of another lammpsgran checkout ``root`` (e.g. ``git worktree add
+    /tmp/base HEAD``), imported beside this one: its modules are taken out of sys.modules
+    again, so this tree's stay in place."""
+    import importlib
+    mine = {k: m for k, m in sys.modules.items() if k == "lammpsgran" or k.startswith("lammpsgran.")}
+    for k in mine:
+        del sys.modules[k]
+    sys.path.insert(0, str(root))
+    try:
+        mods = {"integrate": importlib.import_module("lammpsgran.engines.numpy.integrate"),
+                "engine": importlib.import_module("lammpsgran.engines.numpy.engine"),
+                "laws": importlib.import_module("lammpsgran.laws")}
+        where = Path(mods["integrate"].__file__).resolve()
+        if not where.is_relative_to(Path(root).resolve()):
+            raise SystemExit(f"--against {root}: imported {where} instead")
+    finally:
+        sys.path.remove(str(root))
+        for k in [k for k in sys.modules if k == "lammpsgran" or k.startswith("lammpsgran.")]:
+            del sys.modules[k]
+        sys.modules.update(mine)
+    return mods
+
+
+def against(other: Path, n: int, steps: int, rounds: int) -> int:
+    """The NumPy engine's step loop of this tree and of ``other``, in one process, on the
+    same settled packing, in interleaved rounds of ``steps`` steps (CPU time): a 5% change
+    shows through the machine's 30% drift, which separate runs cannot resolve.  The disks
+    get a small velocity pattern first (|v| <= 1 mm/s) so that dashpot and friction act.
+    Also says whether the two trajectories are bit for bit the same."""
+    from lammpsgran.engines.numpy import engine, integrate
+    dt = timestep()
+    system = settle(packing(n), dt, SETTLE)
+    trees = [("this tree", {"integrate": integrate, "engine": engine,
+                            "laws": sys.modules["lammpsgran.laws"]}),
+             (str(other), _load_tree(other))]
+    engine.tune_allocator()
+    runs = []
+    for name, mods in trees:
+        law = mods["laws"].make_law(LAW.model, **{k: getattr(LAW, k) for k in LAW.parameters
+                                                   if hasattr(LAW, k)})
+        model, state = mods["integrate"].make_model(system, law, dt, GRAVITY)
+        mods["integrate"].setup(state, model)
+        state.v[:, :model.n_free] += 1e-3 * np.sin(np.arange(model.n_free))
+        runs.append((name, mods["integrate"], model, state, []))
+    for _ in range(rounds):
+        for name, integ, model, state, cost in runs:
+            c = time.process_time()
+            for _ in range(steps):
+                integ.step(state, model)
+            cost.append((time.process_time() - c) / (steps * model.n) * 1e9)
+    print(f"NumPy step loop at {system.n} atoms, {rounds} interleaved rounds of {steps} steps, "
+          "CPU ns/atom-step:")
+    for name, _, _, _, cost in runs:
+        print(f"  {name:40s} min {min(cost):7.1f}   20th percentile "
+              f"{np.percentile(cost, 20):7.1f}   median {np.median(cost):7.1f}")
+    a, b = runs[0][3], runs[1][3]
+    same = all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("x", "v", "omega", "f"))
+    gap = float(np.abs(a.x - b.x).max()) / D0
+    print(f"  ratio of medians {np.median(runs[0][4]) / np.median(runs[1][4]):.3f}; "
+          f"trajectories after {rounds * steps} steps: "
+          + ("bit for bit the same" if same else f"differ by up to {gap:.2e} diameters"))
+    return 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--n", type=int, default=20000)
@@ -217,7 +283,14 @@ def main(argv=None) -> int:
                    help="runs per size, the fastest kept (default 3)")
     p.add_argument("--size-point", type=int, help=argparse.SUPPRESS)
     p.add_argument("--json", help="also write the figures to this file")
+    p.add_argument("--against", type=Path, metavar="TREE",
+                   help="instead: time the NumPy step loop of this tree against the lammpsgran "
+                        "checkout TREE in one process, interleaved (at --n disks)")
+    p.add_argument("--rounds", type=int, default=40, help="rounds for --against (default 40)")
     args = p.parse_args(argv)
+    if args.against:
+        return against(args.against, args.n, max(1, min(args.steps, int(4e5 / args.n))),
+                       args.rounds)
     if args.size_point:
         print(json.dumps(size_point(args.size_point, args.steps, args.size_repeats)))
         return 0
