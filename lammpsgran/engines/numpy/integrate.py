@@ -91,7 +91,6 @@ class State:
     pair_energy: float = 0.0               # LJ energy at the last evaluation [J]
     rebuilds: int = 0
     rw: np.ndarray | None = None           # (N,) r * omega, scratch of a force evaluation
-    pair_rm: np.ndarray | None = None      # (2, P) radsum and meff stacked
     ij: np.ndarray | None = None           # (2, P) the list's i and j stacked
     out: np.ndarray | None = None          # (3, P) scratch: fx, fy, tor of the contacts
     iout: np.ndarray | None = None         # (2, P) scratch: i, j of the contacts
@@ -184,9 +183,9 @@ def build_neighbors(state: State, model: Model) -> None:
             shear[:, hit] = state.shear[:, pos[hit]]
         state.shear = shear
     state.nlist = nl
-    # radsum and meff stacked as one (2, P) array: a block gathers both in one call.
-    state.pair_rm = np.vstack([radsum, meff])
-    state.pair_radsum, state.pair_meff = state.pair_rm
+    # each its own contiguous (P,) array: a block takes them row by row, because a (2, b-a)
+    # slice of a stacked (2, P) array is not contiguous and take() copies it whole first
+    state.pair_radsum, state.pair_meff = radsum, meff
     state.ij = np.vstack([i, j])
     state.out = None
     state.pair_cut2 = radsum * radsum if model.granular else \
@@ -269,11 +268,6 @@ CHUNK = 16384
 # Gathers use mode="clip": the indices are always in range, and skipping numpy's bounds check
 # makes each gather ~35% faster (measured); it never changes a value.
 CLIP = "clip"
-
-
-def _at(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``a[idx]`` for indices known to be in range."""
-    return a.take(idx, mode=CLIP)
 
 
 def _blocks(p: int):
