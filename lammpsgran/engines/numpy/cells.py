@@ -59,7 +59,9 @@ def cell_candidates(x: np.ndarray, cell_size: float, max_cells: int | None = Non
     cx = np.minimum(((x[0] - lo[0]) / cs).astype(np.intp), nx - 1)
     cy = np.minimum(((x[1] - lo[1]) / cs).astype(np.intp), ny - 1)
     cell = cx * ny + cy
-    order = np.argsort(cell, kind="stable")
+    # any order within a cell will do: the pairs are sorted by their unique key at the end,
+    # and NumPy's default (vectorised) sort is ~5x faster than the stable one (measured)
+    order = np.argsort(cell)
     counts = np.bincount(cell, minlength=nx * ny)
     start = np.cumsum(counts) - counts
 
@@ -75,8 +77,10 @@ def cell_candidates(x: np.ndarray, cell_size: float, max_cells: int | None = Non
         firsts.append(start[nc])
         nums.append(np.where(ok, counts[nc], 0))
     src, dst = _expand(np.concatenate(firsts), np.concatenate(nums))
-    a = order[np.tile(pos, len(firsts))[src]]
-    b = order[dst]
+    # take(mode="clip") rather than fancy indexing: the indices are in range by
+    # construction, and skipping the bounds check makes each gather ~2x faster (measured)
+    a = order.take(np.tile(pos, len(firsts)).take(src, mode="clip"), mode="clip")
+    b = order.take(dst, mode="clip")
     return a, b
 
 
@@ -113,17 +117,28 @@ def neighbor_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = Non
     n = x.shape[1]
     rmax = float(radius.max()) if radius is not None and n else 0.0
     a, b = cell_candidates(x, cutoff + 2.0 * rmax)
-    dx = x[0, a] - x[0, b]
-    dy = x[1, a] - x[1, b]
-    reach = cutoff if radius is None else cutoff + radius[a] + radius[b]
-    keep = dx * dx + dy * dy < reach * reach
+    # gathers with take(mode="clip"): a and b are in range (see cell_candidates)
+    d = x.take(a, axis=1, mode="clip")
+    d -= x.take(b, axis=1, mode="clip")
+    d *= d
+    rsq = d[0]
+    rsq += d[1]
+    if radius is None:
+        reach = cutoff
+    else:
+        reach = radius.take(a, mode="clip")
+        reach += cutoff                      # (cutoff + r_a) + r_b, the order it always had
+        reach += radius.take(b, mode="clip")
+    keep = rsq < reach * reach
     if exclude is not None:
-        keep &= ~(exclude[a] & exclude[b])
-    a, b = a[keep], b[keep]
+        keep &= ~(exclude.take(a, mode="clip") & exclude.take(b, mode="clip"))
+    kept = keep.nonzero()[0]
+    a, b = a.take(kept, mode="clip"), b.take(kept, mode="clip")
     i, j = np.minimum(a, b), np.maximum(a, b)
     key = i.astype(np.int64) * n + j
-    order = np.argsort(key, kind="stable")
-    return NeighborList(i=i[order], j=j[order], key=key[order])
+    order = np.argsort(key)    # keys are unique: any sort gives this order; the default is fastest
+    return NeighborList(i=i.take(order, mode="clip"), j=j.take(order, mode="clip"),
+                        key=key.take(order, mode="clip"))
 
 
 def brute_force_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = None,
