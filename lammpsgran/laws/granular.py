@@ -64,10 +64,12 @@ def kinematics_owned(d, rsq, radsum, vr, wsum, meff) -> Kinematics:
     overwritten (they become ``overlap``, ``vtr`` and scratch); ``d``, ``rsq`` and ``meff``
     are kept and referenced by the result.
 
-    Every operation writes into one of its own operands where it can: on this machine an
-    array operation whose output is a third array costs ~1.7x one done in place (it
-    streams one more array through the cache), and the kinematics are most of a step.
-    The arithmetic is the same, in the same order, as the expressions in the comments."""
+    Every operation writes into one of its own operands where it can, and treats both
+    components in one call: on 13,712 doubles an operation whose output is a third array
+    costs ~1.7x one done in place here (one more array through the cache), though in the
+    engine, where the kinematics are a sixth of a step, the gain is a few percent.  The
+    arithmetic is the same, in the same order, as the expressions in the comments, so the
+    result is bit for bit that of the per-component form."""
     r = np.sqrt(rsq)
     rinv = np.divide(1.0, r)
     rsqinv = np.divide(1.0, rsq)
