@@ -9,8 +9,9 @@
 For each outer radius R (couette, ``--set domain.outer_radius=R --set run.steps=2000 --set
 run.dump_every=1000``): the whole ``lammpsgran run`` process with a fresh packing cache
 (wall time and peak RSS from ``/usr/bin/time -v``), the packing (manifest
-``notes.plan_time``), LAMMPS's setup and loop (manifest ``timings``: LAMMPS's own "Loop
-time" and the rest of its wall time), the same run on 2 ranks (packing cached), and
+``notes.plan_time``), LAMMPS's setup, settling stage and loop on 1 rank (manifest ``timings``:
+LAMMPS's own "Loop time" of the run and of the settling stage's chunks in ``settle.log``, and
+the rest of its wall time), the same run on 2 ranks (packing cached), and
 ``lammpsgran report`` of the run.  Then a 100-frame run of the largest size with gzipped
 dumps, its report, and MDAnalysis reading the compressed trajectory.  Prints a table and
 writes ``reference/figures/scale.png`` (cost per disk of each stage against N, log-log, with
@@ -62,7 +63,8 @@ def run_size(radius: float, work: Path, env: dict) -> dict:
     over = ["--set", f"domain.outer_radius={radius}", "--set", "run.steps=2000",
             "--set", "run.dump_every=1000"]
     one, two = work / f"R{radius}-1", work / f"R{radius}-2"
-    wall, rss, _ = timed(cli("run", "couette", *over, "--out", one, "--quiet"), env)
+    # --np 1 said outright: the default (--np auto) takes 2 ranks from ~10^4 disks here
+    wall, rss, _ = timed(cli("run", "couette", *over, "--out", one, "--np", 1, "--quiet"), env)
     m = json.loads((one / "manifest.json").read_text())
     wall2, rss2, _ = timed(cli("run", "couette", *over, "--out", two, "--np", 2, "--quiet"), env)
     m2 = json.loads((two / "manifest.json").read_text())
@@ -70,8 +72,9 @@ def run_size(radius: float, work: Path, env: dict) -> dict:
     t, t2 = m["timings"], m2["timings"]
     return {"R": radius, "n": m["n_atoms"], "n_free": m["n_free"], "whole": wall, "rss_mb": rss,
             "packing": m["notes"]["plan_time"], "cached": m["notes"]["packing_cached"],
-            "setup": t["setup_time"], "loop": t["loop_time"], "whole_2": wall2,
-            "setup_2": t2["setup_time"], "loop_2": t2["loop_time"], "rss_2_mb": rss2,
+            "setup": t["setup_time"], "settle": t.get("settle_time", 0.0),
+            "loop": t["loop_time"], "procs": t.get("loop_procs"), "whole_2": wall2,
+            "setup_2": t2["setup_time"], "procs_2": t2.get("loop_procs"), "loop_2": t2["loop_time"], "rss_2_mb": rss2,
             "report": rep, "report_rss_mb": rep_rss,
             "bytes_traj": m["dump"]["traj_bytes_per_atom_frame"],
             "bytes_contacts": m["dump"]["contacts_bytes_per_atom_frame"]}
@@ -81,7 +84,7 @@ def frames_run(radius: float, work: Path, env: dict) -> dict:
     out = work / f"R{radius}-frames"
     over = ["--set", f"domain.outer_radius={radius}", "--set", "run.steps=2000",
             "--set", "run.dump_every=20", "--set", "run.dump.compress=gzip"]
-    wall, rss, _ = timed(cli("run", "couette", *over, "--out", out, "--quiet"), env)
+    wall, rss, _ = timed(cli("run", "couette", *over, "--out", out, "--np", 1, "--quiet"), env)
     m = json.loads((out / "manifest.json").read_text())
     rep, rep_rss, _ = timed(cli("report", out), env)
     code = ("import sys, time, lammpsgran; t = time.perf_counter(); "
@@ -121,7 +124,8 @@ def chart(rows: list[dict], path: Path) -> dict:
     import matplotlib.pyplot as plt
     n = np.array([r["n"] for r in rows], float)
     stages = {"whole process": "whole", "packing": "packing", "LAMMPS setup": "setup",
-              "loop (2000 steps)": "loop", "report": "report", "loop, 2 ranks": "loop_2"}
+              "settling (run.settle)": "settle", "loop (2000 steps)": "loop",
+              "report": "report", "loop, 2 ranks": "loop_2"}
     fig, ax = plt.subplots(figsize=(7, 4.6))
     slopes = {}
     for label, key in stages.items():
@@ -135,7 +139,7 @@ def chart(rows: list[dict], path: Path) -> dict:
     ax.set_xlabel("atoms N")
     ax.set_ylabel("cost per atom [us]")
     ax.set_title("lammpsgran couette, 2000 steps: cost per atom of each stage\n"
-                 "(slope 0 = O(N); 2-core machine shared with other work)", fontsize=9)
+                 "(1 rank unless marked; slope 0 = O(N); 2-core machine)", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7.5)
     fig.savefig(path, dpi=120, bbox_inches="tight")
@@ -167,12 +171,13 @@ def main() -> None:
         frames = None if args.no_frames else frames_run(radii[-1], work, env)
         if frames:
             print(json.dumps(frames), flush=True)
-    print("\n| disks | whole process | packing | LAMMPS setup / loop, 1 rank | setup / loop, "
-          "2 ranks | loop speed-up | report | peak RSS run / report |")
+    print("\n| disks | whole process | packing | LAMMPS setup / settling / loop, 1 rank | setup "
+          "/ loop, 2 ranks | loop speed-up | report | peak RSS run / report |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['n']:,} (R = {r['R']} m) | {r['whole']:.1f} s | {r['packing']:.1f} s | "
-              f"{r['setup']:.2f} / {r['loop']:.1f} s | {r['setup_2']:.2f} / {r['loop_2']:.1f} s | "
+              f"{r['setup']:.2f} / {r['settle']:.1f} / {r['loop']:.2f} s | "
+              f"{r['setup_2']:.2f} / {r['loop_2']:.2f} s | "
               f"{r['loop'] / r['loop_2']:.2f}x | {r['report']:.1f} s | {r['rss_mb']:.0f} / "
               f"{r['report_rss_mb']:.0f} MB |")
     print("\nbytes per atom-frame (default %.16e text, 13 columns): traj "

@@ -35,7 +35,8 @@ Progress = Callable[[int], None]   # called with the last completed step
 @dataclass
 class RunResult:
     """How a run ended.  ``timings`` [s]: ``setup_time``, ``run_time`` (the step loop, with
-    its dumps) and whatever else the engine measured; ``versions``: what ran it."""
+    its dumps), ``settle_time`` (the settling stage, when one ran; not in ``setup_time``) and
+    whatever else the engine measured; ``versions``: what ran it."""
 
     status: str
     message: str = ""

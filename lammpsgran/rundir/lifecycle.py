@@ -159,8 +159,8 @@ class RunDirError(ValueError):
 
 
 #: what lammpsgran writes into a run directory; ``--force`` removes these and nothing else
-ARTIFACTS = ("scene.toml", "in.lammps", "manifest.json", "traj.dump", "contacts.dump",
-             "thermo.csv", "log.lammps", LOCK, "report.html", "figures", "checkpoint",
+ARTIFACTS = ("scene.toml", "in.lammps", "atoms.data", "manifest.json", "traj.dump",
+             "contacts.dump", "traj.dump.gz", "contacts.dump.gz", "thermo.csv", "log.lammps", LOCK, "report.html", "figures", "checkpoint",
              "photoelastic_*.png", "manifest.json.tmp", LOCK + ".tmp")
 
 

@@ -71,6 +71,12 @@ def test_settled_couette_starts_without_an_overlap_burst(couette_runs):
     # the measured run still starts at step 0 with the wheel turning from there
     assert settled.thermo["step"][0] == 0
     assert settled.manifest["steps_done"] == settled.manifest["steps"]
+    # the stage's cost is its own timing (the wall time the deck prints after it), not
+    # LAMMPS setup: the parts add up to LAMMPS's wall time
+    t, tu = settled.manifest["timings"], unsettled.manifest["timings"]
+    assert t["settle_time"] > 0 and "settle_time" not in tu
+    assert t["setup_time"] + t["settle_time"] + t["loop_time"] == pytest.approx(
+        t["lammps_wall_time"], rel=1e-9)
 
 
 def test_default_start_comes_from_the_steady_state_criterion(couette_runs):

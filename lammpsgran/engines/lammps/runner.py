@@ -92,13 +92,31 @@ def loop_timing(log: Path) -> dict:
     return {"loop_time": float(t), "loop_procs": int(procs), "loop_steps": int(steps)}
 
 
-def _split_timings(out: dict, wall: float, log: Path) -> dict:
-    """Add LAMMPS's loop time and ``setup_time`` = the rest of the LAMMPS wall time (start,
-    read_data, the run's setup: first neighbour lists and forces, and finishing)."""
+_SETTLED = re.compile(r"^settled: .* in (\S+) s wall time", re.M)
+
+
+def settle_timing(log: Path) -> float | None:
+    """The settling stage's wall time [s] (its chunks' loops and setups), as the deck prints
+    it into ``log.lammps`` after the stage, or None when the log has none."""
+    try:
+        found = _SETTLED.findall(Path(log).read_text(errors="replace"))
+    except OSError:
+        return None
+    return float(found[-1]) if found else None
+
+
+def _split_timings(out: dict, wall: float, log: Path, settled: bool = True) -> dict:
+    """Add LAMMPS's loop time, ``settle_time`` (the settling stage's wall time, when the deck
+    has one and this process ran it: ``settled`` is false for a resume, which skips the
+    stage) and ``setup_time`` = the rest of the LAMMPS wall time (start, read_data, the run's
+    setup: first neighbour lists and forces, and finishing)."""
     out.update(loop_timing(log))
     out["lammps_wall_time"] = wall
+    settle = settle_timing(log) if settled else None
+    if settle is not None and settle <= wall:
+        out["settle_time"] = settle
     if "loop_time" in out:
-        out["setup_time"] = max(0.0, wall - out["loop_time"])
+        out["setup_time"] = max(0.0, wall - out["loop_time"] - out.get("settle_time", 0.0))
     return out
 
 
@@ -241,7 +259,8 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None, *,
                 lmp.commands_string(ck.final_commands(deck))
     finally:
         lmp.close()
-    return _split_timings(out, time.perf_counter() - t0, rundir / "log.lammps")
+    return _split_timings(out, time.perf_counter() - t0, rundir / "log.lammps",
+                          settled=resume_from is None)
 
 
 def lmp_command() -> list[str]:
@@ -366,7 +385,8 @@ def run_subprocess(deck_path: Path, rundir: Path, steps: int, nprocs: int = 1,
     if halted:
         raise UnstableRun(f"kinetic energy exploded or became NaN ({halted})", last)
     return _split_timings({"run_time": wall, "setup_time": 0.0, "steps_done": last,
-                           "command": " ".join(cmd)}, wall, Path(rundir) / "log.lammps")
+                           "command": " ".join(cmd)}, wall, Path(rundir) / "log.lammps",
+                          settled=resume_from is None)
 
 
 def _result(fn) -> RunResult:

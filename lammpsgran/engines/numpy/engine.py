@@ -273,13 +273,16 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     t_loop = t0
     c_loop = time.process_time()
     start = 0
+    settle_time = None
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             problem = None
             if resume_from is None:
                 if settle_steps:
+                    t_settle = time.perf_counter()
                     problem = settle(state, model, settle_steps, max(1, settle_every),
                                      energy_limit)
+                    settle_time = time.perf_counter() - t_settle
                 scheme.setup(state, model)
                 writer.frame(state)
             else:
@@ -317,12 +320,12 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     cpu_loop = time.process_time() - c_loop
     wall, loop = t_end - t0, t_end - t_loop
     done = state.step
-    return {
+    out = {
         "status": status,
         "message": message or f"{done} steps done",
         "steps_done": int(done),
         "wall_time": wall,
-        "setup_time": t_loop - t0,
+        "setup_time": t_loop - t0 - (settle_time or 0.0),
         "run_time": loop,            # the step loop, with its dumps (as LAMMPS's Loop time)
         # the loop's CPU time: on a machine shared with other work the wall time also holds
         # the time this process waited for a core (LAMMPS prints the same as "% CPU use")
@@ -332,6 +335,9 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
         "skin": model.skin,
         "integrator": scheme.name,
     }
+    if settle_time is not None:   # its own figure, as the LAMMPS engine's settle.log gives it
+        out["settle_time"] = settle_time
+    return out
 
 
 class NumpyEngine(Engine):
