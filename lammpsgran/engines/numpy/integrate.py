@@ -397,12 +397,20 @@ def pair_terms(state: State, model: Model, *, update_history: bool, energy: bool
 def compute_forces(state: State, model: Model, *, setup: bool = False,
                    energy: bool = False) -> None:
     """Pair forces and torques, then gravity on free disks and the freeze of wall disks."""
-    n = model.n
     # only what the accumulation needs is gathered from the blocks: i, j, fx, fy, tor, energy
     # a run's setup keeps the history's Coulomb rescale but does not advance it (see
     # CundallStrack.pair_force): "setup", not False
     i, j, fx, fy, tor, e = _evaluate(state, model, model.law, "setup" if setup else True,
                                      energy, _FORCE_FIELDS)
+    accumulate(state, model, i, j, fx, fy, tor, e if energy else None)
+
+
+def accumulate(state: State, model: Model, i, j, fx, fy, tor, e=None) -> None:
+    """Per-contact forces (on ``i``, minus on ``j``) and torques summed into ``state.f`` and
+    ``state.torque``, then gravity on the free disks and the freeze of the wall disks; ``e``
+    (per-contact energies, or None) sets ``state.pair_energy``.  The one assembly of forces
+    for every integrator."""
+    n = model.n
     if model.granular:
         np.add(np.bincount(i, tor, n), np.bincount(j, tor, n), out=state.torque)
         state.torque *= model.neg_radius
@@ -418,7 +426,7 @@ def compute_forces(state: State, model: Model, *, setup: bool = False,
         frozen = slice(nf, nf + model.n_wall)
         state.f[:, frozen] = 0.0
         state.torque[frozen] = 0.0
-    if energy and e is not None:
+    if e is not None:
         state.pair_energy = float(e.sum())
 
 

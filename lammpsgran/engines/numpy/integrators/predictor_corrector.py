@@ -77,8 +77,7 @@ class PredictorCorrector:
     # ------------------------------------------------------------------ forces
     def forces(self, state, model, *, setup: bool = False, energy: bool = False) -> None:
         """The engine's force evaluation with the onset/exit correction, then gravity and
-        the freeze of wall disks (as :func:`integrate.compute_forces`)."""
-        n = model.n
+        the freeze of wall disks (:func:`integrate.accumulate`, as ``compute_forces``)."""
         self._carry(state)
         q = self._gaps(state)
         cc, i, j, dx, dy, rsq, fx, fy, tor, e = integrate._evaluate(
@@ -111,21 +110,7 @@ class PredictorCorrector:
                     rows = np.concatenate([rows, corr], axis=1)
         self.q_prev, self.f_prev = q, f_now
         fx, fy, tor = rows
-        if model.granular:
-            np.add(np.bincount(terms_i, tor, n), np.bincount(terms_j, tor, n), out=state.torque)
-            state.torque *= model.neg_radius
-        np.subtract(np.bincount(terms_i, fx, n), np.bincount(terms_j, fx, n), out=state.f[0])
-        np.subtract(np.bincount(terms_i, fy, n), np.bincount(terms_j, fy, n), out=state.f[1])
-        nf = model.n_free
-        if model.gacc != (0.0, 0.0):
-            state.f[0, :nf] += model.gforce[0]
-            state.f[1, :nf] += model.gforce[1]
-        if model.granular:
-            frozen = slice(nf, nf + model.n_wall)
-            state.f[:, frozen] = 0.0
-            state.torque[frozen] = 0.0
-        if energy and e is not None:
-            state.pair_energy = float(e.sum())
+        integrate.accumulate(state, model, terms_i, terms_j, fx, fy, tor, e if energy else None)
 
     # ------------------------------------------------------------- checkpoints
     def saved(self) -> dict:
