@@ -93,13 +93,12 @@ def frames_run(radius: float, work: Path, env: dict) -> dict:
             "print('MDANALYSIS', n, len(u.atoms), time.perf_counter() - t, file=sys.stderr)")
     md, md_rss, err = timed([PY, "-c", code], env)      # one read, timed (it takes minutes)
     got = re.search(r"MDANALYSIS (\d+) (\d+)", err)
-    out_md = [got.group(1)] if got else []
     return {"R": radius, "n": m["n_atoms"], "frames": m["dump"]["frames"], "whole": wall,
             "rss_mb": rss, "loop": m["timings"]["loop_time"], "report": rep,
             "report_rss_mb": rep_rss, "bytes_traj_gz": m["dump"]["traj_bytes_per_atom_frame"],
             "bytes_contacts_gz": m["dump"]["contacts_bytes_per_atom_frame"],
             "mdanalysis_s": md, "mdanalysis_rss_mb": md_rss,
-            "mdanalysis_frames": int(out_md[0]) if out_md else None}
+            "mdanalysis_frames": int(got.group(1)) if got else None}
 
 
 def report_only(rundir: Path, repeat: int) -> None:

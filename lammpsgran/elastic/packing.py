@@ -153,6 +153,13 @@ def solve_packing(frame: PackingFrame, *, width=None, modes=None, youngs_modulus
     return PackingSolutions.of(sols)
 
 
+# the arrays of a point-load PackingSolutions: per disk, per load (grouped by disk, ``ptr``
+# and ``count`` say where), and the scalars all disks share
+_PER_DISK = ("R", "alpha", "beta", "body", "beta_rot", "S", "T", "c1", "c2", "c3")
+_PER_LOAD = ("zk", "Fk", "zkx", "zky", "gx", "gy")
+_SCALARS = ("modes", "E", "nu")
+
+
 class PackingSolutions:
     """The stress fields of the disks of a packing: a sequence of DiskSolution-or-None that
     also evaluates ``sigma_1 - sigma_2`` at many points of many disks in one vectorised pass
@@ -204,8 +211,8 @@ class PackingSolutions:
 
     def take(self, rows) -> "PackingSolutions":
         """The solutions of disks ``rows`` (int indices or a boolean mask), in that order."""
-        rows = np.arange(self._n)[np.asarray(rows)] if np.asarray(rows).dtype == bool \
-            else np.asarray(rows, dtype=np.intp).ravel()
+        rows = np.asarray(rows)
+        rows = np.flatnonzero(rows) if rows.dtype == bool else rows.astype(np.intp).ravel()
         if self._sols is not None:
             return PackingSolutions(rows.size, sols=[self._sols[k] for k in rows])
         a = self._a
@@ -213,10 +220,10 @@ class PackingSolutions:
         ptr = np.zeros(rows.size + 1, dtype=np.intp)
         np.cumsum(cnt, out=ptr[1:])
         src = np.repeat(a["ptr"][rows], cnt) + (np.arange(int(ptr[-1])) - np.repeat(ptr[:-1], cnt))
-        out = {k: (v[rows] if isinstance(v, np.ndarray) and v.shape[:1] == (self._n,) else v)
-               for k, v in a.items()}
-        out.update(ptr=ptr, count=cnt, zk=a["zk"][src], Fk=a["Fk"][src])
-        out.update({k: a[k][src] for k in ("zkx", "zky", "gx", "gy")})
+        out = {k: a[k] for k in _SCALARS}
+        out.update({k: a[k][rows] for k in _PER_DISK})
+        out.update({k: a[k][src] for k in _PER_LOAD})
+        out.update(ptr=ptr, count=cnt)
         return PackingSolutions(rows.size, arrays=out)
 
     def principal_difference(self, disk, x, y) -> np.ndarray:
