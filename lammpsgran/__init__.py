@@ -14,9 +14,10 @@ Heavy modules (lammps, MDAnalysis, matplotlib) load only when a function needs t
 from lammpsgran._version import __version__  # noqa: E402,F401
 
 from lammpsgran.scene.model import Scene, SceneError, load_scene  # noqa: E402
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
-def run(scene, out, *, engine: str = "lammps", overrides=None, np=1, progress=True,
+def run(scene, out, *, engine: str = DEFAULT_ENGINE, overrides=None, np=1, progress=True,
         exist: str = "replace"):
     """Run a scene (name, path, dict or Scene) into run directory ``out``; returns the manifest.
 

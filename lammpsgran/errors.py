@@ -72,3 +72,10 @@ class MessageInputError(InputError):
 
     def __reduce__(self):
         return (type(self), (self.message, self.key, self.value))
+
+
+class SceneError(InputError):
+    """Invalid scene input: ``key`` is the dotted key, ``value`` the offending value and
+    ``allowed`` what would be accepted.  The command line turns it into exit status 2.
+    Raised by every check of the scene schema and of a contact law's parameters (both below
+    the scene layer: :mod:`lammpsgran.converters`)."""

@@ -7,19 +7,24 @@ A **relative error bound on named observables of the scene's stiffest contact** 
 with the smallest ``m_eff``), **for the worst onset phase**, as integrated **by the engine and
 integrator that run**:
 
-* Hooke family: the restitution ``e`` and the contact duration ``t_c`` of a head-on
-  collision, ``|e_dt / e - 1| <= accuracy`` and ``|t_c,dt / t_c - 1| <= accuracy``, where
-  ``e, t_c`` are the exact values of the law the engine integrates, from the law's own 1-D
-  collision model (:meth:`~lammpsgran.laws.base.GranularLaw.collision_accel`; ciamarra runs
-  exactly in both engines, in LAMMPS as the ``gran/ciamarra`` plugin -- where the plugin
-  cannot be built, LAMMPS runs the ``gran/hooke`` mapping at the exact law's dt, and the
-  mapping's departure from the law is the warning in ``notes.lammps_plugin``).  ``t_c,dt``
-  is the time between the crossings of zero overlap
+* A touching law (:attr:`~lammpsgran.laws.ContactLaw.touching`): the restitution ``e`` and
+  the contact duration ``t_c`` of a head-on collision, ``|e_dt / e - 1| <= accuracy`` and
+  ``|t_c,dt / t_c - 1| <= accuracy``, where ``e, t_c`` are the exact values of the law, from
+  the law's own 1-D collision model
+  (:meth:`~lammpsgran.laws.base.ContactLaw.collision_accel`, derived from its NumPy force or
+  a closed form checked against it; every law runs exactly in both engines -- ciamarra in
+  LAMMPS as the ``gran/ciamarra`` plugin; where the plugin cannot be built, LAMMPS runs its
+  fallback at this dt and the fallback's departure from the law is the warning in
+  ``notes.lammps_plugin``).  ``t_c,dt`` is the time between the crossings of zero overlap
   of the incoming and the outgoing free-flight lines -- the delay a collision imposes on the
-  trajectories, which does not depend on where the dump frames fall.
-* Lennard-Jones (``e = 1``): the energy error of a head-on collision at twice the rms speed,
-  ``max_t |E(t) - E0| / KE0`` (or of the small oscillation about ``r_min`` when nothing
-  moves), over the whole collision.
+  trajectories, which does not depend on where the dump frames fall.  A law whose collision
+  depends on the impact speed (Hertz) is measured at the scene's impact speed
+  (:func:`lammpsgran.plan.impact_speed`, carried by the :class:`~lammpsgran.laws.Pair`).
+* A potential (Lennard-Jones, ``e = 1``): the energy error of a head-on collision at the
+  impact speed, ``max_t |E(t) - E0| / KE0`` (or of the small oscillation about ``r_min``
+  when nothing moves), over the whole collision, with the law's own 1-D model
+  (:meth:`~lammpsgran.laws.lennard_jones.LennardJones.collision_accel` and
+  ``collision_energy``).
 
 **The onset phase.**  A contact starts at a random instant between two steps; because a
 dashpot's force jumps at first contact, the discrete result depends on that instant (LAMMPS's
@@ -36,12 +41,14 @@ Integrators and their bounds
 ----------------------------
 Each integrator is one file of :mod:`lammpsgran.integrators` (``run.integrator``; LAMMPS runs
 those with ``Integrator.lammps`` set, velocity Verlet).  Each bound is for the linear contact
-``x'' = -w^2 x - gamma x'`` (``w^2 = kn/m_eff``, ``gamma = gamma_n``), derived in the
-integrator's docstring, and checked against the one-step map's spectral radius
+``x'' = -w^2 x - gamma x'`` (the law's :meth:`~lammpsgran.laws.ContactLaw.stability_mode`:
+``w^2 = kn/m_eff``, ``gamma = gamma_n`` for the linear laws; for Hertz the tangent stiffness
+at the peak overlap of the impact), derived in the integrator's docstring, and checked against the one-step map's spectral radius
 (:func:`amplification`) in the tests.  The one-dimensional collision model (:func:`collide`)
 applies each integrator's own ``run_1d`` -- the scheme as the engine steps a pair (the tests
 run both and compare).  The functions here take the integrator the engine runs: which one
-that is, is the engines' business (``engine.runs(integrator)``).
+that is, is the engines' business (``engine.runs(integrator)``); they do not depend on the
+engine (every law runs exactly on both).
 """
 
 from __future__ import annotations
@@ -57,8 +64,7 @@ from lammpsgran.integrators.predictor_corrector import (  # noqa: F401  (re-expo
     onset_exit_correction, predictor_corrector_bound)
 from lammpsgran.integrators.verlet import verlet_bound  # noqa: F401  (re-exported)
 from lammpsgran.errors import InputError
-from lammpsgran.laws import ContactLaw
-from lammpsgran.laws.lennard_jones import lj_force
+from lammpsgran.laws import ContactLaw, Pair, as_pair
 
 SAFETY = 0.8
 PHASES = 64           # onset phases of the search
@@ -85,37 +91,40 @@ def stability_bound(kn: float, gamma_n: float, m_eff: float) -> float:
     return verlet_bound(math.sqrt(kn / m_eff), gamma_n)
 
 
-def law_bound(law: ContactLaw, m_eff: float, integrator: str = DEFAULT_INTEGRATOR) -> float:
-    """The linear stability bound [s] of ``law`` as integrated by ``integrator``, for a pair
-    of ``m_eff`` [kg]: the law's mode (:meth:`~lammpsgran.laws.base.ContactLaw.stability_mode`)
-    through the integrator's own :meth:`~lammpsgran.integrators.base.Integrator.law_bound`
-    (0 where no damped step is stable)."""
-    return integrators.integrator(integrator).law_bound(law, m_eff)[0]
+def law_bound(law: ContactLaw, pair: "Pair | float",
+              integrator: str = DEFAULT_INTEGRATOR) -> float:
+    """The linear stability bound [s] of ``law`` as integrated by ``integrator``, for
+    ``pair`` (a :class:`~lammpsgran.laws.Pair`, or its ``m_eff`` [kg]): the law's mode
+    (:meth:`~lammpsgran.laws.base.ContactLaw.stability_mode`) through the integrator's own
+    :meth:`~lammpsgran.integrators.base.Integrator.law_bound` (0 where no damped step is
+    stable)."""
+    return integrators.integrator(integrator).law_bound(law, pair)[0]
 
 
 # ------------------------------------------------------- one-dimensional collision model
-def collide(law: ContactLaw, m_eff: float, v0: float, dt: float, *, phases: int = PHASES,
-            r0: float = 0.0, integrator: str = DEFAULT_INTEGRATOR) -> dict:
+def collide(law: ContactLaw, pair: "Pair | float", v0: float, dt: float, *,
+            phases: int = PHASES, r0: float = 0.0,
+            integrator: str = DEFAULT_INTEGRATOR) -> dict:
     """Integrate head-on collisions of one pair for ``phases`` onset phases at once.
 
-    ``law`` as integrated (pass ``law.as_run_by(engine)``).  Hooke family: the overlap starts
-    at ``-v0 dt (1 + phi)``, ``phi = (k + 1/2)/phases`` (contact starts in the second step).
-    Returns ``e`` (phases,) -- for the midpoint rule, whose outgoing velocity alternates
-    between two values (its parasitic root), ``e`` and ``e_alt`` are the two --, ``tc`` (phases,) [s] (free-flight crossings,
-    see the module docstring), ``peak`` overlap [m].  Lennard-Jones: the separation starts
-    at ``cutoff`` moving in at ``v0`` (``r0 > 0``: released at rest from ``r0``);
-    ``energy_error`` (phases,).
+    A touching law: the overlap starts at ``-v0 dt (1 + phi)``, ``phi = (k + 1/2)/phases``
+    (contact starts in the second step).  Returns ``e`` (phases,) -- for the midpoint rule,
+    whose outgoing velocity alternates between two values (its parasitic root), ``e`` and
+    ``e_alt`` are the two --, ``tc`` (phases,) [s] (free-flight crossings, see the module
+    docstring), ``peak`` overlap [m].  A potential: the separation starts at ``cutoff``
+    moving in at ``v0`` (``r0 > 0``: released at rest from ``r0``); ``energy_error``
+    (phases,).
     """
     integrators.integrator(integrator)
     phi = (np.arange(phases) + 0.5) / phases
-    if law.is_granular:
-        return _collide_granular(law, m_eff, v0, dt, phi, integrator)
-    return _collide_lj(law, m_eff, v0, dt, phi, r0, integrator)
+    if law.touching:
+        return _collide_touching(law, as_pair(pair), v0, dt, phi, integrator)
+    return _collide_potential(law, as_pair(pair), v0, dt, phi, r0, integrator)
 
 
-def _collide_granular(law, m_eff, v0, dt, phi, integrator):
-    # the law's own collision model (a law that is not a linear spring-dashpot says so there)
-    accel = law.collision_accel(m_eff)
+def _collide_touching(law, pair, v0, dt, phi, integrator):
+    # the law's own collision model
+    accel = law.collision_accel(pair)
 
     peak = np.zeros(len(phi))
     seen = np.zeros(len(phi), bool)
@@ -131,7 +140,9 @@ def _collide_granular(law, m_eff, v0, dt, phi, integrator):
     # one whole free step before the contact step, as in any run (the midpoint rule's
     # starter step is then free flight, as in the engine)
     x0 = -v0 * dt * (phi + 1.0)
-    n_max = int(20 * math.pi / (law.natural_frequency(m_eff) * dt)) + 50
+    # long enough for 10 contacts of the law's own duration (a pair that sticks never ends)
+    t_unit = law.time_unit(Pair(pair.m_eff, pair.r_eff, v0))
+    n_max = int(20 * t_unit / dt) + 50
     scheme = integrators.integrator(integrator)
     x, u, xp, up, n = scheme.run_1d(accel, lambda x: x, x0, np.full_like(phi, v0), dt,
                                     n_max, stop)
@@ -148,24 +159,14 @@ def _collide_granular(law, m_eff, v0, dt, phi, integrator):
     return res
 
 
-def _collide_lj(law, m_eff, v0, dt, phi, r0, integrator):
-    eps, sig, rc = law.epsilon, law.sigma, law.cutoff
-
-    def accel(r, u):   # on the coordinate r (repulsive positive)
-        return np.where(r < rc, lj_force(np.maximum(r, 1e-3 * sig), eps, sig), 0.0) / m_eff
-
-    u_rc = 4 * eps * ((sig / rc) ** 12 - (sig / rc) ** 6)
-
-    def energy(r, u):
-        # shifted by U(rc): lj/cut's energy jumps there by U(rc) (its force does not), which
-        # is no error of the integration
-        sr6 = (sig / np.maximum(r, 1e-3 * sig)) ** 6
-        return 0.5 * m_eff * u**2 + np.where(r < rc, 4 * eps * (sr6 * sr6 - sr6) - u_rc, 0.0)
-
+def _collide_potential(law, pair, v0, dt, phi, r0, integrator):
+    rc = law.cutoff
+    accel = law.collision_accel(pair)     # on the separation r (repulsive positive)
+    energy = law.collision_energy(pair)
     if r0 > 0:
         r = np.full_like(phi, r0)
         u = np.zeros_like(phi)
-        n_steps = int(20 * law.time_unit(m_eff) / dt) + 10   # 20 periods
+        n_steps = int(20 * law.time_unit(pair) / dt) + 10   # 20 periods
     else:
         r = rc - v0 * dt * phi + 1e-12
         u = np.full_like(phi, -v0)
@@ -180,27 +181,27 @@ def _collide_lj(law, m_eff, v0, dt, phi, r0, integrator):
 
     integrators.integrator(integrator).run_1d(accel, lambda r: rc - r, r, u, dt, n_steps,
                                               stop)
+    m_eff, eps = pair.m_eff, law.energy_scale()
     scale = np.maximum(np.abs(e0), 0.5 * m_eff * v0**2) if r0 <= 0 else \
         np.maximum(np.abs(e0 + eps), 1e-300)   # oscillation energy above the well's bottom
     return {"energy_error": worst / scale, "e": np.ones_like(phi)}
 
 
-def collision_errors(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
-                     engine: str = "lammps", integrator: str = DEFAULT_INTEGRATOR,
-                     phases: int = PHASES, **kw) -> dict:
-    """The worst-phase relative errors at this dt, for the law and integrator ``engine``
-    runs (:meth:`~lammpsgran.laws.base.ContactLaw.as_run_by`; ciamarra is exact in both).  Returns ``{"restitution",
+def collision_errors(law: ContactLaw, pair: "Pair | float", v0: float, dt: float, *,
+                     integrator: str = DEFAULT_INTEGRATOR, phases: int = PHASES,
+                     **kw) -> dict:
+    """The worst-phase relative errors at this dt.  Returns ``{"restitution",
     "contact_time", "error" (the larger), "restitution_range" (min, max of e_dt/e - 1),
-    "contact_time_range"}`` for the Hooke family, ``{"energy", "error"}`` for Lennard-Jones.
-    ``integrator`` is the one the engine runs (the caller checked ``engine.runs(integrator)``,
-    :mod:`lammpsgran.engines`)."""
-    run = law.as_run_by(engine)
-    if not law.is_granular:
-        err = float(np.max(collide(run, m_eff, v0, dt, phases=phases, integrator=integrator,
+    "contact_time_range"}`` for a touching law, ``{"energy", "error"}`` for a potential.
+    ``integrator`` is the one the engine runs (the caller checked
+    ``engine.runs(integrator)``, :mod:`lammpsgran.engines`)."""
+    pair = as_pair(pair)
+    if not law.touching:
+        err = float(np.max(collide(law, pair, v0, dt, phases=phases, integrator=integrator,
                                    **kw)["energy_error"]))
         return {"energy": err, "error": err}
-    res = collide(run, m_eff, v0, dt, phases=phases, integrator=integrator)
-    e_th, tc_th = run.collision(m_eff)
+    res = collide(law, pair, v0, dt, phases=phases, integrator=integrator)
+    e_th, tc_th = law.collision(Pair(pair.m_eff, pair.r_eff, v0))
     es = [res["e"]] + ([res["e_alt"]] if "e_alt" in res else [])
     tcs = [res["tc"]] + ([res["tc_alt"]] if "tc_alt" in res else [])
     de = np.concatenate([(e - e_th) / e_th if e_th > 0 else e for e in es])
@@ -216,22 +217,21 @@ def collision_errors(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
             "contact_time_range": [float(dtc.min()), float(dtc.max())]}
 
 
-def collision_error(law: ContactLaw, m_eff: float, v0: float, dt: float, *,
-                    engine: str = "lammps", integrator: str = DEFAULT_INTEGRATOR,
-                    **kw) -> float:
+def collision_error(law: ContactLaw, pair: "Pair | float", v0: float, dt: float, *,
+                    integrator: str = DEFAULT_INTEGRATOR, **kw) -> float:
     """The error ``run.accuracy`` bounds at this dt (:func:`collision_errors`' ``error``)."""
-    return collision_errors(law, m_eff, v0, dt, engine=engine, integrator=integrator,
-                            **kw)["error"]
+    return collision_errors(law, pair, v0, dt, integrator=integrator, **kw)["error"]
 
 
-def peak_error(law: ContactLaw, m_eff: float, dt: float, engine: str = "lammps",
-               integrator: str = DEFAULT_INTEGRATOR) -> float:
+def peak_error(law: ContactLaw, pair: "Pair | float", dt: float,
+               integrator: str = DEFAULT_INTEGRATOR, v0: float = 1.0) -> float:
     """Worst relative error of the peak overlap (hence peak contact force) of a head-on
-    collision at this dt, over onset phases (reported beside the chosen dt)."""
-    run = law.as_run_by(engine)
-    tc = run.contact_time(m_eff)
-    fine = collide(run, m_eff, 1.0, tc / 4000, integrator=DEFAULT_INTEGRATOR)["peak"].max()
-    coarse = collide(run, m_eff, 1.0, dt, integrator=integrator)["peak"]
+    collision at this dt and impact speed ``v0``, over onset phases (reported beside the
+    chosen dt)."""
+    pair = as_pair(pair)
+    tc = law.time_unit(Pair(pair.m_eff, pair.r_eff, v0))
+    fine = collide(law, pair, v0, tc / 4000, integrator=DEFAULT_INTEGRATOR)["peak"].max()
+    coarse = collide(law, pair, v0, dt, integrator=integrator)["peak"]
     return float(np.max(np.abs(coarse - fine)) / fine)
 
 
@@ -239,37 +239,44 @@ class NoStableStep(InputError):
     """The integrator has no stable timestep for this law (the midpoint rule with damping)."""
 
 
-def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0.0,
-                engine: str = "lammps", integrator: str = DEFAULT_INTEGRATOR) -> dict:
+def _no_stable_step(law, pair, integrator, g) -> NoStableStep:
+    stable = [n for n, c in integrators.REGISTRY.items() if c.law_bound(law, pair)[0] > 0]
+    return NoStableStep("run.integrator", integrator,
+                        f"unstable for every dt with damping (gamma = {g:g} 1/s: the "
+                        f"parasitic root of the seed's eq. 26 grows like exp(gamma t/2)); "
+                        f"use {' or '.join(repr(n) for n in stable)}, or give run.dt "
+                        f"to watch it fail")
+
+
+def accurate_dt(law: ContactLaw, pair: "Pair | float", accuracy: float,
+                integrator: str = DEFAULT_INTEGRATOR) -> dict:
     """The largest dt whose worst-phase errors are <= ``accuracy`` (walk down, then bisect on
-    a log scale), times :data:`SAFETY`, verified with :data:`VERIFY_PHASES` phases.  Returns
-    the chosen ``dt`` and what the manifest shows (``notes.dt_auto``): the predicted errors
-    at that dt, the rule, the bound.  ``integrator``: the one the engine runs."""
+    a log scale), times :data:`SAFETY`, verified with :data:`VERIFY_PHASES` phases, for
+    ``pair`` at its impact speed (``pair.speed``; a linear law's errors do not depend on
+    it).  Returns the chosen ``dt`` and what the manifest shows (``notes.dt_auto``): the
+    predicted errors at that dt, the rule, the bound.  ``integrator``: the one the engine
+    runs."""
+    pair = as_pair(pair)
     scheme = integrators.integrator(integrator)
-    run = law.as_run_by(engine)
-    bound, g, _ = scheme.law_bound(run, m_eff)
+    bound, g, _ = scheme.law_bound(law, pair)
     if bound <= 0:
-        stable = [n for n, c in integrators.REGISTRY.items() if c.law_bound(run, m_eff)[0] > 0]
-        raise NoStableStep("run.integrator", integrator,
-                           f"unstable for every dt with damping (gamma = {g:g} 1/s: the "
-                           f"parasitic root of the seed's eq. 26 grows like exp(gamma t/2)); "
-                           f"use {' or '.join(repr(n) for n in stable)}, or give run.dt "
-                           f"to watch it fail")
-    if law.is_granular:
-        # the law's own contact (``pi/w0`` for a pair that would stick)
-        tc = run.contact_time(m_eff)
-        v0, kw, unit = 1.0, {}, tc   # linear law: the errors do not depend on the speed
+        raise _no_stable_step(law, pair, integrator, g)
+    if law.touching:
+        # a linear law's errors do not depend on the speed: 1 m/s; Hertz's do
+        v0 = pair.speed if law.speed_dependent and pair.speed > 0 else 1.0
+        tc = law.time_unit(Pair(pair.m_eff, pair.r_eff, v0))   # pi/w0 for a pair that sticks
+        kw, unit = {}, tc
         hi = min(tc / MIN_STEPS_PER_CONTACT, 0.99 * bound)
     else:
-        unit = law.time_unit(m_eff)
-        v0 = max(2 * v_typ, 0.0)
+        unit = law.time_unit(pair)
+        v0 = max(pair.speed, 0.0)
         kw = {} if v0 > 0 else {"r0": 0.99 * law.r_min}
         v0 = v0 or 1.0
         hi = 0.99 * bound
 
     def errs(dt, phases=PHASES):
-        return collision_errors(law, m_eff, v0, dt, engine=engine, integrator=integrator,
-                                phases=phases, **kw)
+        return collision_errors(law, pair, v0, dt, integrator=integrator, phases=phases,
+                                **kw)
 
     def err(dt, phases=PHASES):
         return errs(dt, phases)["error"]
@@ -296,10 +303,12 @@ def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0
             break
         dt *= 0.9
     final = errs(dt, VERIFY_PHASES)
-    observables = ("restitution e", "contact time t_c") if law.is_granular else \
+    observables = ("restitution e", "contact time t_c") if law.touching else \
         ("collision energy",)
-    out = {"dt": dt, "dt_accuracy": dt_acc, "accuracy": accuracy, "engine": engine,
-           "integrator": integrator, "m_eff": m_eff,
+    at = f"m_eff = {pair.m_eff:.4g} kg" + (f", impact at {v0:.3g} m/s"
+                                           if law.speed_dependent or not law.touching else "")
+    out = {"dt": dt, "dt_accuracy": dt_acc, "accuracy": accuracy,
+           "integrator": integrator, "m_eff": pair.m_eff, "impact_speed": v0,
            "observables": list(observables), "phases": VERIFY_PHASES,
            "predicted_errors": {k: v for k, v in final.items() if k != "error"},
            "error_at_dt": final["error"],
@@ -307,9 +316,9 @@ def accurate_dt(law: ContactLaw, m_eff: float, accuracy: float, v_typ: float = 0
            "steps_per_contact": unit / dt,
            "rule": (f"largest dt whose worst-phase relative errors of "
                     f"{' and '.join(observables)} are <= {accuracy:g} for the stiffest pair "
-                    f"(m_eff = {m_eff:.4g} kg, {engine}, {integrator}), x {SAFETY}")}
-    if law.is_granular:
-        out["peak_force_error_at_dt"] = peak_error(law, m_eff, dt, engine, integrator)
+                    f"({at}, {integrator}), x {SAFETY}")}
+    if law.touching:
+        out["peak_force_error_at_dt"] = peak_error(law, pair, dt, integrator, v0)
     return out
 
 
@@ -327,11 +336,11 @@ FLOW_FRACTION = 0.125
 FLOW_MARGIN = 0.8
 
 
-def flow_dt(law: ContactLaw, m_eff: float, *, engine: str = "lammps",
+def flow_dt(law: ContactLaw, pair: "Pair | float", *,
             integrator: str = DEFAULT_INTEGRATOR, fraction: float = FLOW_FRACTION) -> dict:
     """``run.dt_rule = "flow"``: ``dt = fraction x`` the linear stability bound [s] of the
-    stiffest pair (``m_eff`` [kg]) for the law and integrator ``engine`` runs
-    (:func:`law_bound` of ``law.as_run_by(engine)``).
+    stiffest pair (``pair``, a :class:`~lammpsgran.laws.Pair` or its ``m_eff`` [kg]) for the
+    law and integrator (:func:`law_bound`).
 
     Why a fraction of the bound and not a collision's accuracy: a sustained flow's
     observables (pressure, coordination, profiles) are averages over many disks and many
@@ -341,28 +350,32 @@ def flow_dt(law: ContactLaw, m_eff: float, *, engine: str = "lammps",
     dt ladder against its statistical error and picks the dt minimising
     ``sqrt(sys(dt)^2 + stat(T(dt))^2)`` at a wall-time budget; expressed as a fraction of
     this bound it holds for any law whose stability mode the law module states (the mapped
-    and the exact Ciamarra law alike).  The fraction stays well inside the bound (the
-    stability study measures where the flow actually blows up; the flow dt must stay below
-    :data:`FLOW_MARGIN` of that).  Returns ``dt``, ``fraction``, ``stability_bound``,
-    ``engine``, ``integrator``, ``m_eff``, ``steps_per_contact`` (contact time of the
-    stiffest pair over dt; granular laws) and ``rule`` (one line for the manifest).
-    ``integrator``: the one the engine runs (the caller checked ``engine.runs(integrator)``,
-    :mod:`lammpsgran.engines`)."""
+    and the exact Ciamarra law alike; for Hertz, whose stiffness grows with the overlap,
+    the mode is taken at the peak overlap of a head-on impact at the pair's impact speed:
+    :meth:`lammpsgran.laws.hertz_mindlin.HertzMindlin.stability_mode`).  The fraction stays
+    well inside the bound (the stability study measures where the flow actually blows up;
+    the flow dt must stay below :data:`FLOW_MARGIN` of that).  Returns ``dt``,
+    ``fraction``, ``stability_bound``, ``integrator``, ``m_eff``, ``steps_per_contact``
+    (contact time of the stiffest pair over dt; touching laws) and ``rule`` (one line for
+    the manifest).  ``integrator``: the one the engine runs (the caller checked
+    ``engine.runs(integrator)``, :mod:`lammpsgran.engines`)."""
+    pair = as_pair(pair)
     scheme = integrators.integrator(integrator)
     if not 0.0 < fraction < 1.0:
         raise ValueError(f"fraction = {fraction!r}: must be in (0, 1) of the stability bound")
-    run = law.as_run_by(engine)
-    bound = scheme.law_bound(run, m_eff)[0]     # 0 for a scheme no damped step keeps stable
+    bound, g, _ = scheme.law_bound(law, pair)   # 0 for a scheme no damped step keeps stable
     if bound <= 0:
-        stable = [n for n, c in integrators.REGISTRY.items() if c.law_bound(run, m_eff)[0] > 0]
+        stable = [n for n, c in integrators.REGISTRY.items() if c.law_bound(law, pair)[0] > 0]
         raise NoStableStep("run.integrator", integrator,
                            f"unstable for every dt with this law's damping; use "
                            f"{' or '.join(repr(n) for n in stable)}")
     dt = fraction * bound
-    out = {"dt": dt, "fraction": fraction, "stability_bound": bound, "engine": engine,
-           "integrator": integrator, "m_eff": m_eff,
+    at = f"m_eff = {pair.m_eff:.4g} kg" + (f", impact at {pair.speed:.3g} m/s"
+                                           if law.speed_dependent else "")
+    out = {"dt": dt, "fraction": fraction, "stability_bound": bound,
+           "integrator": integrator, "m_eff": pair.m_eff,
            "rule": (f"{fraction:g} x the stability bound {bound:.3g} s of the stiffest pair "
-                    f"(m_eff = {m_eff:.4g} kg, {engine}, {integrator})")}
-    if law.is_granular:
-        out["steps_per_contact"] = run.contact_time(m_eff) / dt
+                    f"({at}, {integrator})")}
+    if law.touching:
+        out["steps_per_contact"] = law.time_unit(pair) / dt
     return out

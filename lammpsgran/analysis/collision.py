@@ -108,6 +108,14 @@ class Collision:
     first_frame_step: int
     last_frame_step: int
     gravity_share: float = 0.0
+    r_eff: float = 0.0     # r_i r_j / (r_i + r_j) [m]
+
+    @property
+    def pair(self):
+        """The :class:`~lammpsgran.laws.Pair` a law's exact collision is computed for: this
+        one's ``m_eff``, ``r_eff`` and impact speed ``|v_in|``."""
+        from lammpsgran.laws import Pair
+        return Pair(self.m_eff, self.r_eff, abs(self.v_in))
 
     @property
     def restitution(self) -> float:
@@ -197,5 +205,6 @@ def _measure(run, roles, g, pair, before, after, first_step, last_step) -> Colli
     else:
         m_eff = m[0] if free[0] else m[1]
     share = float(np.linalg.norm(a)) * (t_sep - t_touch) / abs(v_in) if v_in else 0.0
+    ri, rj = float(before.radius[i]), float(before.radius[j])
     return Collision((int(pair[0]), int(pair[1])), m_eff, not all(free), t_touch, t_sep,
-                     v_in, v_out, int(first_step), int(last_step), share)
+                     v_in, v_out, int(first_step), int(last_step), share, ri * rj / (ri + rj))

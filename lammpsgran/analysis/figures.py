@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.plotting import save_figure, write_columns_csv
-from lammpsgran.laws import is_granular_record
+from lammpsgran.laws import law_of
 from lammpsgran.scene.kind import FLOW_MIN_DISKS
 
 from .base import plt_module, run_analyses
@@ -383,7 +383,8 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
         if also:
             run_windows(also, verbose=progress)
         return []
-    if not is_granular_record(run.manifest.get("law")):
+    law = law_of(run.manifest.get("law"))
+    if law is not None and not law.touching:
         return nothing()
     if int(run.manifest.get("n_free", MIN_DISKS)) < MIN_DISKS:
         return nothing()

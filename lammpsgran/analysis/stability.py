@@ -94,23 +94,23 @@ def peak_forces(rundir) -> dict:
 
 
 def energy_series(rundir, plan) -> tuple[np.ndarray, np.ndarray]:
-    """``(steps (F,), E (F,) [J])``: thermo energy plus, for the Hooke family, the normal
-    spring energy ``kn delta^2 / 2`` of the touching pairs of ``contacts.dump``."""
+    """``(steps (F,), E (F,) [J])``: thermo energy plus, for a contact law, the elastic
+    energy of the touching pairs of ``contacts.dump`` (the law's own,
+    :meth:`~lammpsgran.laws.ContactLaw.elastic_energy`; the grains' law for every pair)."""
     th = read_thermo(rundir)
     steps = th["step"].astype(int)
     e = th["ke_trans"] + th["ke_rot"] + th["pe"]
-    if not plan.law.is_granular or len(steps) == 0:
+    if not plan.law.touching or len(steps) == 0:
         return steps, e
     spring: dict[int, float] = {}
-    kn = plan.law.kn
-    radius = dict(zip(range(1, plan.system.n + 1), plan.system.radius))
+    radius = np.concatenate([[0.0], plan.system.radius])      # by atom id
     for c in iter_contacts(rundir):
         if not len(c.id1):
             spring[c.step] = 0.0
             continue
-        rsum = np.array([radius[int(a)] + radius[int(b)] for a, b in zip(c.id1, c.id2)])
-        delta = np.clip(rsum - c.dist, 0.0, None)
-        spring[c.step] = 0.5 * kn * float(np.sum(delta * delta))
+        ri, rj = radius[c.id1.astype(int)], radius[c.id2.astype(int)]
+        delta = np.clip(ri + rj - c.dist, 0.0, None)
+        spring[c.step] = float(np.sum(plan.law.elastic_energy(delta, ri * rj / (ri + rj))))
     keep = np.array([int(s) in spring for s in steps], dtype=bool)
     steps, e = steps[keep], e[keep]
     return steps, e + np.array([spring[int(s)] for s in steps])
@@ -129,14 +129,14 @@ def classify(rundir, plan, manifest: dict, accuracy: float) -> tuple[str, str, f
     err = None
     if len(e) >= 1 and np.all(np.isfinite(e)):
         e0 = e[0]
-        if plan.law.is_granular:
+        if plan.law.touching:
             scale = max(e0 - float(e.min()), _ke0(rundir), 1e-30)
             gain = e - np.minimum.accumulate(e)
             err = float(gain.max() / scale)
         else:
             pairs0 = next(iter_contacts(rundir), None)
             n_pairs = len(pairs0.id1) if pairs0 is not None else 0
-            scale = max(e0 + plan.law.epsilon * n_pairs, _ke0(rundir), 1e-30)
+            scale = max(e0 + plan.law.energy_scale() * n_pairs, _ke0(rundir), 1e-30)
             err = float(np.max(np.abs(e - e0)) / scale)
     status = manifest.get("status", "unknown")
     if status != "ok":

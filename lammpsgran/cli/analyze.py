@@ -114,8 +114,8 @@ def collision_summary(path: Path) -> dict | None:
         return {"reason": c}
     law = run_law(run)
     out = {"measured": c.to_dict()}
-    if law.is_granular:
-        e, tc = law.collision(c.m_eff)
+    if law.touching:
+        e, tc = law.collision(c.pair)
         out["exact"] = {"restitution": e, "contact_time": tc, "law": law.summary()}
         out["relative_error"] = {
             "restitution": c.restitution / e - 1.0 if e else math.nan,

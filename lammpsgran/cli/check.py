@@ -29,6 +29,7 @@ def summary(plan) -> dict:
                   "wheel": int(np.sum(s.role == 2)), "total": s.n},
         "types": table,
         "law": plan.law.summary(),
+        "wall_law": plan.wall_law.summary() if plan.wall_law is not None else None,
         "lammps_plugin": plan.notes.get("lammps_plugin"),
         "dt": plan.dt, "dt_rule": plan.notes.get("dt_rule", ""),
         "steps": plan.steps, "duration": plan.duration, "dump_every": plan.dump_every,
@@ -65,6 +66,8 @@ def _text(d: dict) -> str:
              f"  disks        {dk['free']} free, {dk['wall']} wall, {dk['wheel']} wheel "
              f"({dk['total']} atoms); sizes {sizes}",
              f"  contact law  {d['law']}",
+             *([f"  walls' own   {d['wall_law']} ([walls.contact])"] if d.get("wall_law")
+               else []),
              *_plugin_lines(d.get("lammps_plugin")),
              f"  dt           {d['dt']:.4g} s ({d['dt_rule']})",
              f"  run          {d['steps']} steps = {d['duration']:.4g} s, a frame every "
@@ -78,12 +81,15 @@ def cmd(args) -> int:
     from lammpsgran.cli.run import warn_plan
     from lammpsgran.plan import make_plan
     from lammpsgran.scene.model import load_scene
-    from lammpsgran.engines import check_integrator
+    from lammpsgran.engines import check_integrator, engine_class
     from lammpsgran.engines.lammps.deck import resolve_plugin
+    from lammpsgran.engines.orchestrator import check_law
     scene = load_scene(args.scene, args.set)
     check_integrator(args.engine, scene.run.integrator)
-    plan = make_plan(scene, args.engine)
-    resolve_plugin(plan)     # the deck's pair style: a plugin built now, or its fallback
+    check_law(args.engine, scene)
+    plan = make_plan(scene)
+    if engine_class(args.engine).loads_plugins:
+        resolve_plugin(plan)   # the deck's pair style: a plugin built now, or its fallback
     warn_plan(plan)
     d = summary(plan)
     print(json.dumps(d, indent=2, default=float) if args.json else _text(d))
@@ -94,6 +100,7 @@ def register(sub) -> None:
     q = sub.add_parser("check", help="validate a scene and print what it resolves to "
                                      "(disks, dt, steps, output size) without running it")
     scene_args(q)
-    engine_arg(q, "the engine whose automatic dt to show (they differ for ciamarra)")
+    engine_arg(q, "the engine to check the scene for (its integrator, its law; LAMMPS: the "
+                  "plugin its pair style needs, built now, or the fallback)")
     q.add_argument("--json", action="store_true", help="print the summary as JSON")
     q.set_defaults(func=cmd)

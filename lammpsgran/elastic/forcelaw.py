@@ -57,8 +57,13 @@ import math
 import numpy as np
 
 from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive
-from lammpsgran.laws import GRANULAR_MODELS as MODELS
-from lammpsgran.laws import make_law
+from lammpsgran.laws import REGISTRY, make_law
+
+
+def linear_models() -> tuple[str, ...]:
+    """The registered laws that a material's line contact is linearised into (their
+    ``linearises_material``): the spring-dashpot laws."""
+    return tuple(n for n, c in REGISTRY.items() if getattr(c, "linearises_material", False))
 
 COUNTERS = ("diametral", "inertial")
 PLANES = ("stress", "strain")
@@ -165,7 +170,7 @@ def hooke_from_material(youngs_modulus, poisson_ratio, restitution, radius, thic
     R = positive("radius", radius, "m")
     t = positive("thickness", thickness, "m")
     rho = positive("density", density, "kg/m^3")
-    model = one_of("model", model, MODELS)
+    model = one_of("model", model, linear_models())
     m = rho * math.pi * R * R * t
     m_eff = 0.5 * m
     F0 = m * G_ACC if load is None else positive("load", load, "N")

@@ -3,7 +3,7 @@
 
 The registry of engines is :data:`ENGINE_NAMES` and :func:`engine_class`: a name (what
 ``--engine`` takes and the manifest records) to the class whose attributes are its
-capabilities (``runs(integrator)``, ``checkpoint_kind``, ``mpi``; :class:`.base.Engine`).
+capabilities (``runs(integrator)``, ``checkpoint_parts``, ``mpi``; :class:`.base.Engine`).
 Adding an engine means its class and one line in :data:`_CLASSES`.
 """
 
@@ -33,7 +33,7 @@ DEFAULT_ENGINE = ENGINE_NAMES[0]
 
 def engine_class(name: str) -> type[Engine]:
     """The class of the engine called ``name``: ask it capabilities (``runs(integrator)``,
-    ``mpi``, ``checkpoint_kind``) without making one."""
+    ``mpi``, ``checkpoint_parts``) without making one."""
     try:
         load = _CLASSES[name]
     except (KeyError, TypeError):

@@ -2,11 +2,12 @@
 
 Three engines implement it: LAMMPS in-process (:class:`~lammpsgran.engines.lammps.runner.LammpsInProcess`),
 LAMMPS under ``mpiexec`` (:class:`~lammpsgran.engines.lammps.runner.LammpsMPI`) and the NumPy
-reference engine (:class:`~lammpsgran.engines.numpy.engine.NumpyEngine`).  An engine finds the
-deck (``in.lammps``) and the resolved scene already written in ``rundir`` by the orchestrator
-(:mod:`lammpsgran.engines.orchestrator`), writes the dumps there, and reports how the run
-ended; it never raises for a run that went unstable or that LAMMPS refused -- those are
-results, with the files written so far kept.
+reference engine (:class:`~lammpsgran.engines.numpy.engine.NumpyEngine`).  An engine writes its
+own inputs into the run directory (:meth:`Engine.write_inputs`: LAMMPS its deck ``in.lammps``
+and the ``atoms.data`` it reads; the NumPy engine nothing, it runs the plan itself) beside
+the resolved scene the orchestrator writes (:mod:`lammpsgran.engines.orchestrator`), writes
+the dumps there, and reports how the run ended; it never raises for a run that went unstable
+or that LAMMPS refused -- those are results, with the files written so far kept.
 
 Two more things the orchestrator hands an engine before ``run``: ``checkpoint_every`` (steps
 between periodic checkpoints, 0 none; ``write_final_checkpoint`` whether to save the end
@@ -106,7 +107,7 @@ class Engine(ABC):
 
     Its *capabilities* are class attributes and class methods, so code asks them of the
     engine class (:func:`lammpsgran.engines.engine_class`) without a run: which integrators
-    it runs (:meth:`runs`), which checkpoints it writes (:attr:`checkpoint_kind`), whether
+    it runs (:meth:`runs`), which checkpoints it writes (:attr:`checkpoint_parts`), whether
     it runs on several MPI ranks (:attr:`mpi`).  Nothing outside this package compares an
     engine's name."""
 
@@ -116,11 +117,12 @@ class Engine(ABC):
     label: str = ""
     #: whether it runs on several MPI ranks (``--np N > 1``)
     mpi: bool = False
-    #: the :class:`~lammpsgran.rundir.checkpoint.Checkpoint` ``kind`` it writes and resumes
-    checkpoint_kind: str = ""
-    #: whether it runs a law through the law's LAMMPS plugin (:attr:`ContactLaw.lammps_plugin`),
+    #: the parts of a checkpoint it writes and resumes (files ``<part>.<step>[.<ext>]`` of
+    #: ``checkpoint/``, :func:`lammpsgran.rundir.checkpoint.list_checkpoints`)
+    checkpoint_parts: tuple[str, ...] = ()
+    #: whether it runs a law through a pair style of lammpsgran's plugin library,
     #: so that a plugin that could not be built means the law's stock fallback
-    #: (:meth:`~lammpsgran.laws.base.ContactLaw.run_in_lammps`)
+    #: (:mod:`lammpsgran.engines.lammps.styles`)
     loads_plugins: bool = False
     #: whether ``thermo.csv``'s last row ends with its newline when the run stops (LAMMPS's
     #: ``fix print``, reopened on resume, completes the row it left open)
@@ -135,7 +137,25 @@ class Engine(ABC):
 
     @abstractmethod
     def run(self, plan, rundir: Path, progress: Progress | None = None) -> RunResult:
-        """Run ``plan`` in ``rundir`` (which holds ``in.lammps``); report how it ended."""
+        """Run ``plan`` in ``rundir`` (which holds what :meth:`write_inputs` wrote); report
+        how it ended."""
+
+    @classmethod
+    def write_inputs(cls, plan, rundir: Path) -> list[str]:
+        """Write what this engine reads besides the plan into ``rundir`` (LAMMPS: the deck and
+        its data file); returns the names written ([] for none)."""
+        return []
+
+    @classmethod
+    def runs_law(cls, law) -> bool:
+        """Whether this engine runs ``law`` (a law LAMMPS has no rendering of runs on the
+        NumPy engine only); :meth:`check_law` says why not."""
+        return True
+
+    @classmethod
+    def check_law(cls, law) -> None:
+        """Raise the input error that says why this engine cannot run ``law`` (nothing when
+        it can)."""
 
     @classmethod
     def make(cls, nprocs: int = 1) -> "Engine":

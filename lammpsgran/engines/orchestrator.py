@@ -1,9 +1,10 @@
 """One path for data: scene -> Plan -> engine -> run directory (+ manifest).
 
 :func:`run_scene` is what ``lammpsgran run`` and :func:`lammpsgran.run` call.  Whatever the
-engine, the run directory gets ``scene.toml`` (fully resolved), ``in.lammps`` (the deck, which
-the NumPy engine mirrors), ``manifest.json`` and the dumps.  A run that fails keeps what it
-wrote and records why in ``manifest.json`` (``status``).
+engine, the run directory gets ``scene.toml`` (fully resolved), what the engine reads
+(:meth:`~lammpsgran.engines.base.Engine.write_inputs`: LAMMPS's deck ``in.lammps`` and its
+``atoms.data``), ``manifest.json`` and the dumps.  A run that fails keeps what it wrote and
+records why in ``manifest.json`` (``status``).
 
 The run's life: ``manifest.json`` says ``running`` and ``run.lock`` holds the pid and a
 heartbeat while it goes (:mod:`lammpsgran.rundir.lifecycle`); SIGINT and SIGTERM end it
@@ -21,15 +22,15 @@ from dataclasses import asdict
 from pathlib import Path
 
 from lammpsgran._version import __version__
-from lammpsgran.engines.lammps.deck import DATA_FILE, choices, render, write_atoms_data
-from lammpsgran.engines import ENGINE_NAMES, check_integrator, engine_class, engine_for
+from lammpsgran.engines import (DEFAULT_ENGINE, ENGINE_NAMES, check_integrator, engine_class,
+                                engine_for)
 from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
 from lammpsgran.engines.base import stop_on_signals
 from lammpsgran.plan import Plan, make_plan
 from lammpsgran.progress import bar as progress_bar
 from lammpsgran.rundir import checkpoint as ckpt
 from lammpsgran.rundir import lifecycle
-from lammpsgran.rundir.format import DECK, SCENE, dump_summary, write_manifest
+from lammpsgran.rundir.format import SCENE, dump_summary, write_manifest
 from lammpsgran.rundir.lifecycle import RunDirError, read_manifest
 from lammpsgran.scene.model import Scene, load_scene, parse_override
 from lammpsgran.setup.system import atom_types
@@ -61,6 +62,11 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
     import numpy
     s = plan.system
     _, table = atom_types(s)
+    from lammpsgran.engines.lammps.styles import style_of
+    try:
+        choices = style_of(plan.law).choices(plan.law, plan.wall_law)
+    except ValueError:          # a law LAMMPS has no rendering of: no deck, no deck choices
+        choices = []
     return {
         "engine": engine, "nprocs": nprocs, "status": "running", "message": "",
         "scene": plan.scene.name, "seed": plan.scene.particles.seed,
@@ -68,40 +74,48 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
         "duration": plan.duration, "gravity": list(plan.gravity),
         "n_atoms": s.n, "n_free": int(s.free.sum()), "types": table,
         "law": plan.law.to_dict(), "notes": plan.notes, "energy_limit": plan.energy_limit,
-        "choices": choices(plan),
+        "choices": choices,
         "versions": {"lammpsgran": __version__, "python": platform.python_version(),
                      "numpy": numpy.__version__},
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
 
 
-def prepare(scene, out, overrides=None, engine: str = "lammps",
-            exist: str = "replace") -> tuple[Plan, Path, str]:
-    """Validate, resolve and write scene.toml and in.lammps into ``out``; ``exist`` says what
-    to do with a directory that is not empty (:func:`lammpsgran.rundir.lifecycle.claim`).
-    Nothing is written before the scene validates and its plan resolves."""
+def prepare(scene, out, overrides=None, engine: str = DEFAULT_ENGINE,
+            exist: str = "replace") -> tuple[Plan, Path]:
+    """Validate, resolve and write scene.toml and the engine's inputs into ``out``; ``exist``
+    says what to do with a directory that is not empty
+    (:func:`lammpsgran.rundir.lifecycle.claim`).  Nothing is written before the scene
+    validates, its plan resolves and the engine is known to run it."""
     from lammpsgran.setup.cache import STATS
     sc = scene if isinstance(scene, Scene) and not overrides else load_scene(scene, overrides)
-    # before anything is planned: the engine runs the scene's integrator (an invalid input)
+    # before anything is planned: the engine runs the scene's integrator and its law
+    # (invalid inputs)
     check_integrator(engine, sc.run.integrator)
+    check_law(engine, sc)
     hits, t0 = STATS["hits"], time.perf_counter()
-    plan = make_plan(sc, engine)
+    plan = make_plan(sc)
     # what resolving the scene cost (the packing, mostly) and whether the cache served it
     plan.notes["plan_time"] = time.perf_counter() - t0
     plan.notes["packing_cached"] = STATS["hits"] > hits
     out = lifecycle.claim(out, exist)
-    return plan, out, write_inputs(plan, out)
+    write_inputs(plan, out, engine)
+    return plan, out
 
 
-def write_inputs(plan: Plan, out: Path) -> str:
-    """The run directory's inputs: scene.toml, in.lammps and the atoms.data it reads (atoms
-    and initial velocities); returns the deck."""
+def check_law(engine: str, scene: Scene) -> None:
+    """An input error before anything is planned when ``engine`` does not run the scene's
+    law (LAMMPS with a law that has no LAMMPS rendering)."""
+    from lammpsgran.laws import law_class
+    engine_class(engine).check_law(law_class(scene.contact.model))
+
+
+def write_inputs(plan: Plan, out: Path, engine: str = DEFAULT_ENGINE) -> list[str]:
+    """The run directory's inputs: scene.toml and what ``engine`` reads
+    (:meth:`~lammpsgran.engines.base.Engine.write_inputs`); returns the names written."""
     out.mkdir(parents=True, exist_ok=True)
     (out / SCENE).write_text(plan.scene.to_toml())
-    deck = render(plan)
-    (out / DECK).write_text(deck)
-    write_atoms_data(plan, out / DATA_FILE)
-    return deck
+    return [SCENE] + engine_class(engine).write_inputs(plan, out)
 
 
 def measured_costs() -> dict:
@@ -181,10 +195,11 @@ def rank_choice(plan: Plan, engine: str, nprocs) -> tuple[int, dict | None]:
     return auto_ranks(plan) if engine_class(engine).mpi else (1, None)
 
 
-def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "lammps",
-             nprocs=1, progress: bool = True, resume=None, previous: dict | None = None) -> dict:
-    """Run a prepared ``plan`` (``out`` holds its scene.toml and deck, see :func:`prepare`)
-    on ``engine`` ("lammps" or "numpy") with ``nprocs`` MPI ranks (or "auto"); writes and
+def run_plan(plan: Plan, out: Path, *, engine: str = DEFAULT_ENGINE, nprocs=1,
+             progress: bool = True, resume=None, previous: dict | None = None) -> dict:
+    """Run a prepared ``plan`` (``out`` holds its scene.toml and the engine's inputs, see
+    :func:`prepare`) on ``engine`` (a name of :data:`~lammpsgran.engines.ENGINE_NAMES`) with
+    ``nprocs`` MPI ranks (or "auto"); writes and
     returns the manifest.  ``resume`` (a :class:`~lammpsgran.rundir.checkpoint.Checkpoint`,
     the outputs cut back to it) and ``previous`` (the manifest so far) continue a run: see
     :func:`resume_run`."""
@@ -248,22 +263,24 @@ def run_plan(plan: Plan, out: Path, deck: str | None = None, *, engine: str = "l
         manifest["message"] += f"; try run.dt = {suggestion:.3g} s"
     if result.status == "interrupted":
         manifest["signal"] = signal_name
-        last = ckpt.list_checkpoints(out)
+        last = ckpt.list_checkpoints(out, runner.checkpoint_parts)
         where = (f"from its checkpoint at step {last[-1].step}" if last
                  else "from the start (no checkpoint yet)")
         manifest["message"] = (f"{lifecycle.completion(manifest)}; `lammpsgran resume {out}` "
                                f"continues it {where}")
     write_manifest(out, manifest)
     lifecycle.remove_lock(out)
-    ckpt.prune(out, keep=2)
+    ckpt.prune(out, runner.checkpoint_parts, keep=2)
     return manifest
 
 
-def execute(plan: Plan, out, *, engine: str = "lammps", nprocs=1, progress: bool = False) -> dict:
-    """Write ``plan``'s scene.toml and deck into ``out`` and run it: the path for a plan a
-    study changed (``dataclasses.replace(plan, ...)``) rather than one made from a scene."""
+def execute(plan: Plan, out, *, engine: str = DEFAULT_ENGINE, nprocs=1,
+            progress: bool = False) -> dict:
+    """Write ``plan``'s scene.toml and the engine's inputs into ``out`` and run it: the path
+    for a plan a study changed (``dataclasses.replace(plan, ...)``) rather than one made from
+    a scene."""
     out = lifecycle.claim(out, "replace")
-    write_inputs(plan, out)
+    write_inputs(plan, out, engine)
     return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 
@@ -302,12 +319,12 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
         if key not in RESUMABLE_KEYS:
             raise RunDirError(f"--set {item}: a resume continues the same physics; only "
                               f"{', '.join(RESUMABLE_KEYS)} may change")
-    engine = m.get("engine", "lammps")
+    engine = m.get("engine", DEFAULT_ENGINE)
     # dump_every and dt stay those of the run (dump_every 0 would follow the new length)
     sc = load_scene(rundir / SCENE, [f"run.dump_every={int(m['dump_every'])}",
                                      *(overrides or [])])
     check_integrator(engine, sc.run.integrator)
-    plan = make_plan(sc, engine)
+    plan = make_plan(sc)
     if plan.dt != m.get("dt") or plan.system.n != m.get("n_atoms"):
         raise RunDirError(f"RUNDIR = {str(rundir)!r}: scene.toml no longer resolves to this run "
                           f"(dt {plan.dt!r} vs {m.get('dt')!r}, {plan.system.n} vs "
@@ -323,14 +340,14 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
         raise RunDirError(str(exc)) from None
     if nprocs is None:
         nprocs = m.get("nprocs", 1)
-    usable = [c for c in ckpt.list_checkpoints(rundir)
-              if c.step <= plan.steps and c.kind == runner_engine.checkpoint_kind]
+    usable = [c for c in ckpt.list_checkpoints(rundir, runner_engine.checkpoint_parts)
+              if c.step <= plan.steps]
     resume = None
     for c in reversed(usable):
         if runner_engine.can_resume(c):
             resume = c
             break
-    write_inputs(plan, rundir)
+    write_inputs(plan, rundir, engine)
     if resume is None:
         ckpt.remove_outputs(rundir)
     else:
@@ -341,7 +358,7 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
                     resume=resume, previous=m)
 
 
-def run_scene(scene, out, *, engine="lammps", overrides=None, nprocs=1, progress=True,
+def run_scene(scene, out, *, engine=DEFAULT_ENGINE, overrides=None, nprocs=1, progress=True,
               exist: str = "replace", on_plan=None) -> dict:
     """Run a scene into ``out``.  ``exist``: "refuse" (a non-empty ``out`` is an error),
     "force" (replace the run there), "replace" (the Python default: replace a run there,
@@ -349,11 +366,11 @@ def run_scene(scene, out, *, engine="lammps", overrides=None, nprocs=1, progress
     this scene, else start it).  ``on_plan(plan)`` is called before a fresh run starts."""
     if exist == "resume" and lifecycle.is_run_dir(out):
         return _resume_scene(scene, Path(out), overrides, engine, nprocs, progress)
-    plan, out, deck = prepare(scene, out, overrides, engine,
-                              exist="refuse" if exist == "resume" else exist)
+    plan, out = prepare(scene, out, overrides, engine,
+                        exist="refuse" if exist == "resume" else exist)
     if on_plan is not None:
         on_plan(plan)
-    return run_plan(plan, out, deck, engine=engine, nprocs=nprocs, progress=progress)
+    return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 
 def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> dict:
@@ -377,7 +394,3 @@ def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> dict
     over = [length, f"run.checkpoint_every={sc.run.checkpoint_every!r}"
             if sc.run.checkpoint_every != "auto" else 'run.checkpoint_every="auto"']
     return resume_run(out, overrides=over, nprocs=nprocs, progress=progress)
-
-
-def manifest_json(manifest: dict) -> str:
-    return json.dumps(manifest, indent=2, sort_keys=True, default=str)

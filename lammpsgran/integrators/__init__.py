@@ -3,7 +3,8 @@
 Each file holds one :class:`~lammpsgran.integrators.base.Integrator` subclass with
 everything about its scheme: the linear stability bound and its formula, the one-step map's
 spectral radius, the one-dimensional collision step ``dt = "auto"`` integrates, the NumPy
-engine's step, and whether LAMMPS runs it natively (``lammps``: the fix, or None).
+engine's step.  Which ones LAMMPS runs natively is the LAMMPS engine's to say
+(:data:`lammpsgran.engines.lammps.deck.NATIVE_INTEGRATORS`: velocity Verlet).
 
 ==========================  ======================================  =====================
 ``run.integrator``          scheme                                  bound (undamped)
@@ -69,10 +70,5 @@ def integrator(name: str) -> type[Integrator]:
                          + ", ".join(repr(n) for n in REGISTRY)) from None
 
 
-def native_in_lammps() -> tuple[str, ...]:
-    """The integrators LAMMPS runs itself (``Integrator.lammps`` set)."""
-    return tuple(n for n, c in REGISTRY.items() if c.lammps)
-
-
-__all__ = ["DEFAULT", "Integrator", "REGISTRY", "integrator", "names", "native_in_lammps",
+__all__ = ["DEFAULT", "Integrator", "REGISTRY", "integrator", "names",
            "register", "unregister"]

@@ -16,7 +16,6 @@ A scheme is written once per concern, all in its own file:
   :mod:`lammpsgran.engines.numpy.integrate`, with ``setup``, ``step``, ``_free``,
   ``place_wheel``, ``needs_rebuild``, ``build_neighbors``, ``compute_forces``...), so this
   package imports nothing of the engine and sits in the lowest layer beside the laws;
-* whether **LAMMPS runs it natively** (:attr:`Integrator.lammps`: the fix, or None).
 
 The registry (:mod:`lammpsgran.integrators`) maps ``run.integrator`` names to these classes;
 the scene schema's allowed values, the engines' capabilities (``engine.runs(name)``), the
@@ -37,8 +36,6 @@ class Integrator:
 
     #: the ``run.integrator`` value
     name: str = ""
-    #: the LAMMPS fix that runs this scheme natively, or None (NumPy engine only)
-    lammps: str | None = None
     #: the instant of the velocities a dump shows
     velocities: str = "full step"
     #: the stability bound as text (w^2 = kn/m_eff, gamma = gamma_n), for reports
@@ -63,11 +60,11 @@ class Integrator:
         raise NotImplementedError
 
     @classmethod
-    def law_bound(cls, law, m_eff: float) -> tuple[float, float, float]:
+    def law_bound(cls, law, pair) -> tuple[float, float, float]:
         """``(bound [s], gamma [1/s] it used, reference step [s])`` for ``law`` (as the
         engine integrates it) and a pair of ``m_eff`` [kg].  The reference step is what a
         sweep of dt is relative to when the bound is 0 (no stable step); 0 otherwise."""
-        w, g = law.stability_mode(m_eff)
+        w, g = law.stability_mode(pair)
         return cls.bound(w, g), g, 0.0
 
     # ----------------------------------------------------- one-dimensional collisions

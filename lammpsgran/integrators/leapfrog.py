@@ -66,7 +66,7 @@ class Leapfrog(Integrator):
         t2 *= 2.0 * kick
         v += t2                                  # v(t + h/2) = v(t - h/2) + h f/m
         np.add(x, np.multiply(model.dt, v, out=t2), out=x)
-        if model.granular:
+        if model.touching:
             np.multiply(dtirot, torque, out=t1)
             t1 *= 2.0 * kick
             omega += t1

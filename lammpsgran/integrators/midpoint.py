@@ -71,13 +71,13 @@ class Midpoint(Integrator):
         return spectral_radius(m)
 
     @classmethod
-    def law_bound(cls, law, m_eff: float) -> tuple[float, float, float]:
+    def law_bound(cls, law, pair) -> tuple[float, float, float]:
         """Any damping of a granular law -- ciamarra's too, which damps the loading only --
         gives the parasitic root
         ``|z| > 1``: no stable step; the reference is the undamped ``1/w``."""
-        w, g = law.stability_mode(m_eff)
-        if law.is_granular and law.gamma_n > 0:
-            return 0.0, law.gamma_n, midpoint_bound(w)
+        w, g = law.stability_mode(pair)
+        if g > 0:
+            return 0.0, g, midpoint_bound(w)
         return midpoint_bound(w, g), g, 0.0
 
     @classmethod
@@ -131,7 +131,7 @@ class Midpoint(Integrator):
         np.multiply(dtfm, f, out=t2)             # dtfm = h/2 / m: 2 h f/m = 4 dtfm f
         t2 *= 4.0
         vp += t2
-        if model.granular:
+        if model.touching:
             np.multiply(dtirot, torque, out=t1)
             t1 *= 4.0
             wp += t1

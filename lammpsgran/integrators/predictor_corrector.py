@@ -11,7 +11,7 @@ Velocity Verlet (LAMMPS) evaluates the dashpot with the half-step velocity ``v_{
 3. onset/exit correction (:func:`onset_exit_correction`): a contact that
    started inside the step -- its gap ``q = (r_i + r_j)^2 - r^2`` changed sign -- had its force
    for a fraction of the step only: the velocity-dependent part of its first force (all but
-   the normal spring, :meth:`~lammpsgran.laws.base.GranularLaw.elastic_ccel`) is weighted by
+   the normal spring, :meth:`~lammpsgran.laws.base.ContactLaw.elastic_ccel`) is weighted by
    ``s + 1/2`` with ``s = q_{n+1} / (q_{n+1} - q_n)``; a contact that ended inside the step
    gets back (or returns) the part of its last dissipative force beyond the instant it
    ended, ``f_n (s' - 1/2)``, ``s' = q_n / (q_n - q_{n+1})``.  A dashpot's force jumps at
@@ -115,7 +115,7 @@ def onset_exit_correction(raw, dis, dis_prev, q, q_prev):
 
 
 # cc, i, j, dx, dy, rsq, fx, fy, tor, energy of the engine's PairTerms
-_FIELDS = (0, 1, 2, 3, 4, 5, 9, 10, 11, 12)
+_FIELDS = (0, 1, 2, 3, 4, 5, 9, 10, 11, 12, 14)
 
 
 class PredictorCorrector(Integrator):
@@ -179,15 +179,21 @@ class PredictorCorrector(Integrator):
         the freeze of wall disks (the engine's ``accumulate``, as ``compute_forces``)."""
         self._carry(state)
         q = self._gaps(state)
-        cc, i, j, dx, dy, rsq, fx, fy, tor, e = self.ops._evaluate(
-            state, model, model.law, not setup, energy, _FIELDS)
+        cc, i, j, dx, dy, rsq, fx, fy, tor, e, offset = self.ops._evaluate(
+            state, model, None, not setup, energy, _FIELDS)
         raw = np.vstack([fx, fy, tor if tor is not None else np.zeros(len(fx))])
         rows, terms_i, terms_j = raw, i, j
         f_now = np.zeros((3, len(q)))
-        if model.granular:
+        if model.touching:
             # the velocity-dependent part: all but the normal spring (laws.elastic_ccel)
             r = np.sqrt(rsq)
-            el = model.law.elastic_ccel(state.pair_radsum[cc] - r, 1.0 / r)
+            ri, rj = model.radius[i], model.radius[j]
+            r_eff = ri * rj / (ri + rj)
+            el = model.law.elastic_ccel(state.pair_radsum[cc] - r, 1.0 / r, r_eff)
+            if model.wall_law is not None:       # the walls' own law on their pairs
+                walls = cc >= state.nlist.first
+                el[walls] = model.wall_law.elastic_ccel(
+                    state.pair_radsum[cc[walls]] - r[walls], 1.0 / r[walls], r_eff[walls])
             dis = raw.copy()
             dis[0] -= dx * el
             dis[1] -= dy * el
@@ -207,9 +213,12 @@ class PredictorCorrector(Integrator):
                     terms_i = np.concatenate([i, state.ij[0, gone]])
                     terms_j = np.concatenate([j, state.ij[1, gone]])
                     rows = np.concatenate([rows, corr], axis=1)
+                    if offset is not None:      # a pair that parted has no overlap left
+                        offset = np.concatenate([offset, np.zeros(len(gone))])
         self.q_prev, self.f_prev = q, f_now
         fx, fy, tor = rows
-        self.ops.accumulate(state, model, terms_i, terms_j, fx, fy, tor, e if energy else None)
+        self.ops.accumulate(state, model, terms_i, terms_j, fx, fy, tor, e if energy else None,
+                            offset)
 
     # ------------------------------------------------------------- checkpoints
     def saved(self) -> dict:
@@ -234,7 +243,7 @@ class PredictorCorrector(Integrator):
         x += model.dt * vh
         v += 2.0 * dtfm * f                      # the predictor v_p = v_n + h a_n
         wh = None
-        if model.granular:
+        if model.touching:
             wh = omega + dtirot * torque
             omega += 2.0 * dtirot * torque
         state.step += 1
@@ -243,6 +252,6 @@ class PredictorCorrector(Integrator):
             self.ops.build_neighbors(state, model)
         self.forces(state, model, energy=energy)
         np.add(vh, np.multiply(dtfm, f, out=t2), out=v)      # corrector
-        if model.granular:
+        if model.touching:
             np.add(wh, np.multiply(dtirot, torque, out=t1), out=omega)
         return state

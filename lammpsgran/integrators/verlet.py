@@ -39,7 +39,6 @@ def verlet_amplification(w: float, gamma: float, h: float) -> float:
 
 class VelocityVerlet(Integrator):
     name = "velocity-verlet"
-    lammps = "fix nve/sphere"
     velocities = "full step"
     formula = "(sqrt(gamma^2 + 4 w^2) - gamma)/w^2"
 

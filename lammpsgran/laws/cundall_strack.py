@@ -4,64 +4,38 @@
 Same normal force as :mod:`.hooke`; the tangential force is a spring on the accumulated
 tangential displacement plus a dashpot, ``F_t = -(kt xi + m_eff gamma_t v_t)``, rescaled to
 ``mu |F_n|`` when it exceeds it (the spring history is rescaled with it).  With ``mu = 0`` the
-Coulomb cap is zero, so no tangential force exists and the deck runs plain ``gran/hooke``.
+Coulomb cap is zero, so no tangential force exists and no history is kept (the engines run
+plain Hooke physics).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from lammpsgran.laws.base import GranularLaw, _f, register
+from lammpsgran.laws import params as P
+from lammpsgran.laws.base import SpringDashpot, as_pair, register
 from lammpsgran.laws.collision import hooke_collision, hooke_gamma_for_restitution
 from lammpsgran.laws.granular import normal_force
 
 
 @register
-@dataclass
-class CundallStrack(GranularLaw):
+class CundallStrack(SpringDashpot):
     name = "cundall-strack"
+    about = ("linear spring-dashpot, tangential spring on the slip history plus a dashpot, "
+             "capped by Coulomb (LAMMPS gran/hooke/history; Cundall & Strack 1979)")
+    parameters = (P.KN, P.KT, P.GAMMA_N, P.GAMMA_T, P.MU, P.MATERIAL)
+    example = {"kn": 3200.0, "gamma_n": 2000.0, "gamma_t": 1000.0, "mu": 0.28}
 
     @property
-    def has_history(self) -> bool:
-        return True
-
-    @property
-    def needs_history(self) -> bool:
-        """The deck keeps a slip history only where a tangential force can exist."""
+    def history(self) -> bool:
+        """A slip history only where a tangential force can exist (``mu > 0``)."""
         return self.mu != 0
 
-    def collision(self, m_eff: float) -> tuple[float, float]:
-        return hooke_collision(self.kn, self.gamma_n, m_eff)
+    def collision(self, pair) -> tuple[float, float]:
+        return hooke_collision(self.kn, self.gamma_n, as_pair(pair).m_eff)
 
-    def damping_for_restitution(self, e: float, m_eff: float) -> float:
-        return hooke_gamma_for_restitution(self.kn, m_eff, e)
-
-    def choices(self) -> list[dict]:
-        out = []
-        if not self.needs_history:
-            out.append({"choice": "gran/hooke instead of gran/hooke/history",
-                        "key": "history", "reason": "mu = 0: the Coulomb cap is zero, so the "
-                        "tangential force vanishes with or without a slip history"})
-        return out + super().choices()
-
-    def lammps_pair(self, notes: dict) -> tuple[str, str]:
-        if not self.needs_history:
-            return (f"gran/hooke {_f(self.kn)} NULL {_f(self.gamma_n)} {_f(self.gamma_t)} 0.0 1",
-                    "# Cundall-Strack with mu = 0: the Coulomb cap is zero, so the tangential force\n"
-                    "# vanishes with or without history; gran/hooke is the same physics, cheaper.")
-        return (f"gran/hooke/history {_f(self.kn)} {_f(self.kt)} {_f(self.gamma_n)} "
-                f"{_f(self.gamma_t)} {_f(self.mu)} 1",
-                "# Cundall-Strack: spring-dashpot normal force, tangential spring on the slip\n"
-                "# history plus a dashpot, capped at mu |F_n| (gran/hooke/history).")
-
-    def lammps_resume_setup_pair(self, notes: dict) -> str:
-        # kt = gamma_t = 0: no tangential force in the setup of a resumed run, so its Coulomb
-        # rescale cannot rewrite the slip history the restart file restored
-        if not self.needs_history:
-            return ""
-        return (f"gran/hooke/history {_f(self.kn)} 0.0 {_f(self.gamma_n)} 0.0 {_f(self.mu)} 1")
+    def damping_for_restitution(self, e: float, pair) -> float:
+        return hooke_gamma_for_restitution(self.kn, as_pair(pair).m_eff, e)
 
     def pair_force(self, k, history=None, dt: float = 0.0, update: bool = False):
         """LAMMPS ``gran/hooke/history``.  ``history = (shear1, shear2)`` (M,) [m] is the
@@ -87,6 +61,9 @@ class CundallStrack(GranularLaw):
         """
         kt, gamma_t, mu = self.kt, self.gamma_t, self.mu
         ccel = normal_force(k, self.kn, self.gamma_n, k.vnnr)
+        if history is None:               # mu = 0: the Coulomb cap is zero
+            zero = np.zeros_like(ccel)
+            return ccel, zero, zero.copy(), None
         # Both components as one (2, M) array, updated in place: the same arithmetic, in the
         # same order, as the per-component expressions in the comments (half the NumPy
         # calls, and an update in place streams one array less through the cache).
@@ -133,3 +110,56 @@ class CundallStrack(GranularLaw):
             fs1[stuck] = 0.0
             fs2[stuck] = 0.0
         return ccel, fs[0], fs[1], s
+
+    def with_walls(self) -> "CundallStrack":
+        """The form that runs when the walls have their own contact (``[walls.contact]``):
+        :class:`CundallStrackGranular`, the same law in LAMMPS ``pair granular``'s
+        formulation, whose per-type-pair coefficients give the walls theirs."""
+        return CundallStrackGranular(**{k: getattr(self, k) for k in self.recorded()})
+
+
+class CundallStrackGranular(CundallStrack):
+    """Cundall-Strack as LAMMPS's ``pair granular`` computes it (``hooke kn gamma_n damping
+    mass_velocity tangential linear_history kt x_gamma_t mu``, ``x_gamma_t = gamma_t /
+    gamma_n``), the form that runs when the walls have their own contact: the same spring,
+    dashpot and Coulomb cap, but
+
+    * the slip history is turned into the tangent plane keeping its length, where it has
+      left it, and then advanced (gran/hooke/history advances it, then projects it);
+    * torques act about the middle of the overlap (lever ``r - delta/2``);
+    * the tangential dashpot is ``x_gamma_t (gamma_n m_eff)`` (``0`` when ``gamma_n = 0``:
+      pair granular builds it from the normal one).
+
+    Over a 200-step oblique collision it parts from gran/hooke/history by 3.6e-8 m.  Not a
+    ``contact.model`` of its own: the record is cundall-strack's."""
+
+    contact_lever = True
+    dump_writes_history = True
+
+    def contact_kinematics(self, d, rsq, radsum, vr, wsum, meff, r_eff):
+        from lammpsgran.laws.granular import granular_kinematics
+        return granular_kinematics(d, rsq, radsum, vr, wsum, meff, r_eff)
+
+    def with_walls(self) -> "CundallStrackGranular":
+        return self
+
+    def pair_force(self, k, history=None, dt: float = 0.0, update: bool = False):
+        """``pair granular`` ``hooke`` + ``mass_velocity`` + ``linear_history`` in its order:
+        ``F_n = kn delta - (gamma_n m_eff) v_nn``, ``F_scrit = |F_n| mu``, then the history
+        spring ``k_s = kt`` with the dashpot ``x_gamma_t gamma_n m_eff``
+        (:func:`~lammpsgran.laws.granular.history_spring`)."""
+        from lammpsgran.laws.granular import history_spring
+        dp = self.gamma_n * k.meff
+        fn = self.kn * k.overlap - dp * k.vnn
+        ccel = fn * k.rinv
+        if history is None:
+            zero = np.zeros_like(ccel)
+            return ccel, zero, zero.copy(), None
+        x = self.gamma_t / self.gamma_n if self.gamma_n else 0.0
+        fs1, fs2, h = history_spring(k, history, self.kt, x * dp, np.abs(fn) * self.mu, dt,
+                                     update)
+        return ccel, fs1, fs2, h
+
+    def pair_torque(self, k, fs1, fs2):
+        from lammpsgran.laws.granular import contact_point_torque
+        return contact_point_torque(k, fs1, fs2)

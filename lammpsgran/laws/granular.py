@@ -44,6 +44,10 @@ class Kinematics:
     meff: np.ndarray     # effective mass [kg]
     d: np.ndarray | None = None      # (2, M) rows dx, dy
     vtr: np.ndarray | None = None    # (2, M) rows vtr1, vtr2
+    # set by a law that computes its contacts in pair granular's order (hertz-mindlin):
+    n: np.ndarray | None = None      # (2, M) unit normal del / r
+    vnn: np.ndarray | None = None    # (M,) (v_i - v_j) . n [m/s]
+    r_eff: np.ndarray | None = None  # (M,) r_i r_j / (r_i + r_j) [m]
 
 
 def kinematics(dx, dy, rsq, radsum, vrx, vry, wsum, meff) -> Kinematics:
@@ -119,3 +123,82 @@ def normal_force(k: Kinematics, kn: float, gamma_n: float, approach) -> np.ndarr
     t *= k.rsqinv
     ccel -= t
     return ccel
+
+
+# ------------------------------------------------------------- pair granular's order
+#: the frame-update threshold of ``pair granular``'s slip history: the history is turned
+#: into the tangent plane where ``|h . n| k_s > EPSILON F_scrit``
+EPSILON = 1e-10
+
+
+def granular_kinematics(d, rsq, radsum, vr, wsum, meff, r_eff) -> Kinematics:
+    """Contact kinematics in LAMMPS ``pair granular``'s order (``granular_model.cpp``, 22 Jul
+    2025): ``n = del / r`` first, ``v_nn = v_r . n``, ``v_t = v_r - v_nn n``, ``v_tr = v_t -
+    w x n`` with ``w = R_i w_i + R_j w_j`` (not divided by r, as the stock styles do).  The
+    same quantities as :func:`kinematics_owned`, rounded as that style rounds them; the
+    arguments are left untouched.  ``n``, ``vnn`` and ``r_eff`` are set (``vnnr`` holds
+    ``v_nn r``, the stock styles' quantity)."""
+    r = np.sqrt(rsq)
+    rinv = np.divide(1.0, r)
+    n = np.multiply(d, rinv)
+    vnn = vr[0] * n[0]
+    vnn += vr[1] * n[1]
+    vt = vr - n * vnn
+    # w x n with w along z: (-w n_y, w n_x)
+    vtr = np.empty_like(vt)
+    np.add(vt[0], wsum * n[1], out=vtr[0])
+    np.subtract(vt[1], wsum * n[0], out=vtr[1])
+    overlap = np.subtract(radsum, r)
+    return Kinematics(d[0], d[1], r, rinv, np.divide(1.0, rsq), overlap, vnn * r, vtr[0],
+                      vtr[1], meff, d, vtr, n=n, vnn=vnn, r_eff=r_eff)
+
+
+def history_spring(k: Kinematics, history, ks, damp, fscrit, dt: float, update):
+    """The tangential force of ``pair granular``'s history models (``linear_history``,
+    ``mindlin``) on M contacts, in its order: with ``update`` True (not a run's setup nor a
+    dump-time ``single()``), where ``|h . n| k_s > EPSILON F_scrit`` the history ``h`` is
+    turned into the tangent plane keeping its length, ``h <- (h - (h.n) n) |h| / |h -
+    (h.n) n|``, then ``h += dt v_tr``; ``f_s = -damp v_tr - k_s h``; where ``|f_s| >
+    F_scrit``: if ``|h| != 0``, ``h = -(F_scrit f_s / |f_s| + damp v_tr) / k_s`` (the spring
+    length the capped force implies; also in a setup and in a dump's ``single()``
+    (``update`` ``"setup"`` or ``"single"``), as LAMMPS does it: its ``single()`` writes
+    into the stored history) and ``f_s`` scaled to ``F_scrit``, else ``f_s = 0``.  ``ks``,
+    ``damp``, ``fscrit``: (M,) or scalars.  Returns ``(fs1, fs2, h)``."""
+    n, vtr = k.n, k.vtr
+    h = np.array(history, dtype=float)          # (2, M), a copy
+    if update is True:
+        rsht = h[0] * n[0] + h[1] * n[1]
+        turn = np.abs(rsht) * ks > EPSILON * fscrit
+        if np.any(turn):
+            shrmag = np.sqrt(h[0] * h[0] + h[1] * h[1])
+            p = h - n * rsht
+            prj = np.sqrt(p[0] * p[0] + p[1] * p[1])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(prj > 0, shrmag / prj, 0.0)
+            h = np.where(turn, p * t, h)
+        h += dt * vtr
+    fs = -damp * vtr
+    fs -= ks * h
+    mag = np.sqrt(fs[0] * fs[0] + fs[1] * fs[1])
+    over = mag > fscrit
+    if over.any():
+        hmag = np.sqrt(h[0] * h[0] + h[1] * h[1])
+        idx = np.flatnonzero(over)
+        slip = idx[hmag[idx] != 0.0]
+        stuck = idx[hmag[idx] == 0.0]
+        scale = np.broadcast_to(fscrit, mag.shape)[slip] * (1.0 / mag[slip])
+        if update:
+            hs = fs[:, slip] * scale
+            hs += np.broadcast_to(damp, mag.shape)[slip] * vtr[:, slip]
+            h[:, slip] = hs * (-1.0 / np.broadcast_to(ks, mag.shape)[slip])
+        fs[:, slip] *= scale
+        fs[:, stuck] = 0.0
+    return fs[0], fs[1], h
+
+
+def contact_point_torque(k: Kinematics, fs1, fs2):
+    """``pair granular``'s torques, about the middle of the overlap: ``tor = (n x f_s)_z``
+    and the lever's offset ``delta/2``, so that the engine's ``-(R_i - delta/2) tor`` is
+    LAMMPS's ``dist_to_contact`` times ``-(n x f_s)``."""
+    n = k.n
+    return n[0] * fs2 - n[1] * fs1, 0.5 * k.overlap

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.laws import is_granular_record
+from lammpsgran.laws import law_of
 from lammpsgran.analysis.base import FrameAnalysis
 from lammpsgran.rundir.reader import Run
 
@@ -308,12 +308,19 @@ def first_frame_overlap(run: Run) -> float | None:
     return float(np.max(fr.radius[a] + fr.radius[b] - cf.dist, initial=0.0))
 
 
+def _touching(record) -> bool:
+    """Whether the recorded law is a contact law (a record of no known law counts as one, as
+    most runs are)."""
+    law = law_of(record)
+    return law is None or law.touching
+
+
 def start_facts(run: Run) -> list[tuple[str, str]]:
     """How the start was prepared (``run.settle``) and, for a flow
     (:func:`lammpsgran.scene.kind.is_flow`), when it reached steady state
     (:mod:`lammpsgran.analysis.steady`), for granular runs with free disks."""
     m = run.manifest
-    if not m.get("n_free") or not is_granular_record(m.get("law")):
+    if not m.get("n_free") or not _touching(m.get("law")):
         return []
     st = m.get("notes", {}).get("settle")
     d_min = 2 * min((t["radius"] for t in m.get("types", []) if t.get("role") == "free"),
@@ -475,7 +482,7 @@ def run_section(run: Run, fig_dir: Path, rel: Path, progress: bool = False) -> d
         profile["fig"] = {"src": str(rel / profile["path"].name)}
         figs.append(profile["fig"])
     photo = None
-    if has_frames and run.manifest.get("n_free") and is_granular_record(run.manifest.get("law")):
+    if has_frames and run.manifest.get("n_free") and _touching(run.manifest.get("law")):
         photo = {"src": str(rel / f"{tag}-photoelastic.png")}
         figs.append(photo)
     extra: list[dict] = []

@@ -1,14 +1,12 @@
 """Checkpoints in a run directory, and cutting its outputs back to one of them.
 
-A run with checkpoints keeps them in ``RUNDIR/checkpoint/``:
-
-* LAMMPS: ``restart.<step>`` (LAMMPS binary restart file: positions, velocities, spins, the
-  contact history of ``gran/hooke/history``, the state of ``fix move``) and
-  ``forces.<step>.dump`` (``id fx fy fz [tqx tqy tqz]`` in ``%.17g``, i.e. bit exact): the
-  forces and torques of that step, which a restart file does not hold and which the first
-  half-step after a resume needs (:mod:`lammpsgran.engines.lammps.checkpoint`).
-* NumPy engine: ``state.<step>.npz``, its whole state (positions, velocities, spins, forces,
-  torques, the neighbour list and its tangential history, the step).
+A run with checkpoints keeps them in ``RUNDIR/checkpoint/``.  A checkpoint is the files of
+one step, each named ``<part>.<step>`` or ``<part>.<step>.<ext>``; which parts make a whole
+checkpoint is the engine's to say (its ``checkpoint_parts``: LAMMPS's restart file and the
+forces beside it, ``restart.<step>`` and ``forces.<step>.dump``; the NumPy engine's whole
+state, ``state.<step>.npz``, :mod:`lammpsgran.engines`), so this module knows no engine's
+file names: :func:`list_checkpoints` groups the files by step and keeps the groups that hold
+every part asked for.
 
 Both engines write one every ``checkpoint_every`` steps (:func:`interval`) and one when a run
 ends normally; the NumPy engine also writes one when it is interrupted.  ``lammpsgran resume``
@@ -36,9 +34,8 @@ AUTO_COUNT = 20
 #: list too, which is what makes a resume bit for bit (see engines/lammps/checkpoint.py)
 SORT_EVERY = 1000
 
-_RESTART = re.compile(r"^restart\.(\d+)$")
-_FORCES = re.compile(r"^forces\.(\d+)\.dump$")
-_STATE = re.compile(r"^state\.(\d+)\.npz$")
+#: ``<part>.<step>`` or ``<part>.<step>.<ext>``: one file of a checkpoint
+_PART = re.compile(r"^([A-Za-z][A-Za-z0-9_]*)\.(\d+)(\.[A-Za-z0-9]+)?$")
 
 
 def interval(setting, steps: int) -> int:
@@ -60,8 +57,8 @@ def enabled(setting) -> bool:
 
 @dataclass(frozen=True)
 class Checkpoint:
-    """One checkpoint: ``step`` and its files (``kind`` "lammps": restart + forces, "numpy":
-    state)."""
+    """One checkpoint: ``step`` and its files, in the order of the parts asked for (the
+    engine's ``checkpoint_parts``); ``kind`` names its parts (``"restart+forces"``)."""
 
     step: int
     kind: str
@@ -76,33 +73,39 @@ def directory(rundir) -> Path:
     return Path(rundir) / CHECKPOINT_DIR
 
 
-def list_checkpoints(rundir) -> list[Checkpoint]:
-    """Complete checkpoints (both LAMMPS files present, or the NumPy state), oldest first."""
+def _groups(rundir) -> dict[int, dict[str, Path]]:
     d = directory(rundir)
+    out: dict[int, dict[str, Path]] = {}
     if not d.is_dir():
-        return []
-    restarts, forces, states = {}, {}, {}
+        return out
     for p in d.iterdir():
-        for pattern, store in ((_RESTART, restarts), (_FORCES, forces), (_STATE, states)):
-            m = pattern.match(p.name)
-            if m:
-                store[int(m.group(1))] = p
-    out = [Checkpoint(s, "lammps", (restarts[s], forces[s])) for s in restarts if s in forces]
-    out += [Checkpoint(s, "numpy", (p,)) for s, p in states.items()]
+        m = _PART.match(p.name)
+        if m and p.is_file():
+            out.setdefault(int(m.group(2)), {})[m.group(1)] = p
+    return out
+
+
+def list_checkpoints(rundir, parts: tuple[str, ...] | None = None) -> list[Checkpoint]:
+    """Complete checkpoints, oldest first: the steps whose files hold every one of ``parts``
+    (an engine's ``checkpoint_parts``); ``parts`` None: every step with files, whatever they
+    are (how far a run's checkpoints reach, engine unknown)."""
+    out = []
+    for step, files in _groups(rundir).items():
+        names = tuple(parts) if parts is not None else tuple(sorted(files))
+        if all(n in files for n in names) and names:
+            out.append(Checkpoint(step, "+".join(names), tuple(files[n] for n in names)))
     return sorted(out, key=lambda c: c.step)
 
 
-def prune(rundir, keep: int = 2) -> None:
-    """Delete all but the newest ``keep`` checkpoints, and stray files of incomplete ones."""
-    cks = list_checkpoints(rundir)
+def prune(rundir, parts: tuple[str, ...], keep: int = 2) -> None:
+    """Delete all but the newest ``keep`` checkpoints of ``parts``, and the files of every
+    other step (the parts of checkpoints cut short, or of another engine's)."""
+    cks = list_checkpoints(rundir, parts)
     keep_files = {f for c in cks[-keep:] for f in c.files} if keep else set()
-    d = directory(rundir)
-    if not d.is_dir():
-        return
-    for p in d.iterdir():
-        if (_RESTART.match(p.name) or _FORCES.match(p.name) or _STATE.match(p.name)) \
-                and p not in keep_files:
-            p.unlink(missing_ok=True)
+    for files in _groups(rundir).values():
+        for f in files.values():
+            if f not in keep_files:
+                f.unlink(missing_ok=True)
 
 
 def clear(rundir) -> None:

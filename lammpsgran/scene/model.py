@@ -137,6 +137,20 @@ Contact = _make(S.section_of("contact"))
 Run = _make(S.section_of("run"))
 _CLASSES = {"domain": Domain, "walls": Walls, "particles": Particles, "particles.list": Particle,
             "contact": Contact, "run": Run}
+
+
+def _rebuild_contact(_cls=None) -> None:
+    """A law registered after import may bring parameters no other law has: the Contact
+    dataclass (whose attributes are every law's parameters) is made again with them."""
+    global Contact
+    names = {f.name for f in S.fields_of("contact")}
+    if names != {f.name for f in dataclasses.fields(Contact)}:
+        Contact = _CLASSES["contact"] = _make(S.section_of("contact"))
+
+
+from lammpsgran.laws import LISTENERS as _LAW_LISTENERS  # noqa: E402
+_LAW_LISTENERS.append(_rebuild_contact)
+
 Scene = _make(S.section_of(""), [
     (sec.name, _CLASSES[sec.name], dataclasses.field(default_factory=_CLASSES[sec.name]))
     for sec in S.top_sections()])
@@ -211,9 +225,12 @@ def _fill(section: str, raw: dict, obj: Any, scene, prefix: str) -> None:
         if len(given) > 1:
             raise SceneError(prefix + given[1], raw[given[1]], group.message(given))
         chosen = given[0] if given else None
+    sparse = getattr(S.section_of(section), "kind", "") == "sparse"
     for f in _build_order(section):
         key = prefix + f.name
         present = f.name in raw
+        if sparse and not present:      # overrides: a key not given is not there
+            continue
         if group and f.name in group.names:
             if f.name == chosen:
                 value = _convert(f, key, raw[f.name], scene)
@@ -279,8 +296,11 @@ def _dump(section: str, obj: Any, scene) -> dict:
     group = S.exclusive_of(section)
     chosen = _chosen(group, obj)
     out = {}
+    sparse = getattr(S.section_of(section), "kind", "") == "sparse"
     for f in S.fields_of(section):
         if not f.applies(scene) or (group and f.name in group.names and f.name != chosen):
+            continue
+        if sparse and f.name not in obj:
             continue
         v = get(f.name)
         if isinstance(f.check, S.Table):
@@ -339,9 +359,26 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     return key.split("."), value
 
 
+def _switch_law(contact: dict, model: Any) -> None:
+    """``contact.model`` set to another law: the scene's values of the parameters that law
+    takes stay, the others go (a hooke scene's ``gamma_n`` means nothing to hertz-mindlin),
+    so ``--set contact.model=X`` gives X with its defaults for what the scene did not say."""
+    from lammpsgran.laws import REGISTRY
+    cls = REGISTRY.get(model) if isinstance(model, str) else None
+    if cls is None or contact.get("model") == model:
+        return
+    takes = {p.name for p in cls.parameters}
+    for k in [k for k in contact if k != "model" and k not in takes]:
+        del contact[k]
+
+
 def _assign(data: dict, path: list[str], value: Any) -> None:
     """Set a dotted key in parsed scene data.  Setting one of an :class:`~.schema.Exclusive`
-    group's keys drops the others (``run.steps`` replaces the scene's ``run.duration``)."""
+    group's keys drops the others (``run.steps`` replaces the scene's ``run.duration``);
+    setting ``contact.model`` to another law drops the keys it does not take
+    (:func:`_switch_law`)."""
+    if path == ["contact", "model"] and isinstance(data.get("contact"), dict):
+        _switch_law(data["contact"], value)
     if len(path) == 2:
         group = S.exclusive_of(path[0])
         if group and path[1] in group.names and isinstance(data.get(path[0]), dict):

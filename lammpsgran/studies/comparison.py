@@ -66,12 +66,15 @@ def stability_figure(sweeps: dict, path: Path) -> Path:
 
 
 def analytic_rows(plan) -> list[tuple]:
-    from lammpsgran.plan import conservative_dt, smallest_m_eff
+    from lammpsgran.engines.lammps.deck import types_of
+    from lammpsgran.engines.lammps.styles import law_in_lammps
+    from lammpsgran.plan import conservative_dt
     from lammpsgran.timestep import law_bound
-    law, m = plan.law, smallest_m_eff(plan.system)
-    rows = [("stiffest pair m_eff", f"{m:.4g} kg")]
-    in_lammps = law.run_in_lammps(plan.notes)     # the law itself, or a plugin's fallback
-    if law.is_granular:
+    law, m = plan.law, plan.stiffest
+    rows = [("stiffest pair m_eff", f"{m.m_eff:.4g} kg")]
+    # the law itself, or a plugin's fallback
+    in_lammps = law_in_lammps(law, plan.wall_law, types_of(plan), plan.notes)
+    if law.touching:
         exact = law.collision(m)
         rows += [("restitution e (exact law)", f"{exact[0]:.5f}"),
                  ("contact time t_c (exact law)", f"{exact[1]:.5g} s")]
@@ -79,7 +82,7 @@ def analytic_rows(plan) -> list[tuple]:
             mapped = in_lammps.collision(m)
             rows += [("LAMMPS's fallback (no plugin): gran/hooke", f"gamma_n {in_lammps.gamma_n:.5g} 1/s: "
                       f"e = {mapped[0]:.5f}, t_c = {mapped[1]:.5g} s")]
-        w = law.natural_frequency(m)
+        w = law.stability_mode(m)[0]
         rows += [("stability bound (velocity Verlet, damped)",
                   f"{law_bound(in_lammps, m):.4g} s"),
                  ("seed report's bound 1/w", f"{1 / w:.4g} s")]
@@ -152,15 +155,17 @@ def collision_rows(res, law) -> tuple[list[str], list[tuple]] | None:
     a column too).  In brackets: each run's difference from the law it ran, i.e. its
     timestep's error.  Row 0 describes the pair.  None when no run had one to measure."""
     got = {k: v for k, v in res.collision.items() if isinstance(v, dict)}
-    if not got or not law.is_granular:
+    if not got or not law.touching:
         return None
     c = got.get("lammps") or next(iter(got.values()))
+    from lammpsgran.laws import Pair
     m = c["m_eff"]
-    exact = law.collision(m)
+    pair = Pair(m, c.get("r_eff", 0.0), abs(c["v_in"]))
+    exact = law.collision(pair)
     # the law LAMMPS ran, as the NumPy engine mirrored it: the law itself, or where a plugin
     # could not be built, its fallback (ciamarra -> the gran/hooke mapping)
     mapped = law if res.numpy_law == law.to_dict() else (law_of(res.numpy_law) or law)
-    ran = mapped.collision(m)
+    ran = mapped.collision(pair)
     runs = [("lammps", "measured, LAMMPS", ran), ("numpy", "measured, NumPy", ran)]
     if mapped is not law:
         runs.append(("numpy-exact", "measured, NumPy, exact law", exact))
@@ -328,7 +333,7 @@ def comparison_page(scene, out: Path, *, steps: int | None = None, overrides=Non
     figs = out.parent / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     sc = load_scene(scene, list(overrides or []))
-    plan, _, _ = prepare(sc, work / "plan")
+    plan, _ = prepare(sc, work / "plan")
     progress(f"[1/4] LAMMPS and NumPy from the same state ({sc.name}, "
              + (f"{steps} steps" if steps else "window chosen from the scene") + ")")
     res = compare(sc.to_dict(), steps, work / "compare")

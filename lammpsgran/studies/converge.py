@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from .sweep import SweepError, read_table, sweep
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 EVIDENCE_FILE, CHART_FILE, LADDER_DIR = "converge.json", "converge.png", "ladder"
 #: the ladder below the stability bound (with the per-collision dt in front)
@@ -69,21 +70,25 @@ def default_observables(annulus: bool) -> list[str]:
     return list(BASE_KEYS) + (list(ANNULUS_KEYS) if annulus else [])
 
 
-def ladder(scene, set=(), engine: str = "lammps", fractions=LADDER_FRACTIONS) -> dict:
+def ladder(scene, set=(), engine: str = DEFAULT_ENGINE, fractions=LADDER_FRACTIONS) -> dict:
     """The default ladder of ``scene``: ``{"dts", "collision_dt", "stability_bound",
     "m_eff", "flow_dt"}`` [s] -- the per-collision dt, then ``fractions`` of the stiffest
-    pair's stability bound as integrated by ``engine``; rounded to 4 digits."""
-    from lammpsgran.plan import make_plan, smallest_m_eff
+    pair's stability bound with the scene's integrator (the same on every engine: each runs
+    the law exactly; ``engine`` is checked to run that integrator); rounded to 4 digits."""
+    from lammpsgran.engines import check_integrator
+    from lammpsgran.plan import make_plan, stiffest
     from lammpsgran.scene import load_scene
     from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
     from lammpsgran.timestep import law_bound
     plan = make_plan(load_scene(scene, list(set) + ['run.dt="auto"',
-                                                    'run.dt_rule="collision"']), engine)
-    m = smallest_m_eff(plan.system)
-    integrator = plan.notes.get("integrator", DEFAULT_INTEGRATOR)   # the one engine runs
-    bound = law_bound(plan.law.as_run_by(engine), m, integrator)
+                                                    'run.dt_rule="collision"']))
+    integrator = check_integrator(engine, plan.notes.get("integrator", DEFAULT_INTEGRATOR))
+    law, pair, _ = stiffest(plan.system, plan.law, plan.wall_law,
+                            plan.notes["stiffest_pair"]["impact_speed"])
+    bound = law_bound(law, pair, integrator)
     dts = sorted({float(f"{plan.dt:.4g}")} | {float(f"{f * bound:.4g}") for f in fractions})
-    return {"dts": dts, "collision_dt": plan.dt, "stability_bound": bound, "m_eff": m}
+    return {"dts": dts, "collision_dt": plan.dt, "stability_bound": bound,
+            "m_eff": pair.m_eff}
 
 
 def run_cost(rundir) -> float | None:
@@ -253,7 +258,7 @@ def evaluate(rows: list[dict], observables: list[str], budget: float,
 
 def converge(scene, observables=None, budget: float = DEFAULT_BUDGET, out="converge", *,
              set=(), replicas: int = 4, dts=None, fractions=LADDER_FRACTIONS,
-             engine: str = "lammps", np: int = 1, workers=None, scheduler=None, client=None,
+             engine: str = DEFAULT_ENGINE, np: int = 1, workers=None, scheduler=None, client=None,
              force: bool = False, progress: bool = False, log=None, command: str = "") -> dict:
     """Run (or resume) the ladder of ``scene`` into ``OUT/ladder`` and write the evidence
     ``OUT/converge.json`` and chart ``OUT/converge.png``; returns the evidence.

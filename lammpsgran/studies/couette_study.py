@@ -74,6 +74,7 @@ import numpy as np
 from lammpsgran.analysis.base import AnalysisInputError
 from lammpsgran.engines import ENGINE_NAMES
 from lammpsgran.plotting import write_json
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 SCENE = "couette"
 EXPERIMENT_SCENE = "couette-howell"
@@ -218,7 +219,7 @@ class StudySpec:
     experiment_duration: float | None = None
     experiment_set: list = field(default_factory=list)
     set: list = field(default_factory=list)
-    engine: str = "lammps"
+    engine: str = DEFAULT_ENGINE
     g2_frames: int = G2_FRAMES
     extend: int = DEFAULT_EXTEND    # times a run not steady is continued by its own length
     quick: bool = False
@@ -283,30 +284,17 @@ def experiment_omega(scan_omega: float, overrides=()) -> float:
     return scan_omega * r_scaled / _radius(EXPERIMENT_SCENE, "inner_radius")
 
 
-def flow_dt(scene: str, overrides=(), engine: str = "lammps") -> float | None:
+def flow_dt(scene: str, overrides=(), engine: str = DEFAULT_ENGINE) -> float | None:
     """The explicit flow timestep [s] the study gives its runs, or None when the package's
     ``run.dt = "auto"`` has a flow rule of its own (``lammpsgran.timestep.flow_dt``; then
     "auto" picks it for these sustained flows).  Without it: ``FLOW_FRACTION`` x the
     stability bound of the stiffest pair (the lightest free disk against a wheel disk) for
     the law the engine runs, which is what that rule computes."""
-    try:
-        from lammpsgran.timestep import flow_dt as _has_flow_rule  # noqa: F401
-        return None
-    except ImportError:
-        pass
-    from lammpsgran.plan import law_for, smallest_m_eff
-    from lammpsgran.scene import load_scene
-    from lammpsgran.setup.packing import build_system
-    from lammpsgran.timestep import law_bound
-    sc = load_scene(scene, list(overrides))
-    system = build_system(sc)
-    law, _ = law_for(sc, system)
-    run_law = law.as_run_by(engine)
-    return float(f"{FLOW_FRACTION * law_bound(run_law, smallest_m_eff(system)):.4g}")
+    return None
 
 
 def define(fractions=None, omegas=None, duration=None, *, seeds=None, turns=None, mus=None,
-           scan_omega=None, experiment=None, set=(), engine="lammps", quick=False,
+           scan_omega=None, experiment=None, set=(), engine=DEFAULT_ENGINE, quick=False,
            g2_frames=None, rate_fractions=None, experiment_seeds=None,
            extend=None) -> StudySpec:
     """A validated :class:`StudySpec` (lists or CLI strings; ``mus`` a dict mu -> fractions

@@ -181,11 +181,14 @@ def _scene_data(scene, overrides, steps, dump_every) -> dict:
     return data
 
 
-def like_for_like(law: ContactLaw, notes: dict | None = None) -> ContactLaw:
-    """The law the NumPy engine runs to mirror the deck: the law itself, or, where a plugin
-    it needs could not be built (``notes["lammps_plugin"]``, the plan's), the stock style the
-    deck fell back to (ciamarra -> its gran/hooke mapping)."""
-    return law.run_in_lammps(notes or {})
+def like_for_like(plan) -> tuple[ContactLaw, ContactLaw | None]:
+    """The laws (the grains', the walls') the NumPy engine runs to mirror the deck: the
+    plan's, or, where a plugin style they need could not be built (``plan.notes
+    ["lammps_plugin"]``), the stock styles the deck fell back to (ciamarra -> its gran/hooke
+    mapping)."""
+    from lammpsgran.engines.lammps.deck import types_of
+    from lammpsgran.engines.lammps.styles import laws_in_lammps
+    return laws_in_lammps(plan.law, plan.wall_law, types_of(plan), plan.notes)
 
 
 @dataclass
@@ -207,11 +210,12 @@ def run_both(scene, out, *, progress: bool = False) -> BothRuns:
     (:func:`like_for_like`)."""
     from lammpsgran.engines.orchestrator import prepare, run_plan
     out = Path(out)
-    plan, ldir, deck = prepare(scene, out / "lammps")
-    m_l = run_plan(plan, ldir, deck, engine="lammps", progress=progress)
-    nplan = dataclasses.replace(plan, law=like_for_like(plan.law, plan.notes))
-    _, ndir, ndeck = prepare(scene, out / "numpy")
-    m_n = run_plan(nplan, ndir, ndeck, engine="numpy", progress=progress)
+    plan, ldir = prepare(scene, out / "lammps", engine="lammps")
+    m_l = run_plan(plan, ldir, engine="lammps", progress=progress)
+    law, wall_law = like_for_like(plan)
+    nplan = dataclasses.replace(plan, law=law, wall_law=wall_law)
+    _, ndir = prepare(scene, out / "numpy", engine="numpy")
+    m_n = run_plan(nplan, ndir, engine="numpy", progress=progress)
     return BothRuns(plan, nplan, ldir, ndir, m_l, m_n, _diameter(plan.system))
 
 
@@ -253,7 +257,8 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
         data = _scene_data(data, None, steps, None)
         full = make_plan(load_scene(data))
     resolve_plugin(full)      # the scout mirrors what the deck will run
-    nfull = dataclasses.replace(full, law=like_for_like(full.law, full.notes))
+    law, wall_law = like_for_like(full)
+    nfull = dataclasses.replace(full, law=law, wall_law=wall_law)
     if steps is None:
         if progress:
             print(f"choosing the window: NumPy scout of {full.scene.name}", flush=True)

@@ -142,6 +142,7 @@ MAX_FRAMES = 2000       # dump often enough to see the energy oscillate, not mor
 
 # ----------------------------------------------------------------------------- bounds
 from lammpsgran.integrators.verlet import verlet_amplification  # noqa: E402,F401  (its home)
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
 def seed_bound(w: float) -> float:
@@ -194,34 +195,38 @@ class Bound:
         return asdict(self)
 
 
-def bound_for(plan, engine: str = "lammps") -> Bound:
+def bound_for(plan, engine: str = DEFAULT_ENGINE) -> Bound:
     """The bound for a :class:`lammpsgran.plan.Plan` run by ``engine`` with the plan's
     integrator (``run.integrator``, which the engine runs: checked here), module docstring
-    and the integrator's file (:mod:`lammpsgran.integrators`)."""
+    and the integrator's file (:mod:`lammpsgran.integrators`).  The law and pair that bind
+    are the plan's stiffest (:func:`lammpsgran.plan.stiffest`)."""
     from lammpsgran import integrators
     from lammpsgran.engines import check_integrator
-    from lammpsgran.plan import smallest_m_eff
+    from lammpsgran.plan import stiffest
     integ = check_integrator(engine, plan.notes.get("integrator", DEFAULT_INTEGRATOR))
     scheme = integrators.integrator(integ)
-    law, m = plan.law, smallest_m_eff(plan.system)
-    if not law.is_granular:
+    speed = (plan.notes.get("stiffest_pair") or {}).get("impact_speed", 0.0)
+    law, pair, _ = stiffest(plan.system, plan.law, plan.wall_law, speed)
+    m = pair.m_eff
+    if not law.touching:
         d = law.r_min
         w = law.frequency(m)
         return Bound(dt=scheme.bound(w), seed_dt=seed_lj_bound(law.epsilon,
                      law.sigma, m, d), w=w, gamma=0.0, m_eff=m, integrator=integ,
                      formula=f"{scheme.formula}, w^2 = U''(r_min)/m_eff = 72 eps/(r_min^2 "
                              "m_eff); seed: 1/w")
-    # the law as this engine integrates it (ciamarra: the exact law in both, whose damped
-    # loading binds, stability_mode)
-    run = law.as_run_by(engine)
-    w, _ = run.stability_mode(m)
+    # the law's mode (ciamarra: the exact law in both engines, whose damped loading binds;
+    # hertz-mindlin: linearised at the peak overlap of the scene's impact speed)
+    w, _ = law.stability_mode(pair)
     tang = None
-    if law.mu > 0 and law.gamma_t > 0:
+    if law.rotates and getattr(law, "gamma_t", 0.0) > 0:
         tang = 2.0 / (3.0 * law.gamma_t)
     # the integrator's bound for this law (the midpoint rule: none with any damping)
-    dt, gamma, unit = scheme.law_bound(run, m)
+    dt, gamma, unit = scheme.law_bound(law, pair)
+    stiff = "kn/m_eff" if not law.speed_dependent else \
+        "dF/d delta / m_eff at the impact's peak overlap"
     return Bound(dt=dt, seed_dt=seed_bound(w), w=w, gamma=gamma, m_eff=m, integrator=integ,
-                 formula=f"{scheme.formula}, w^2 = kn/m_eff; seed: 1/w (undamped; its "
+                 formula=f"{scheme.formula}, w^2 = {stiff}; seed: 1/w (undamped; its "
                          "scheme is unstable for any dt with damping)",
                  tangential_dt=tang, unit_dt=unit)
 
@@ -249,7 +254,7 @@ class Case:
         return d
 
 
-def run_case(scene: Scene, dt: float, out, *, engine: str = "lammps",
+def run_case(scene: Scene, dt: float, out, *, engine: str = DEFAULT_ENGINE,
              duration: float | None = None) -> tuple[Case, object]:
     """Run ``scene`` with ``run.dt = dt`` into ``out`` and classify it.  Returns
     ``(Case, plan)``."""
@@ -260,8 +265,8 @@ def run_case(scene: Scene, dt: float, out, *, engine: str = "lammps",
     sc = load_scene(scene, over)
     steps = sc.run.steps or max(1, round(sc.run.duration / dt))
     sc = load_scene(sc, [f"run.dump_every={max(1, steps // MAX_FRAMES)}"])
-    plan, out, deck = prepare(sc, out, engine=engine)
-    manifest = run_plan(plan, out, deck, engine=engine, progress=False)
+    plan, out = prepare(sc, out, engine=engine)
+    manifest = run_plan(plan, out, engine=engine, progress=False)
     cls, reason, err, extras = classify(out, plan, manifest, sc.run.accuracy)
     return Case(dt=float(dt), cls=cls, reason=reason, energy_error=err,
                 status=manifest["status"], steps=plan.steps,
@@ -282,7 +287,7 @@ class StabilitySweep(Analysis):
         super().__init__()
         self.rtol = rtol
 
-    def compute(self, scene, engine: str = "lammps", dt_min: float | None = None,
+    def compute(self, scene, engine: str = DEFAULT_ENGINE, dt_min: float | None = None,
                 dt_max: float | None = None, n: int = DEFAULT_CASES,
                 duration: float | None = None, overrides=None, out=None,
                 bisect: bool = True) -> "StabilitySweep":
@@ -292,7 +297,7 @@ class StabilitySweep(Analysis):
             base = load_scene(base, [f"run.duration={duration!r}"])
         self.scene, self.engine = base, engine
         # any explicit dt: the bound needs the system and the law, not dt = "auto"'s search
-        self._bound = bound_for(make_plan(load_scene(base, ["run.dt=1.0"]), engine), engine)
+        self._bound = bound_for(make_plan(load_scene(base, ["run.dt=1.0"])), engine)
         unit = self._bound.unit_dt
         lo = dt_min if dt_min is not None else DEFAULT_RANGE[0] * unit
         hi = dt_max if dt_max is not None else DEFAULT_RANGE[1] * unit
@@ -464,7 +469,7 @@ def check_range(dt_min: float, dt_max: float, n: int) -> None:
 
 
 # ----------------------------------------------------------------- failure demos
-def lj_head_on(speed: float, dt: float, out, *, engine: str = "lammps",
+def lj_head_on(speed: float, dt: float, out, *, engine: str = DEFAULT_ENGINE,
                epsilon: float = 1e-4, diameter: float = 0.008, gap: float = 2.4) -> dict:
     """Two free Lennard-Jones disks head-on at ``+-speed`` [m/s] with step ``dt`` [s],
     starting ``gap`` sigmas apart (inside the 2.5 sigma cutoff, so no step skips its edge).
@@ -487,8 +492,8 @@ def lj_head_on(speed: float, dt: float, out, *, engine: str = "lammps",
                     "cutoff": 2.5 * diameter},
         "run": {"dt": dt, "steps": steps, "dump_every": 1},
     }
-    plan, out, deck = prepare(scene, out)
-    manifest = run_plan(plan, out, deck, engine=engine, progress=False)
+    plan, out = prepare(scene, out, engine=engine)
+    manifest = run_plan(plan, out, engine=engine, progress=False)
     xs = [f.x[:, 0] for f in iter_frames(out) if len(f.x) == 2]
     sep = np.array([x[1] - x[0] for x in xs])
     finite = sep[np.isfinite(sep)]

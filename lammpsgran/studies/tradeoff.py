@@ -8,14 +8,19 @@ frontier of each law drawn through the cheapest points) and ``winners.md`` (whic
 cheapest at each accuracy, :func:`winners`).  SCENE may also be :data:`DENSE_SCENE`
 (``dense-couette``: ~150 disks sheared in a small annulus, beside the two-disk collision).
 
+Every registered law takes part (:data:`LAWS`, read from :mod:`lammpsgran.laws`), each with
+its example ``[contact]`` table (:attr:`~lammpsgran.laws.ContactLaw.example`: seed
+constants for the Hooke family, a soft LJ, photoelastic polyurethane for Hertz-Mindlin; a
+law of the user's own with its declared defaults).
+
 Error, by what the scene is:
 
-* **a binary collision** (two free disks, no walls, e.g. ``two-disk``), Hooke family: the
+* **a binary collision** (two free disks, no walls, e.g. ``two-disk``), a contact law: the
   larger of the relative errors of the restitution and of the contact time against the
-  *exact* law (``ciamarra``: the loading-only law, which LAMMPS runs as the ``gran/ciamarra``
-  plugin; under the ``gran/hooke`` fallback the contact-time error would not vanish as dt
-  shrinks -- that floor is the mapping's price);
-  Lennard-Jones: the relative energy drift ``max |E - E0| / KE0``.
+  *exact* law at the collision's impact speed (``ciamarra``: the loading-only law, which
+  LAMMPS runs as the ``gran/ciamarra`` plugin; under the ``gran/hooke`` fallback the
+  contact-time error would not vanish as dt shrinks -- that floor is the mapping's price);
+  a potential (Lennard-Jones): the relative energy drift ``max |E - E0| / KE0``.
 * **anything else** (a many-disk scene): the largest position difference at the end of a
   short run (20 contact times) against the same engine with velocity Verlet at
   ``dt_min/16``, in mean diameters (the flow is chaotic: over so short a window the
@@ -42,19 +47,30 @@ import numpy as np
 from lammpsgran.scene.model import load_scene
 from lammpsgran.engines import ENGINE_NAMES, engine_class
 from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
+from lammpsgran.laws import REGISTRY
 from lammpsgran.setup.system import FREE
 
-LAWS = ("hooke", "ciamarra", "cundall-strack", "lennard-jones")
+
+class _Laws:
+    """The registered laws, read when asked (a law registered later takes part too)."""
+
+    def __iter__(self):
+        return iter(tuple(REGISTRY))
+
+    def __len__(self):
+        return len(REGISTRY)
+
+    def __repr__(self):
+        return repr(tuple(REGISTRY))
+
+
+LAWS = _Laws()
 ENGINES = ENGINE_NAMES
-# The contact table each law gets (seed constants for the Hooke family; a soft LJ).
-LAW_TABLES = {
-    "hooke": {"model": "hooke", "kn": 3200.0, "gamma_n": 2000.0, "gamma_t": 8000.0, "mu": 0.28},
-    "ciamarra": {"model": "ciamarra", "kn": 3200.0, "gamma_n": 10000.0, "gamma_t": 8000.0,
-                 "mu": 0.28},
-    "cundall-strack": {"model": "cundall-strack", "kn": 3200.0, "gamma_n": 2000.0,
-                       "gamma_t": 1000.0, "mu": 0.28},
-    "lennard-jones": {"model": "lennard-jones", "epsilon": 1e-6},
-}
+
+
+def law_table(law: str) -> dict:
+    """The ``[contact]`` table the sweep runs ``law`` with (its declared example)."""
+    return REGISTRY[law].example_table()
 FRACTIONS = (1 / 200, 1 / 100, 1 / 50, 1 / 25, 1 / 12, 1 / 6)
 #: a dense sheared flow, small enough for the NumPy engine: ~150 disks at packing fraction
 #: 0.75 between a fixed ring and a turning wheel (the couette scene scaled down; 0.8 does not
@@ -94,7 +110,7 @@ class Point:
 def _scene_with_law(scene, law: str, overrides) -> dict:
     from lammpsgran.scene.model import apply_overrides, scene_data
     data = scene_data(DENSE if scene == DENSE_SCENE else scene)
-    data["contact"] = dict(LAW_TABLES[law])
+    data["contact"] = law_table(law)
     return apply_overrides(data, list(overrides or []))
 
 
@@ -104,8 +120,7 @@ def _is_collision(plan) -> bool:
 
 
 def _time_unit(plan) -> float:
-    from lammpsgran.plan import smallest_m_eff
-    return plan.law.time_unit(smallest_m_eff(plan.system))
+    return plan.law.time_unit(plan.stiffest)
 
 
 def _collision_window(plan) -> float:
@@ -125,8 +140,8 @@ def _run(data, engine, out: Path, dt: float, steps: int, dump_every: int,
     d = {**data, "run": {**data.get("run", {}), "dt": dt, "steps": steps,
                          "dump_every": dump_every, "integrator": integrator}}
     d["run"].pop("duration", None)
-    plan, out, deck = prepare(d, out, engine=engine)
-    return run_plan(plan, out, deck, engine=engine, progress=False), plan
+    plan, out = prepare(d, out, engine=engine)
+    return run_plan(plan, out, engine=engine, progress=False), plan
 
 
 TIMING_REPEATS = 3
@@ -179,15 +194,14 @@ def collision_observables(rundir) -> tuple[float, float]:
 
 
 def _collision_error(plan, rundir: Path) -> tuple[float, str]:
-    from lammpsgran.plan import smallest_m_eff
     from lammpsgran.rundir.format import read_thermo
-    law, m = plan.law, smallest_m_eff(plan.system)
-    if not law.is_granular:
+    law, pair = plan.law, plan.stiffest
+    if not law.touching:
         t = read_thermo(rundir)
         e = t["ke_trans"] + t["ke_rot"] + t["pe"]
         return float(np.max(np.abs(e - e[0])) / max(t["ke_trans"][0], 1e-300)), "energy drift"
     e, tc = collision_observables(rundir)
-    e_th, tc_th = law.collision(m)
+    e_th, tc_th = law.collision(pair)
     err = max(abs(e - e_th) / e_th, abs(tc - tc_th) / tc_th)
     return err, "max(restitution, contact time) error"
 

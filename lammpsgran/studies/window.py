@@ -74,7 +74,8 @@ def _engine_state(plan, system=None):
     from lammpsgran.engines.numpy.engine import make_scheme, settle
     from lammpsgran.integrators import DEFAULT
     model, state = integrate.make_model(system if system is not None else plan.system,
-                                        plan.law, plan.dt, plan.gravity)
+                                        plan.law, plan.dt, plan.gravity,
+                                        wall_law=plan.wall_law)
     scheme = make_scheme(plan.notes.get("integrator", DEFAULT))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         if plan.settle_steps:
@@ -91,7 +92,7 @@ def _touching(state, model) -> bool:
     f = state.f[:, :nf]
     if np.any(f[0] != model.gforce[0]) or np.any(f[1] != model.gforce[1]):
         return True
-    return bool(model.granular and np.any(state.torque[:nf] != 0.0))
+    return bool(model.touching and np.any(state.torque[:nf] != 0.0))
 
 
 def collision_window(plan) -> Window:

@@ -124,7 +124,10 @@ def _disagreement(sc, both, div, tol_d) -> CheckFailed:
     plan = both.plan
     until = div.agree_until(tol_d)
     w = int(np.argmax(div.position))
-    law_l, law_n = plan.law.run_in_lammps(plan.notes), both.numpy_plan.law
+    from lammpsgran.engines.lammps.deck import types_of
+    from lammpsgran.engines.lammps.styles import law_in_lammps
+    law_l = law_in_lammps(plan.law, plan.wall_law, types_of(plan), plan.notes)
+    law_n = both.numpy_plan.law
     return failure(
         f"LAMMPS and NumPy disagree on scene {sc.name!r}: positions differ by "
         f"{div.position[bad]:.3g} diameters at step {step} (t = {step * plan.dt:.4g} s), "
@@ -156,14 +159,14 @@ def _collision_check(run, what, expected, rel):
     from lammpsgran.analysis.collision import first_collision
     run = open_run(run, need=("traj.dump", "contacts.dump"))
     law = run_law(run)
-    if not law.is_granular:
-        raise CheckFailed(f"{what} needs a contact law with a collision (the Hooke family); "
+    if not law.touching:
+        raise CheckFailed(f"{what} needs a contact law with a collision (a touching law); "
                           f"run {str(run.path)!r} ran {law.summary()}")
     col = first_collision(run)
     if isinstance(col, str):       # why there is no binary collision to measure
         raise CheckFailed(f"no binary collision to measure in run {str(run.path)!r}: {col}"
                           + collision_hint(run, law, col))
-    e_th, tc_th = law.collision(col.m_eff)
+    e_th, tc_th = law.collision(col.pair)
     rel = _default_rel(run) if rel is None else tolerance("rel", rel, "a relative error")
     got = col.restitution if what == "restitution" else col.contact_time
     ref = (e_th if what == "restitution" else tc_th) if expected is None else float(expected)
@@ -237,7 +240,7 @@ def assert_energy_conserved(run, rel: float = 1e-3):
     law = run_law(run)
     use = np.ones(steps.size, bool)
     skipped = ""
-    if law.is_granular:
+    if law.touching:
         touching = {int(c.step) for c in rd.iter_contacts(run.path) if len(c.id1)}
         use = np.array([int(s) not in touching for s in steps])
         skipped = f" ({int((~use).sum())} frames with contacts left out: spring energy is " \
@@ -263,7 +266,7 @@ def assert_energy_conserved(run, rel: float = 1e-3):
         rows.append((label, int(steps[r]), steps[r] * dt, e[r], (e[r] - e0) / scale))
     rows = [(a, b, num(c), num(d, 6), f"{f:+.3g}") for a, b, c, d, f in rows]
     dissip = [f"{p} = {getattr(law, p):g}" for p in ("gamma_n", "gamma_t", "mu")
-              if law.is_granular and getattr(law, p, 0)]
+              if law.touching and getattr(law, p, 0)]
     acc = run.scene.get("run", {}).get("accuracy")
     auto = run.scene.get("run", {}).get("dt") == "auto"
     raise failure(

@@ -42,22 +42,25 @@ def run_law(run):
     the law itself, in LAMMPS as the gran/ciamarra plugin -- or, where the plugin could not be
     built, the gran/hooke mapping the deck fell back to, ``notes.lammps_plugin``)."""
     from lammpsgran.engines import DEFAULT_ENGINE, engine_class
-    from lammpsgran.laws import make_law
-    law = make_law(**dict(run.manifest["law"]))
-    engine = run.manifest.get("engine", DEFAULT_ENGINE)
-    ran = law.as_run_by(engine)
+    from lammpsgran.laws import law_of
+    m = run.manifest
+    law = law_of(m["law"])
+    engine = m.get("engine", DEFAULT_ENGINE)
     if engine_class(engine).loads_plugins:
-        return ran.run_in_lammps(run.manifest.get("notes", {}))
-    return ran
+        from lammpsgran.engines.lammps.styles import Types, law_in_lammps
+        notes = m.get("notes", {})
+        wall = law_of(notes.get("wall_law"))
+        return law_in_lammps(law, wall, Types.of(m.get("types", [])), notes)
+    return law
 
 
 def describe(run) -> str:
     """"hooke kn = ..., as run by lammps, velocity-verlet, dt = 1e-05 s": what ran."""
-    from lammpsgran.laws import make_law
+    from lammpsgran.laws import law_of
     m = run.manifest
     from lammpsgran.integrators import DEFAULT
     integ = run.scene.get("run", {}).get("integrator", DEFAULT)
-    law, ran = make_law(**dict(m["law"])), run_law(run)
+    law, ran = law_of(m["law"]), run_law(run)
     what = ran.summary() if ran.name == law.name else f"{law.name}, run as {ran.summary()}"
     return f"{what}; {m.get('engine')} engine, {integ}, dt = {float(m['dt']):.4g} s"
 
@@ -67,7 +70,7 @@ def collision_hint(run, law, reason: str) -> str:
     the pair stick (overdamped), or one that fell between frames."""
     masses = [float(t.get("mass") or 0) for t in run.manifest.get("types", [])
               if t.get("role") == "free"]
-    if not law.is_granular or not masses or min(masses) <= 0:
+    if not law.touching or not hasattr(law, "gamma_n") or not masses or min(masses) <= 0:
         return ""
     m_eff = min(masses) / 2          # the lightest free pair
     if "had not ended" in reason:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lammpsgran.testing.report import CheckFailed
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 #: marker file in a kept run directory: the session that wrote it
 SESSION_FILE = ".lammpsgran-session"
@@ -113,7 +114,7 @@ def check_engine(engine: str) -> str:
     return engine
 
 
-def run_scene(scene, engine: str = "lammps", *, overrides=None, np=None, expect: str | None = "ok"):
+def run_scene(scene, engine: str = DEFAULT_ENGINE, *, overrides=None, np=None, expect: str | None = "ok"):
     """Run ``scene`` (a built-in name, a TOML path, a dict or a Scene, with ``--set``-style
     ``overrides``) on ``engine`` once per session; returns its :class:`lammpsgran.rundir.reader.Run`.
 

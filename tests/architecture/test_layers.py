@@ -24,6 +24,7 @@ RANK = {
     "cli": 9, "testing": 8.5, "studies": 8, "report": 7, "analysis": 6, "engines": 5, "plan": 4,
     "timestep": 4, "elastic": 3, "setup": 2, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0,
     "integrators": 0, "errors": 0, "progress": 0, "plotting": 0, "data": 0, "_version": 0,
+    "converters": 0,
     "__init__": 10, "__main__": 10,
 }
 

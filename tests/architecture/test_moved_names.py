@@ -13,11 +13,12 @@ MOVED = [
     ("lammpsgran.studies.stability", "lammpsgran.analysis.stability",
      ("CLASSES", "ENERGY_GROWTH", "classify", "energy_series", "escapes", "peak_forces")),
     # lammpsgran/scene/schema.py became a package: every name is still lammpsgran.scene.schema.X
-    ("lammpsgran.scene.schema", "lammpsgran.scene.schema.error", ("SceneError",)),
+    # (its converters moved below the scene, lammpsgran.converters, for the laws' parameters)
+    ("lammpsgran.scene.schema", "lammpsgran.errors", ("SceneError",)),
     ("lammpsgran.scene.schema", "lammpsgran.scene.schema.limits",
      ("DT_RULES", "HEX_PACKING", "MAX_DISKS", "MAX_STEPS", "MAX_WALL_DISKS", "SHAPES",
       "SPACINGS", "WALL_KINDS")),
-    ("lammpsgran.scene.schema", "lammpsgran.scene.schema.converters",
+    ("lammpsgran.scene.schema", "lammpsgran.converters",
      ("Converter", "Invalid", "Real", "Integer", "OneOf", "Registered", "Either", "Text",
       "ListOf", "Columns", "fmt", "positive_real", "nonnegative_int", "scene_error")),
     ("lammpsgran.scene.schema", "lammpsgran.scene.schema.dsl",

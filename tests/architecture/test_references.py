@@ -33,8 +33,8 @@ ELSEWHERE = {
     "lammpsgran/integrators/forward_euler.py": "the README's worked example of a new "
                                                "integrator (tests/integrators/test_registry.py "
                                                "executes it)",
-    "lammpsgran/laws/spring.py": "the README's worked example of a new contact law "
-                                 "(tests/laws/test_laws.py executes it)",
+    "restitution_spring.py": "the README's worked example of a new contact law, a module of "
+                             "the user's project (tests/laws/test_laws.py executes it)",
     "tests/baselines/hopper.json": "the README example's baseline, in a user's project",
 }
 

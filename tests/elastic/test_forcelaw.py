@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.elastic import ElasticInputError
-from lammpsgran.elastic.forcelaw import (MODELS, disk_approach, hertz_half_width,
+from lammpsgran.elastic.forcelaw import (disk_approach, hertz_half_width, linear_models,
                                          hertz_line_approach, hooke_from_material)
 from lammpsgran.laws import make_law
 from lammpsgran.laws.collision import ciamarra_collision
@@ -73,7 +73,7 @@ def _collide(model, kn, gamma, m_eff, v0=0.1, steps=20000):
         d, v, t = dn, vn, t + dt
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", linear_models())
 @pytest.mark.parametrize("e", [0.9, 0.5, 0.05])
 def test_hooke_constants_give_the_requested_restitution(model, e):
     c = hooke_from_material(E, NU, e, R, T, RHO, model=model, load=0.05)

@@ -56,8 +56,9 @@ def test_np_auto_depends_on_the_scene_and_the_cores_not_the_load(monkeypatch):
 @pytest.mark.lammps
 def test_progress_hook_reports_steps_and_changes_no_bit(tmp_path):
     seen = []
-    plan, out, deck = prepare("bounce", tmp_path / "hooked", ["run.steps=3000",
-                                                              "run.dump_every=1000"])
+    plan, out = prepare("bounce", tmp_path / "hooked", ["run.steps=3000",
+                                                        "run.dump_every=1000"])
+    deck = (out / "in.lammps").read_text()
     from lammpsgran.engines.lammps.runner import run_inprocess, run_subprocess
     run_inprocess(deck, out, plan.steps, progress=seen.append)
     assert seen == [0, 1000, 2000, 3000]     # the setup step, then every 1000

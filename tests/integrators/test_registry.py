@@ -15,6 +15,7 @@ import pytest
 
 from lammpsgran import integrators
 from lammpsgran import timestep as T
+from lammpsgran.laws import Pair
 from lammpsgran.engines import check_integrator, engine_class
 from lammpsgran.scene import SceneError, load_scene
 from lammpsgran.scene import schema as S
@@ -51,7 +52,8 @@ def test_the_registry_holds_the_four_schemes_with_one_default():
     assert integrators.DEFAULT == "velocity-verlet" == integrators.names()[0]
     assert S.field_of("run.integrator").default == integrators.DEFAULT
     assert load_scene("two-disk").run.integrator == integrators.DEFAULT
-    assert integrators.native_in_lammps() == ("velocity-verlet",)
+    from lammpsgran.engines.lammps.deck import NATIVE_INTEGRATORS
+    assert [c.name for c in NATIVE_INTEGRATORS] == ["velocity-verlet"]
     with pytest.raises(SceneError, match=r"run\.integrator = 'rk4': must be one of "
                                          r"'velocity-verlet', 'leapfrog'"):
         load_scene("two-disk", ["run.integrator=rk4"])
@@ -62,7 +64,8 @@ def test_engines_report_the_integrators_they_run():
     assert [lammps.runs(n) for n in integrators.names()] == [True, False, False, False]
     assert all(numpy.runs(n) for n in integrators.names())
     assert (lammps.mpi, numpy.mpi) == (True, False)
-    assert (lammps.checkpoint_kind, numpy.checkpoint_kind) == ("lammps", "numpy")
+    assert (lammps.checkpoint_parts, numpy.checkpoint_parts) == (("restart", "forces"),
+                                                                 ("state",))
     with pytest.raises(SceneError, match="LAMMPS runs only 'velocity-verlet'; 'leapfrog' "
                                          "runs on --engine numpy"):
         check_integrator("lammps", "leapfrog")
@@ -89,12 +92,12 @@ def test_an_integrator_registered_in_a_test_is_known_everywhere(forward_euler, t
     e_law = lw.collision(M_EFF)[0]
     for gap in (1.3e-6, 2.9e-6):
         phi = gap / (V_REL * dt) % 1.0 or 1.0
-        model = T._collide_granular(lw, M_EFF, V_REL, dt, np.array([phi]), NAME)["e"][0]
+        model = T._collide_touching(lw, Pair(M_EFF), V_REL, dt, np.array([phi]), NAME)["e"][0]
         engine = engine_velocities(lw, NAME, dt, gap)
         assert engine == pytest.approx([model, model], rel=1e-9)
         assert model > e_law
     # dt = "auto" with it: its own bound caps the step
-    pick = T.accurate_dt(lw, M_EFF, 0.05, engine="numpy", integrator=NAME)
+    pick = T.accurate_dt(lw, M_EFF, 0.05, integrator=NAME)
     assert pick["integrator"] == NAME and pick["stability_bound"] == pytest.approx(
         integrators.integrator(NAME).law_bound(lw, M_EFF)[0])
     assert pick["dt"] <= 0.5 * pick["stability_bound"] and pick["error_at_dt"] <= 0.05

@@ -1,5 +1,6 @@
-"""The contact laws as objects: each one's collision, inversions, engine forms and lines, and
-that adding a law needs no change outside its own file."""
+"""The contact laws as objects: each one's parameters declared once, its collision and
+inversions, its 1-D model against its own force, its LAMMPS rendering, and that adding a law
+needs no change outside its own file."""
 
 from __future__ import annotations
 
@@ -9,24 +10,61 @@ import math
 import numpy as np
 import pytest
 
-from lammpsgran.laws import GRANULAR_MODELS, MODELS, REGISTRY, make_law
-from lammpsgran.laws.base import _f, register
+from lammpsgran.engines.lammps import styles
+from lammpsgran.laws import REGISTRY, Pair, SpringDashpot, law_of, make_law, models
+from lammpsgran.laws.base import ContactLaw
 from lammpsgran.laws.collision import ciamarra_collision, hooke_collision
 from lammpsgran.laws.hooke import Hooke
 
 M_EFF = 9.0e-5      # kg, about two couette disks
 KN = 3200.0
+#: the spring-dashpot laws (they take kn and gamma_n)
+LINEAR = tuple(n for n, c in REGISTRY.items() if issubclass(c, SpringDashpot))
 
 
 def test_every_law_is_registered_and_round_trips():
-    assert MODELS == ("lennard-jones", "hooke", "ciamarra", "cundall-strack")
-    for name in MODELS:
-        law = make_law(name, kn=KN, gamma_n=100.0, epsilon=1e-6, sigma=0.008, cutoff=0.02)
+    assert models() == ("lennard-jones", "hooke", "ciamarra", "cundall-strack",
+                        "hertz-mindlin")
+    for name in models():
+        law = REGISTRY[name](**{k: v for k, v in REGISTRY[name].example.items()
+                                if k != "material"},
+                             **REGISTRY[name].example.get("material", {}))
         assert law.model == name == law.name
         back = make_law(**law.to_dict())
         assert back == law and type(back) is type(law)
+        # the record holds the law's own parameters only
+        assert set(law.to_dict()) == {"model", *law.recorded()}
     with pytest.raises(ValueError, match="contact.model = 'hertz'.*'hooke'"):
         make_law("hertz")
+    with pytest.raises(ValueError, match="contact.epsilon.*not a parameter of 'hooke'"):
+        make_law("hooke", epsilon=1.0)
+
+
+def test_an_old_manifest_record_of_every_laws_parameters_still_rebuilds_the_law():
+    """Manifests before 0.2.0 recorded every law's parameters in one flat record."""
+    old = {"model": "hooke", "kn": 3200.0, "kt": 0.0, "gamma_n": 2000.0, "gamma_t": 8000.0,
+           "mu": 0.28, "epsilon": 0.0, "sigma": 0.0, "cutoff": 0.0, "lammps_gamma_n": 0.0}
+    assert law_of(old) == Hooke(kn=3200.0, gamma_n=2000.0, gamma_t=8000.0, mu=0.28)
+    assert law_of({"model": "no-such"}) is None
+
+
+def test_a_parameter_is_declared_once_and_the_schema_follows():
+    """The laws' Param objects are the scene's keys: their checks, defaults, units and help
+    (no second table of contact keys)."""
+    from lammpsgran.scene import schema as S
+    from lammpsgran.laws import params as P
+    kn = S.field_of("contact.kn")
+    assert kn.check == P.KN.check and kn.default == P.KN.default and kn.unit == "N/m"
+    assert kn.doc == P.KN.help
+    takes = set(kn.when[0].values)
+    assert takes == {n for n, c in REGISTRY.items() if c.parameter("kn") is not None}
+    assert "hertz-mindlin" not in takes and "hooke" in takes
+    e = S.field_of("contact.material.youngs_modulus")
+    assert e.check == P.YOUNGS_MODULUS.check
+    # [walls.contact] allows the parameters a wall may override, nothing else
+    assert {f.name for f in S.fields_of("walls.contact")} == {
+        p.name for c in REGISTRY.values() for p in c.parameters if p.wall and p.record
+        and not p.table}
 
 
 def _integrate(kn, gamma, m, *, loading_only=False, literal_seed=False, steps=200_000):
@@ -59,7 +97,7 @@ def _integrate(kn, gamma, m, *, loading_only=False, literal_seed=False, steps=20
         x, v, t = xn, vn, t + dt
 
 
-@pytest.mark.parametrize("name", GRANULAR_MODELS)
+@pytest.mark.parametrize("name", LINEAR)
 @pytest.mark.parametrize("gamma", [0.0, 2000.0, 6000.0])
 def test_collision_matches_an_independent_integration(name, gamma):
     law = make_law(name, kn=KN, gamma_n=gamma)
@@ -69,7 +107,7 @@ def test_collision_matches_an_independent_integration(name, gamma):
     assert tc == pytest.approx(tc_num, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", GRANULAR_MODELS)
+@pytest.mark.parametrize("name", LINEAR)
 @pytest.mark.parametrize("e", [0.95, 0.5, 0.1])
 def test_damping_for_restitution_inverts_the_collision(name, e):
     law = make_law(name, kn=KN)
@@ -88,28 +126,52 @@ def test_ciamarra_as_we_read_it_dissipates_and_the_literal_seed_sign_would_not()
     assert e_ours == pytest.approx(ciamarra_collision(KN, 1e4, M_EFF)[0], rel=1e-6)
 
 
+TYPES = styles.Types("1*2", "3*4")
+
+
 def test_ciamarra_runs_in_lammps_as_the_plugin_and_falls_back_to_its_mapping():
     law = make_law("ciamarra", kn=KN, gamma_n=1e4, gamma_t=8e3, mu=0.28)
-    with pytest.raises(ValueError, match="prepare"):
-        law.mapped()
-    notes = law.prepare(M_EFF)
+    notes = styles.style_of(law).notes(law, Pair(M_EFF))
     built = {**notes, "lammps_plugin": {"available": True, "library": "/x/gran_ciamarra.so"}}
-    assert law.run_in_lammps(built) is law
-    assert law.lammps_pair(built)[0].split() == ["gran/ciamarra", "3200.0", "10000.0",
-                                                 "8000.0", "0.28"]
+    lines, ran, warning = styles.render(law, None, TYPES, built)
+    assert ran == (law, None) and not warning
+    assert lines.style.split() == ["gran/ciamarra", "3200.0", "10000.0", "8000.0", "0.28"]
+    assert lines.coeffs == ["* *"] and lines.plugin == "gran/ciamarra"
     failed = {**notes, "lammps_plugin": {"available": False, "reason": "no C++ compiler"}}
-    mapped = law.run_in_lammps(failed)
-    assert type(mapped) is Hooke and mapped.gamma_n == law.lammps_gamma_n < law.gamma_n
+    lines, (mapped, _), warning = styles.render(law, None, TYPES, failed)
+    assert type(mapped) is Hooke and mapped.gamma_n < law.gamma_n
     assert mapped.restitution(M_EFF) == pytest.approx(law.restitution(M_EFF), rel=1e-12)
     assert notes["ciamarra_mapping"]["restitution"] == pytest.approx(law.restitution(M_EFF))
     # the mapped contact is longer: LAMMPS's dashpot also acts while the disks part
     assert mapped.contact_time(M_EFF) > law.contact_time(M_EFF)
-    style, comment = law.lammps_pair(failed)
-    assert style.startswith("gran/hooke ") and "FALLBACK" in comment
-    warning = law.plugin_fallback(failed)
+    assert lines.style.startswith("gran/hooke ") and "FALLBACK" in lines.comment
     assert "no C++ compiler" in warning and "+24%" in warning and "contact time" in warning
-    # flat walls (fix wall/gran) know only stock styles: the mapping either way
-    assert law.lammps_wall_style(built).startswith("hooke ")
+    # flat walls (fix wall/gran) know only stock styles: the mapping
+    assert styles.style_of(mapped).wall_fix(mapped).startswith("hooke ")
+
+
+def test_a_wall_law_renders_as_per_type_pair_coefficients():
+    """[walls.contact]: the free/ghost type pairs get the walls' law, the rest the grains'."""
+    law = make_law("ciamarra", kn=KN, gamma_n=1e4, gamma_t=8e3, mu=0.1)
+    wall = law.replace(mu=1.0)
+    ok = {"lammps_plugin": {"available": True}}
+    lines, _, _ = styles.render(law, wall, TYPES, ok)
+    assert lines.coeffs == ["* *", "1*2 3*4 3200.0 10000.0 8000.0 1.0"]
+    hooke = make_law("hooke", kn=KN, gamma_n=1e3, gamma_t=500.0, mu=0.1)
+    plain, _, _ = styles.render(hooke, None, TYPES, {})
+    assert plain.style.startswith("gran/hooke ") and not plain.plugin   # as before
+    typed, _, _ = styles.render(hooke, hooke.replace(mu=1.0), TYPES, ok)
+    assert typed.style.startswith("gran/hooke/typed ") and typed.plugin == "gran/hooke/typed"
+    assert typed.coeffs[1] == "1*2 3*4 3200.0 1000.0 500.0 1.0"
+    hm = make_law("hertz-mindlin", youngs_modulus=4e6, poisson_ratio=0.5, restitution=0.9,
+                  mu=0.3)
+    g, _, _ = styles.render(hm, hm.replace(mu=1.0), TYPES, {})
+    assert g.style == "granular" and len(g.coeffs) == 2
+    assert g.coeffs[0].startswith("* * hertz/material 4000000.0 0.9 0.5 damping "
+                                  "coeff_restitution tangential mindlin NULL 1.0 0.3")
+    assert g.coeffs[1].startswith("1*2 3*4 hertz/material") and " 1.0 rolling" in g.coeffs[1]
+    # a resumed run's setup has no tangential stiffness nor dashpot, the friction kept
+    assert all("mindlin 0.0 0.0" in c for c in g.resume_setup) and len(g.resume_setup) == 2
 
 
 def test_the_collision_model_is_the_laws_own():
@@ -123,6 +185,24 @@ def test_the_collision_model_is_the_laws_own():
     assert hoo.tolist() == [spring - 1e4 * 0.1, spring + 1e4 * 0.1, 0.0]
 
 
+@pytest.mark.parametrize("name", [n for n, c in REGISTRY.items() if c.touching])
+def test_every_laws_1d_model_is_its_own_force(name):
+    """A law's closed-form 1-D model (what dt = "auto" integrates) equals the model derived
+    from its NumPy force on a head-on pair (ContactLaw.collision_accel), for every
+    registered touching law: the timestep cannot be computed for one force while the
+    engines integrate another."""
+    cls = REGISTRY[name]
+    ex = cls.example
+    law = cls(**{k: v for k, v in ex.items() if k != "material"}, **ex.get("material", {}))
+    pair = Pair(M_EFF, 0.002, 0.3)
+    x = np.linspace(-1e-5, 3e-4, 40)
+    for u in (np.full_like(x, 0.2), np.full_like(x, -0.2), np.zeros_like(x)):
+        closed = law.collision_accel(pair)(x, u)
+        derived = ContactLaw.collision_accel(law, pair)(x, u)
+        np.testing.assert_allclose(closed, derived, rtol=1e-12, atol=1e-9)
+        assert np.any(closed != 0)
+
+
 def test_heavy_damping_still_rebounds_without_cancellation():
     """gamma/2 >> w0: the overdamped branch used to cancel r+ = -gamma/2 + s to zero."""
     w0 = math.sqrt(KN / M_EFF)
@@ -134,12 +214,15 @@ def test_heavy_damping_still_rebounds_without_cancellation():
 
 def test_cundall_strack_without_friction_drops_the_history():
     law = make_law("cundall-strack", kn=KN, kt=900.0, gamma_n=100.0, gamma_t=50.0, mu=0.0)
-    style, _ = law.lammps_pair({})
-    assert style.startswith("gran/hooke ") and "history" not in style
-    keys = [c["key"] for c in law.choices()]
+    style = styles.style_of(law)
+    lines = style.lines(law, None, TYPES, {})
+    assert lines.style.startswith("gran/hooke ") and "history" not in lines.style
+    assert not law.history and not lines.resume_setup
+    keys = [c["key"] for c in style.choices(law, None)]
     assert keys == ["history", "rotation"]
-    assert law.replace(mu=0.3).lammps_pair({})[0].startswith("gran/hooke/history")
-    assert law.replace(mu=0.3).choices() == []
+    rough = law.replace(mu=0.3)
+    assert style.lines(rough, None, TYPES, {}).style.startswith("gran/hooke/history")
+    assert style.choices(rough, None) == []
 
 
 def test_lennard_jones_frequency_is_the_curvature_at_the_minimum():
@@ -165,35 +248,55 @@ def readme_law_example() -> str:
 
 
 @pytest.mark.lammps
-def test_a_fifth_law_needs_only_its_own_class(tmp_path, cli):
-    """A law added in one place -- the README's worked example, run here as written: its own
-    class, registered, not a subclass of a law that exists (an undamped, frictionless linear
-    spring) -- is a scene's ``contact.model`` like the others: the scene validates it and
-    lists it among the allowed models, the plan takes its parameters, and both engines run
-    it and agree; the physics is the spring's (restitution 1).  Nothing else changes."""
+def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
+    """A law added in one file -- the README's worked example, run here as written: a spring
+    whose dashpot gives every pair the same restitution, with a parameter no other law has
+    (``contact.restitution``), and its LAMMPS rendering (pair granular) -- is a scene's
+    ``contact.model`` like the others: the schema has its key (checked, in the README's
+    rendering), ``check`` shows it and its dt, ``tradeoff`` sweeps it, both engines run it
+    and agree, and the report reads it.  Nothing else changes."""
     from lammpsgran.engines.orchestrator import run_scene
     from lammpsgran.rundir import iter_frames
-    from lammpsgran.scene import SceneError, load_scene
+    from lammpsgran.scene import SceneError, load_scene, schema
+    from lammpsgran.studies.tradeoff import LAWS
 
-    assert "spring" not in REGISTRY
-    exec(compile(readme_law_example(), "README.md", "exec"), {})
+    assert "restitution-spring" not in REGISTRY
+    exec(compile(readme_law_example(), "README.md", "exec"), {"__name__": "restitution_spring"})
     try:
-        assert "spring" in REGISTRY and REGISTRY["spring"].__mro__[1].__name__ == "GranularLaw"
-        with pytest.raises(SceneError, match="'spring'"):
+        cls = REGISTRY["restitution-spring"]
+        assert cls.__mro__[1] is ContactLaw and "restitution-spring" in tuple(LAWS)
+        field = schema.field_of("contact.restitution")
+        assert field is not None and field.unit == "" and "restitution-spring" in field.when[0].values
+        assert "`restitution`" in schema.markdown()
+        with pytest.raises(SceneError, match="contact.restitution = 1.5: must be in"):
+            load_scene("two-disk", ["contact.model=restitution-spring",
+                                    "contact.restitution=1.5"])
+        with pytest.raises(SceneError, match="'restitution-spring'"):
             load_scene("two-disk", ["contact.model=no-such-law"])
-        over = ["contact.model=spring", "contact.kn=2000.0", "run.dump_every=500"]
+        over = ["contact.model=restitution-spring", "contact.restitution=0.6",
+                "run.dump_every=200"]
+        code, out, err = cli("check", "two-disk", *[a for o in over for a in ("--set", o)])
+        assert code == 0, err
+        assert "restitution-spring kn = 3200 N/m, restitution = 0.6" in out
         runs = {eng: run_scene("two-disk", tmp_path / eng, engine=eng, overrides=over,
                                progress=False) for eng in ("lammps", "numpy")}
         for m in runs.values():
             assert m["status"] == "ok", m["message"]
-            assert m["law"]["model"] == "spring" and m["law"]["kn"] == 2000.0
-            assert m["law"]["gamma_n"] == 0.0       # only the law's own parameters
+            assert m["law"] == {"model": "restitution-spring", "kn": 3200.0,
+                                "restitution": 0.6}      # only the law's own parameters
         frames = {eng: list(iter_frames(tmp_path / eng)) for eng in runs}
+        assert len(frames["lammps"]) == len(frames["numpy"]) > 3
         for a, b in zip(frames["lammps"], frames["numpy"]):
             assert np.max(np.abs(a.x - b.x)) < 1e-12
-        # the disks met head-on and parted with the speed they came with (e = 1)
+        # the disks met head-on and parted with 0.6 of the speed they came with
         first, last = frames["numpy"][0], frames["numpy"][-1]
         assert first.v[0, 0] - first.v[1, 0] == pytest.approx(0.2)        # approaching
-        assert last.v[0, 0] - last.v[1, 0] == pytest.approx(-0.2, rel=1e-3)   # parting
+        assert last.v[0, 0] - last.v[1, 0] == pytest.approx(-0.2 * 0.6, rel=1e-2)
+        code, _, err = cli("report", str(tmp_path / "lammps"))
+        assert code == 0, err
+        assert "restitution-spring" in (tmp_path / "lammps" / "report.html").read_text()
     finally:
-        REGISTRY.pop("spring", None)
+        REGISTRY.pop("restitution-spring", None)
+        styles.STYLES.pop(cls, None)
+        from lammpsgran.scene.schema.table import _INDEX
+        _INDEX.build()

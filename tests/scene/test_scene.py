@@ -136,7 +136,10 @@ def test_resolved_scene_round_trips(tmp_path):
     again = load_scene(s.to_dict())
     assert again == s
     assert again.contact.mu == 0.5 and again.walls.spacing == "overlap"
-    assert again.contact.kt == pytest.approx(2 / 7 * again.contact.kn)
+    # kt is cundall-strack's alone (ciamarra has no tangential spring): not in scene.toml
+    assert again.contact.kt == 0.0 and "kt" not in s.to_dict()["contact"]
+    box = load_scene("box", ["contact.mu=0.5"])        # cundall-strack: kt = 0 means 2/7 kn
+    assert load_scene(box.to_dict()).contact.kt == pytest.approx(2 / 7 * box.contact.kn)
 
 
 @pytest.mark.parametrize("shape,extra", [("box", []), ("annulus", [])])

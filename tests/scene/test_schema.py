@@ -75,7 +75,7 @@ def test_every_number_has_a_finite_range():
 
 def test_dataclasses_are_the_table():
     for sec in S.SECTIONS:
-        if sec.kind == "dict":
+        if sec.kind in ("dict", "sparse"):
             continue
         cls = M._CLASSES.get(sec.name, Scene)
         names = [f.name for f in dataclasses.fields(cls)]

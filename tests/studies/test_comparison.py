@@ -42,7 +42,8 @@ def _numpy_plan(name, overrides=()):
     from lammpsgran.scene.model import load_scene
     from lammpsgran.studies.crosscheck import like_for_like
     plan = make_plan(load_scene(name, list(overrides)))
-    return dataclasses.replace(plan, law=like_for_like(plan.law))
+    law, wall_law = like_for_like(plan)
+    return dataclasses.replace(plan, law=law, wall_law=wall_law)
 
 
 def test_collision_window_ends_after_the_contact():

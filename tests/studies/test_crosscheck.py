@@ -43,7 +43,13 @@ HISTORY = {"model": "cundall-strack", "kn": 3200.0, "kt": 900.0, "gamma_n": 1000
 CIAMARRA = {"model": "ciamarra", "kn": 3200.0, "gamma_n": 10000.0, "gamma_t": 8000.0,
             "mu": 0.28}
 LJ = {"model": "lennard-jones", "epsilon": 1e-4, "cutoff": 0.02}
-LAWS = {"hooke": HOOKE, "cundall-strack": HISTORY, "ciamarra": CIAMARRA, "lennard-jones": LJ}
+#: photoelastic polyurethane, a lively restitution (the slip history is exercised)
+HERTZ = {"model": "hertz-mindlin", "mu": 0.28,
+         "material": {"youngs_modulus": 4.0e6, "poisson_ratio": 0.5, "restitution": 0.7}}
+LAWS = {"hooke": HOOKE, "cundall-strack": HISTORY, "ciamarra": CIAMARRA, "lennard-jones": LJ,
+        "hertz-mindlin": HERTZ}
+#: the contact laws (the ones [walls.contact] applies to)
+TOUCHING = [n for n in LAWS if n != "lennard-jones"]
 
 
 def _open(particles, contact, steps, *, dump_every=50, gravity=(0.0, 0.0), width=0.1):
@@ -105,12 +111,15 @@ def annulus100(contact, steps=2000):
 
 def fixed_dt(data, fraction=50):
     """dt = t_c / 50 (LJ: T / 50 of the oscillation about the potential minimum) for the
-    lightest pair, set explicitly so these tests do not depend on the "auto" rule."""
-    from lammpsgran.plan import make_plan, smallest_m_eff
+    stiffest pair (Hertz: at the scene's impact speed), set explicitly so these tests do
+    not depend on the "auto" rule."""
+    from lammpsgran.engines.lammps.deck import resolve_plugin
+    from lammpsgran.plan import make_plan
     plan = make_plan(load_scene(data))
-    m, law = smallest_m_eff(plan.system), plan.law
+    resolve_plugin(plan)
+    pair = plan.stiffest
     # a law LAMMPS runs as a fallback mapping (no plugin) honours the shorter of its contacts
-    dt = min(law.time_unit(m), like_for_like(law).time_unit(m)) / fraction
+    dt = min(plan.law.time_unit(pair), like_for_like(plan)[0].time_unit(pair)) / fraction
     data["run"]["dt"] = dt
     return data
 
@@ -209,6 +218,27 @@ def test_annulus_100_disks_with_wheel_agree(law, tmp_path):
     assert moved.min() > 0.5 * 3.0 * plan.steps * plan.dt * 0.03
 
 
+@pytest.mark.parametrize("law", TOUCHING)
+@pytest.mark.parametrize("scene", ["box30", "annulus100"])
+def test_walls_with_their_own_contact_agree(scene, law, tmp_path):
+    """[walls.contact] on both engines, every contact law: the wall pairs take their own
+    friction (and stiffness), the grains keep theirs, and LAMMPS (per-type-pair coefficients:
+    gran/hooke/typed, gran/ciamarra, pair granular) and the NumPy engine (the neighbour
+    list's wall pairs under the walls' law) agree as closely as without it."""
+    make = {"box30": box30, "annulus100": annulus100}[scene]
+    data = make(LAWS[law])
+    own = {"mu": 1.0}
+    if "kn" in LAWS[law]:
+        own["kn"] = 6400.0            # a stiffer wall too: the walls' law binds dt
+    data["walls"]["contact"] = own
+    plan, ldir, ndir, d = run_both(fixed_dt(data), tmp_path)
+    assert plan.wall_law is not None and plan.wall_law.mu == 1.0
+    assert plan.law.mu == LAWS[law]["mu"]
+    deck = (ldir / "in.lammps").read_text()
+    assert deck.count("pair_coeff") >= 2, deck
+    check_agreement(plan, ldir, ndir, d, min_contacts=20)
+
+
 def test_cundall_strack_slides_and_agrees(tmp_path):
     """The Coulomb rescale of the history (|F_t| = mu |F_n|) is exercised and agrees.  The
     disks start at 1 m/s and every 10th step is dumped, so that sliding contacts are seen
@@ -238,7 +268,7 @@ def test_divergence_is_chaos_not_physics(tmp_path):
     sign = np.random.default_rng(0).choice([-np.inf, np.inf], size=(int(free.sum()), 2))
     nudged.x[free] = np.nextafter(nudged.x[free], sign)
     pdir = tmp_path / "perturbed"
-    execute(dataclasses.replace(plan, law=like_for_like(plan.law), system=nudged), pdir,
+    execute(dataclasses.replace(plan, law=like_for_like(plan)[0], system=nudged), pdir,
             engine="numpy")
     eng = divergence(ldir, ndir, d)
     base = divergence(ndir, pdir, d)

@@ -16,7 +16,7 @@ import pytest
 
 import lammpsgran
 from lammpsgran import timestep as T
-from lammpsgran.laws import make_law
+from lammpsgran.laws import Pair, make_law
 from lammpsgran.studies.tradeoff import collision_observables
 
 D = 7.4e-3
@@ -36,9 +36,7 @@ RUNS = [("lammps", "velocity-verlet"), ("numpy", "velocity-verlet"),
 
 
 def make(name):
-    law = make_law(**LAWS[name])
-    law.prepare(M_EFF)
-    return law
+    return make_law(**LAWS[name])
 
 
 @pytest.mark.parametrize("engine,integrator", RUNS)
@@ -46,14 +44,14 @@ def make(name):
 @pytest.mark.parametrize("accuracy", [0.01, 0.003])
 def test_auto_dt_meets_the_accuracy_at_the_worst_of_many_phases(name, engine, integrator,
                                                                 accuracy):
+    # every law runs exactly on both engines: the pick depends on the integrator only
     law = make(name)
-    pick = T.accurate_dt(law, M_EFF, accuracy, engine=engine, integrator=integrator)
-    run = law.as_run_by(engine)
-    e_th, tc_th = run.collision(M_EFF)
+    pick = T.accurate_dt(law, M_EFF, accuracy, integrator=integrator)
+    e_th, tc_th = law.collision(M_EFF)
     rng = np.random.default_rng(1)
     phi = rng.uniform(0.0, 1.0, PHASES)
     phi[phi == 0.0] = 0.5
-    res = T._collide_granular(run, M_EFF, 1.0, pick["dt"], phi,
+    res = T._collide_touching(law, Pair(M_EFF), 1.0, pick["dt"], phi,
                               integrator if engine == "numpy" else "velocity-verlet")
     de = np.abs(res["e"] / e_th - 1.0)
     dtc = np.abs(res["tc"] / tc_th - 1.0)
@@ -65,15 +63,14 @@ def test_auto_dt_meets_the_accuracy_at_the_worst_of_many_phases(name, engine, in
     # and the pick is not needlessly small: at 1.6 x dt some phase breaks the bound
     # (unless dt is capped by t_c/10 or the stability bound)
     if pick["dt"] < 0.7 * pick["time_unit"] / T.MIN_STEPS_PER_CONTACT:
-        worse = T.collision_errors(law, M_EFF, 1.0, 1.6 * pick["dt"], engine=engine,
-                                   integrator=integrator)
+        worse = T.collision_errors(law, M_EFF, 1.0, 1.6 * pick["dt"], integrator=integrator)
         assert worse["error"] > accuracy
 
 
 def test_the_predictor_corrector_allows_a_much_longer_step():
     law = make("couette ciamarra")
-    vv = T.accurate_dt(law, M_EFF, 0.01, engine="numpy")["dt"]
-    pc = T.accurate_dt(law, M_EFF, 0.01, engine="numpy", integrator="predictor-corrector")["dt"]
+    vv = T.accurate_dt(law, M_EFF, 0.01)["dt"]
+    pc = T.accurate_dt(law, M_EFF, 0.01, integrator="predictor-corrector")["dt"]
     assert pc > 8 * vv
 
 
@@ -81,7 +78,8 @@ def test_lennard_jones_energy_error_is_bounded():
     law = make_law("lennard-jones", epsilon=1e-4, sigma=0.008, cutoff=0.02)
     m = 1.8e-4
     for v in (0.0, 0.3):
-        pick = T.accurate_dt(law, m / 2, 0.01, v_typ=v)
+        # the pair's impact speed: twice the rms speed of the disks (plan.impact_speed)
+        pick = T.accurate_dt(law, Pair(m / 2, 0.0, 2 * v), 0.01)
         kw = {"r0": 0.99 * law.r_min} if v == 0 else {}
         err = T.collide(law, m / 2, 2 * v or 1.0, pick["dt"], phases=200, **kw)["energy_error"]
         assert err.max() <= 0.01
@@ -108,9 +106,9 @@ def test_the_engines_meet_the_default_accuracy(tmp_path, engine, integrator, pha
     the law the engine runs (both: the exact law; LAMMPS as the gran/ciamarra plugin)."""
     from lammpsgran.plan import make_plan
     from lammpsgran.scene.model import load_scene
-    plan = make_plan(load_scene(pair_scene(1e-4, "auto", engine, integrator)), engine)
+    plan = make_plan(load_scene(pair_scene(1e-4, "auto", engine, integrator)))
     dt, acc = plan.dt, plan.scene.run.accuracy
-    law = plan.law.as_run_by(engine)
+    law = plan.law
     e_th, tc_th = law.collision(M_EFF)
     assert plan.notes["dt_auto"]["predicted_errors"]["restitution"] <= acc
     errs = []

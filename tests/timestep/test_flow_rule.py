@@ -9,21 +9,21 @@ import json
 import pytest
 
 from lammpsgran.plan import (FLOW_MIN_CONTACT_TIMES, FLOW_MIN_FREE, auto_dt, judge_flow,
-                             make_plan, smallest_m_eff)
+                             make_plan)
 from lammpsgran.scene import SceneError, load_scene
 from lammpsgran.timestep import FLOW_FRACTION, FLOW_MARGIN, flow_dt, law_bound
 
 COLLISION_SCENES = ("two-disk", "bounce", "rest", "lj-pair", "lj-gas")
 
 
-def plan(name, *sets, engine="lammps"):
-    return make_plan(load_scene(name, list(sets)), engine)
+def plan(name, *sets):
+    return make_plan(load_scene(name, list(sets)))
 
 
 @pytest.mark.parametrize("name", COLLISION_SCENES)
 def test_collision_scenes_keep_the_per_collision_dt(name):
     p = plan(name, 'run.dt="auto"')      # rest gives its dt: ask for the automatic one
-    today = auto_dt(p.law, p.system, p.scene.run.accuracy)[0]   # the per-collision search
+    today = auto_dt(p.law, p.stiffest, p.scene.run.accuracy)[0]   # the per-collision search
     assert p.dt == today
     assert p.notes["dt_choice"]["rule"] == "collision"
     assert "collision rule" in p.notes["dt_rule"]
@@ -31,17 +31,15 @@ def test_collision_scenes_keep_the_per_collision_dt(name):
 
 
 @pytest.mark.parametrize("name", ("couette", "box"))
-@pytest.mark.parametrize("engine", ("lammps", "numpy"))
-def test_flows_get_the_flow_rule(name, engine):
-    p = plan(name, engine=engine)
+def test_flows_get_the_flow_rule(name):
+    p = plan(name)
     choice = p.notes["dt_choice"]
     assert choice["rule"] == "flow", choice
-    m = smallest_m_eff(p.system)
-    bound = law_bound(p.law.as_run_by(engine), m)
-    # a fraction of the engine's own bound (the mapped law on LAMMPS, the exact one on NumPy)
+    bound = law_bound(p.law, p.stiffest)
+    # a fraction of the law's own bound (every engine runs the law exactly)
     assert p.dt == pytest.approx(max(FLOW_FRACTION * bound, choice["collision_dt"]))
     assert p.dt <= 0.5 * bound
-    assert plan(name, 'run.dt_rule="collision"', engine=engine).dt == choice["collision_dt"]
+    assert plan(name, 'run.dt_rule="collision"').dt == choice["collision_dt"]
     assert "flow rule" in p.notes["dt_rule"] and "sustained flow" in p.notes["dt_rule"]
 
 
@@ -101,7 +99,7 @@ def test_a_user_can_ask_for_either_rule():
     p = plan("two-disk", 'run.dt_rule="flow"')
     assert p.notes["dt_choice"]["rule"] == "flow"
     assert "run.dt_rule" in p.notes["dt_rule"]
-    fl = flow_dt(p.law, smallest_m_eff(p.system))
+    fl = flow_dt(p.law, p.stiffest)
     assert p.dt == max(fl["dt"], p.notes["dt_choice"]["collision_dt"])
     with pytest.raises(SceneError, match="run.dt_rule"):
         load_scene("couette", ['run.dt_rule="fast"'])
@@ -111,11 +109,10 @@ def test_a_user_can_ask_for_either_rule():
 
 def test_flow_dt_expressed_through_the_law_bound():
     p = plan("couette")
-    m = smallest_m_eff(p.system)
-    for engine in ("lammps", "numpy"):
-        fl = flow_dt(p.law, m, engine=engine)
-        assert fl["dt"] == pytest.approx(FLOW_FRACTION * law_bound(p.law.as_run_by(engine), m))
-        assert fl["stability_bound"] == pytest.approx(fl["dt"] / FLOW_FRACTION)
+    m = p.stiffest
+    fl = flow_dt(p.law, m)
+    assert fl["dt"] == pytest.approx(FLOW_FRACTION * law_bound(p.law, m))
+    assert fl["stability_bound"] == pytest.approx(fl["dt"] / FLOW_FRACTION)
     with pytest.raises(ValueError, match="fraction"):
         flow_dt(p.law, m, fraction=1.5)
 

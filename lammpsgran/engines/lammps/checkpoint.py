@@ -104,16 +104,20 @@ def pair_lines(deck: str) -> list[str]:
     return [l for l in deck.splitlines() if re.match(r"^pair_(style|coeff)\b", l)]
 
 
-RESUME_SETUP = re.compile(r"^#\s*lammpsgran resume setup\b.*\n#\s*(pair_style\s.+?)\s*$", re.M)
+RESUME_SETUP = re.compile(r"^#\s*lammpsgran resume setup\b[^\n]*\n((?:#   \S[^\n]*\n?)+)", re.M)
 
 
-def frictionless_setup_pair(deck: str) -> str | None:
-    """The ``pair_style`` line the setup of a resumed run uses, as the law wrote it into the
-    deck (:meth:`~lammpsgran.laws.base.ContactLaw.lammps_resume_setup_pair`: for
-    ``gran/hooke/history``, ``kt = gamma_t = 0``, so that no tangential force exists and the
-    setup's Coulomb rescale leaves the restored history alone), or None without history."""
+def frictionless_setup_pair(deck: str) -> list[str]:
+    """The pair commands the setup of a resumed run evaluates its forces with, as the law's
+    LAMMPS rendering wrote them into the deck (:attr:`~lammpsgran.engines.lammps.styles.
+    PairLines.resume_setup`: for ``gran/hooke/history`` a ``pair_style`` with ``kt = gamma_t
+    = 0``, for ``pair granular`` ``pair_coeff`` lines with no tangential stiffness or
+    dashpot, so that no tangential force exists and the setup's Coulomb rescale leaves the
+    restored history alone), or [] for a law without history."""
     m = RESUME_SETUP.search(deck)
-    return m.group(1) if m else None
+    if not m:
+        return []
+    return [line[1:].strip() for line in m.group(1).splitlines() if line.strip()]
 
 
 def before_box_lines(deck: str) -> list[str]:

@@ -5,10 +5,11 @@ The template only formats values: every number is computed here, in Python, and 
 ``StrictUndefined``, so a missing value is an error, never a blank in a deck.
 
 The deck contains only what the scene uses (the user's "model no more than a scene needs"):
-no gravity fix without gravity; ``atom_style atomic`` and ``fix nve`` for Lennard-Jones (no
-torque can arise); ``gran/hooke`` (no history) unless the law is Cundall-Strack; a freeze
-group only when there are frozen walls; ``fix move`` only for a turning wheel; the neighbour
-skin sized from the real interaction range.
+no gravity fix without gravity; ``atom_style atomic`` and ``fix nve`` for a potential
+(Lennard-Jones: no torque can arise); the pair lines of the law's LAMMPS rendering
+(:mod:`.styles`: no history unless the law keeps one); a freeze group only when there are
+frozen walls; ``fix move`` only for a turning wheel; the neighbour skin sized from the real
+interaction range.
 """
 
 from __future__ import annotations
@@ -17,11 +18,22 @@ import math
 
 import numpy as np
 
+from lammpsgran.engines.lammps import styles
 from lammpsgran.plan import Plan
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
 
 RUN_MARKER = "# --- run ---"
+DECK = "in.lammps"         # the deck in a run directory
 DATA_FILE = "atoms.data"   # beside the deck; read_data reads it from the working directory
+
+
+def _native_integrators():
+    from lammpsgran.integrators.verlet import VelocityVerlet
+    return {VelocityVerlet: "nve/sphere disc (nve without rotation)"}
+
+
+#: the integrators LAMMPS runs natively (the deck's fix): velocity Verlet
+NATIVE_INTEGRATORS = _native_integrators()
 
 
 def _f(x: float) -> str:
@@ -29,43 +41,54 @@ def _f(x: float) -> str:
     return repr(float(x))
 
 
+def types_of(plan: Plan) -> styles.Types:
+    """The free and ghost atom types of the plan's System (for per-type-pair lines)."""
+    return styles.Types.of(atom_types(plan.system)[1])
+
+
 def resolve_plugin(plan: Plan) -> dict | None:
-    """The pair-style library the plan's law needs (:attr:`~lammpsgran.laws.base.ContactLaw.
-    lammps_plugin`), built at first need: its status, also kept in ``plan.notes
-    ["lammps_plugin"]`` (the manifest), with ``warning`` when the law falls back to a stock
-    style; None when stock LAMMPS has the law."""
-    style = plan.law.lammps_plugin if plan.law.is_granular else ""
-    if not style:
+    """The lammpsgran pair-style library the plan's LAMMPS lines need (:mod:`.styles`), built
+    at first need: its status, also kept in ``plan.notes["lammps_plugin"]`` (the manifest),
+    with ``warning`` when LAMMPS must run a stock fallback; None when stock LAMMPS has the
+    law.  What LAMMPS can run instead is recorded too (``plan.notes``, e.g. ciamarra's
+    mapping), whether or not it is needed."""
+    style = styles.style_of(plan.law)
+    plan.notes.update(style.notes(plan.law, plan.reference))
+    name = styles.plugin_style(plan.law, plan.wall_law, types_of(plan))
+    if not name:
         return None
     if "lammps_plugin" not in plan.notes:
         from lammpsgran.engines.lammps import plugins
-        status = plugins.ensure(style).to_dict()
+        status = plugins.ensure(name).to_dict()
         plan.notes["lammps_plugin"] = status
-        status["warning"] = "" if status["available"] else plan.law.plugin_fallback(plan.notes)
+        status["warning"] = styles.render(plan.law, plan.wall_law, types_of(plan),
+                                          plan.notes)[2]
     return plan.notes["lammps_plugin"]
 
 
 def choices(plan: Plan) -> list[dict]:
     """The cheaper forms the deck uses where the physics is the same, and why."""
-    return plan.law.choices()
+    return styles.style_of(plan.law).choices(plan.law, plan.wall_law)
 
 
 def skin(plan: Plan) -> tuple[float, float]:
-    """(interaction range, skin) [m]."""
+    """(interaction range, skin) [m]: the law's reach (:meth:`~lammpsgran.laws.ContactLaw.
+    reach`) and a quarter of the smallest free diameter for a touching law, a tenth of the
+    range for a potential."""
     s = plan.system
-    if plan.law.is_granular:
-        rng = 2 * float(s.radius.max())
+    rng = plan.law.reach(float(s.radius.max()))
+    if plan.law.touching:
         return rng, 0.25 * 2 * float(s.radius[s.role == FREE].min(initial=s.radius.min()))
-    return plan.law.cutoff, 0.1 * plan.law.cutoff
+    return rng, 0.1 * rng
 
 
-def _atom_rows(s: System, types: np.ndarray, table: list[dict], granular: bool) -> list[str]:
+def _atom_rows(s: System, types: np.ndarray, table: list[dict], sphere: bool) -> list[str]:
     """``Atoms`` lines of the data file: ``id type diameter density x y z`` (sphere) or
     ``id type x y z`` (atomic), every number as the shortest text that parses back to the
     same double (so LAMMPS starts from exactly the System's arrays)."""
     xs = [_f(v) for v in s.x[:, 0]]
     ys = [_f(v) for v in s.x[:, 1]]
-    if not granular:
+    if not sphere:
         return [f"{k + 1} {t} {x} {y} 0.0" for k, (t, x, y) in enumerate(zip(types.tolist(), xs, ys))]
     # the density column only feeds read_data's mass = 4/3 pi r^3 rho, which the deck's
     # per-type "set ... mass" then replaces with the areal mass (DESIGN.md, LAMMPS notes)
@@ -75,14 +98,14 @@ def _atom_rows(s: System, types: np.ndarray, table: list[dict], granular: bool) 
             for k, (t, x, y) in enumerate(zip(types.tolist(), xs, ys))]
 
 
-def _velocity_rows(s: System, granular: bool) -> list[str]:
+def _velocity_rows(s: System, sphere: bool) -> list[str]:
     """``Velocities`` lines (``id vx vy vz [wx wy wz]``), or [] when every atom rests."""
-    om = s.omega if granular else np.zeros(s.n)
+    om = s.omega if sphere else np.zeros(s.n)
     if not (np.any(s.v) or np.any(om)):
         return []
     vx = [_f(v) for v in s.v[:, 0]]
     vy = [_f(v) for v in s.v[:, 1]]
-    if not granular:
+    if not sphere:
         return [f"{k + 1} {a} {b} 0.0" for k, (a, b) in enumerate(zip(vx, vy))]
     ws = [_f(w) for w in om]
     return [f"{k + 1} {a} {b} 0.0 0.0 0.0 {w}" for k, (a, b, w) in enumerate(zip(vx, vy, ws))]
@@ -93,15 +116,15 @@ def atoms_data(plan: Plan) -> str:
     one ``Atoms`` line per disk in the order of the System (atom id = index + 1), and the
     initial velocities (wheel disks too: step 0's forces already see the turning wheel, as
     the NumPy engine does).  Diameters and masses are set per type by the deck itself."""
-    s, granular = plan.system, plan.law.is_granular
+    s, sphere = plan.system, plan.law.touching
     types, table = atom_types(s)
     xlo, xhi, ylo, yhi = (_f(b) for b in s.box)
     head = [f"lammpsgran atoms: {plan.scene.name} ({s.n} atoms; read by in.lammps beside it)",
             "", f"{s.n} atoms", f"{len(table)} atom types", "",
             f"{xlo} {xhi} xlo xhi", f"{ylo} {yhi} ylo yhi", "-0.5 0.5 zlo zhi", "",
-            f"Atoms # {'sphere' if granular else 'atomic'}", ""]
-    parts = ["\n".join(head), "\n".join(_atom_rows(s, types, table, granular))]
-    vel = _velocity_rows(s, granular)
+            f"Atoms # {'sphere' if sphere else 'atomic'}", ""]
+    parts = ["\n".join(head), "\n".join(_atom_rows(s, types, table, sphere))]
+    vel = _velocity_rows(s, sphere)
     if vel:
         parts += ["", "Velocities", "", "\n".join(vel)]
     return "\n".join(parts) + "\n"
@@ -118,17 +141,17 @@ def write_atoms_data(plan: Plan, path) -> "Path":
 def dump_context(plan: Plan) -> dict:
     """The dump lines' values from ``run.dump`` (columns, digits, compression)."""
     from lammpsgran.rundir.format import CONTACTS, TRAJ
-    d, granular = plan.dump, plan.law.is_granular
-    lammps_name = {"omegaz": "omegaz" if granular else "v_omegaz",
-                   "radius": "radius" if granular else "v_radius"}
+    d, sphere = plan.dump, plan.law.touching
+    lammps_name = {"omegaz": "omegaz" if sphere else "v_omegaz",
+                   "radius": "radius" if sphere else "v_radius"}
     cols = [lammps_name.get(c, c) for c in d.columns]
     colnames = "".join(f" colname {c} {c[2:]}" for c in cols if c.startswith("v_"))
     return {"dump_columns": " ".join(cols), "dump_colnames": colnames,
             "dump_float": d.float_format, "dump_gz": "/gz" if d.compress == "gzip" else "",
             "traj_file": TRAJ + d.suffix, "contacts_file": CONTACTS + d.suffix,
             "dump_full_precision": d.float_format == "%.16e",
-            "dump_needs_omega": not granular and "omegaz" in d.columns,
-            "dump_needs_radius": not granular and "radius" in d.columns}
+            "dump_needs_omega": not sphere and "omegaz" in d.columns,
+            "dump_needs_radius": not sphere and "radius" in d.columns}
 
 
 def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) -> dict:
@@ -140,15 +163,19 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
     flat = None
     if flat_walls:
         inline_atoms = True   # its System drops the wall disks: no atoms.data describes it
-        if not (law.is_granular and scene.domain.shape == "box"):
-            raise ValueError("flat walls replace the ghost disks of a box with a granular law")
+        if not (law.touching and scene.domain.shape == "box"):
+            raise ValueError("flat walls replace the ghost disks of a box with a contact law")
         keep = s.role == FREE
         s = System(s.x[keep], s.v[keep], s.omega[keep], s.radius[keep], s.mass[keep],
                    s.role[keep], s.box)
-        style = law.lammps_wall_style(plan.notes)
+        # the walls' own law where [walls.contact] gives one; LAMMPS's fallback law where
+        # the plugin style cannot be built (fix wall/gran knows the stock styles only)
+        ran, wran = styles.laws_in_lammps(law, plan.wall_law, types_of(plan), plan.notes)
+        wall = wran or ran
+        style = styles.style_of(wall).wall_fix(wall)
         flat = {"style": style, "width": _f(scene.domain.width), "height": _f(scene.domain.height)}
     types, table = atom_types(s)
-    granular = law.is_granular
+    sphere = law.touching
     atoms, velocities = [], []
     for t, (x, y) in zip(types if inline_atoms else [], s.x):
         atoms.append({"type": int(t), "x": _f(x), "y": _f(y)})
@@ -158,9 +185,9 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
         # wheel disks too: fix move sets them from step 1 on, but step 0's forces (the run's
         # setup) already see the turning wheel, as the NumPy engine does
         vx, vy, om = s.v[k, 0], s.v[k, 1], s.omega[k]
-        if vx or vy or (granular and om):
+        if vx or vy or (sphere and om):
             velocities.append({"id": k + 1, "vx": _f(vx), "vy": _f(vy),
-                               "omega_text": f" omega 0.0 0.0 {_f(om)}" if granular and om else ""})
+                               "omega_text": f" omega 0.0 0.0 {_f(om)}" if sphere and om else ""})
     by_role = {r: [t["type"] for t in table if t["role"] == name]
                for r, name in ((FREE, "free"), (WALL, "wall"), (WHEEL, "wheel"))}
     gx, gy = plan.gravity
@@ -179,7 +206,7 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
                   "chunk_time": f"{plan.settle_every * plan.dt:.4g}",
                   # between chunks (and after the last): the quench
                   "commands": '"velocity free set 0.0 0.0 0.0"' + (
-                      ' "set group free omega 0.0 0.0 0.0"' if granular else "")}
+                      ' "set group free omega 0.0 0.0 0.0"' if sphere else "")}
         if by_role[WHEEL]:
             # restored after the stage exactly as the System has them: v = w (-(y-cy), x-cx)
             # (LAMMPS parses "-w*(...)" as (-w)*(...), the same double as w*(-(...)))
@@ -187,9 +214,9 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
             settle["wheel_vx"] = f"-{_f(w)}*(y-({_f(cy)}))" if w >= 0 else \
                 f"{_f(-w)}*(y-({_f(cy)}))"
             settle["wheel_vy"] = f"{_f(w)}*(x-({_f(cx)}))"
-            settle["wheel_spin"] = f" omega 0.0 0.0 {_f(w)}" if granular else ""
+            settle["wheel_spin"] = f" omega 0.0 0.0 {_f(w)}" if sphere else ""
     plugin = resolve_plugin(plan)
-    ps, comment = law.lammps_pair(plan.notes) if granular else ("", "")
+    pair, _ran, _warning = styles.render(law, plan.wall_law, types_of(plan), plan.notes)
     pair_plugin = None
     if plugin and plugin["available"]:
         from lammpsgran.engines.lammps.plugins import build_instructions
@@ -202,7 +229,7 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
     radius_expr = "+".join(f"(type=={t['type']})*{_f(t['radius'])}" for t in table)
     return {
         "name": scene.name, "description": scene.description, "version": __version__,
-        "law_summary": law.summary(), "granular": granular,
+        "law_summary": law.summary(), "sphere": sphere,
         "n_free": int(np.sum(s.role == FREE)), "n_wall": int(np.sum(s.role == WALL)),
         "n_wheel": int(np.sum(s.role == WHEEL)),
         "box": dict(zip(("xlo", "xhi", "ylo", "yhi"), (_f(b) for b in s.box))),
@@ -214,9 +241,9 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
         **dump_context(plan),
         "free_types": by_role[FREE], "wall_types": by_role[WALL], "wheel_types": by_role[WHEEL],
         "ghost_types": by_role[WALL] + by_role[WHEEL],
-        "pair_style": ps, "pair_comment": comment, "pair_plugin": pair_plugin,
-        "resume_setup_pair": law.lammps_resume_setup_pair(plan.notes) if granular else "",
-        "epsilon": _f(law.epsilon), "sigma": _f(law.sigma), "cutoff": _f(law.cutoff),
+        "pair_style": pair.style, "pair_coeffs": pair.coeffs, "pair_comment": pair.comment,
+        "pair_plugin": pair_plugin if pair.plugin else None,
+        "resume_setup": pair.resume_setup,
         "interaction_range": f"{rng:.4g}", "skin": _f(sk),
         "dt": _f(plan.dt), "steps": plan.steps, "dump_every": plan.dump_every,
         "halt_every": max(1, min(plan.dump_every, 1000)),
@@ -224,7 +251,8 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
                      "gy": _f(gy)} if g else None),
         "energy_limit": f"{plan.energy_limit:.6e}",
         "radius_expr": radius_expr,
-        "rotation": law.has_torque, "no_torque_reason": law.no_torque_reason(),
+        "rotation": any(lw.rotates for lw in plan.laws),
+        "no_torque_reason": law.no_torque_reason(),
         "flat_walls": flat,
         "settle": settle,
         **wheel,

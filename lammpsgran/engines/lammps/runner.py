@@ -241,8 +241,8 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None, *,
             if resume_from is not None:
                 setup_pair = ck.frictionless_setup_pair(deck)
                 try:
-                    if setup_pair:
-                        lmp.command(setup_pair)
+                    for command in setup_pair:
+                        lmp.command(command)
                     lmp.command("run 0 post no")
                     _restore_forces(lmp, forces)
                     if setup_pair:
@@ -431,15 +431,37 @@ class LammpsEngine(Engine):
     name = "lammps"
     label = "LAMMPS"
     mpi = True
-    checkpoint_kind = "lammps"
+    checkpoint_parts = ("restart", "forces")
     loads_plugins = True
     thermo_final_newline = False
 
     @classmethod
     def runs(cls, integrator: str) -> bool:
-        """The integrators LAMMPS has a fix for (``Integrator.lammps``)."""
+        """The integrators LAMMPS has a fix for (:data:`lammpsgran.engines.lammps.deck.
+        NATIVE_INTEGRATORS`: velocity Verlet, ``fix nve/sphere``)."""
         from lammpsgran import integrators
-        return integrators.integrator(integrator).lammps is not None
+        from lammpsgran.engines.lammps.deck import NATIVE_INTEGRATORS
+        return integrators.integrator(integrator) in NATIVE_INTEGRATORS
+
+    @classmethod
+    def write_inputs(cls, plan, rundir: Path) -> list[str]:
+        """The deck ``in.lammps`` and the ``atoms.data`` it reads (atoms and initial
+        velocities): ``mpirun lmp -in in.lammps`` runs them as they stand."""
+        from lammpsgran.engines.lammps.deck import DATA_FILE, DECK, render, write_atoms_data
+        rundir = Path(rundir)
+        (rundir / DECK).write_text(render(plan))
+        write_atoms_data(plan, rundir / DATA_FILE)
+        return [DECK, DATA_FILE]
+
+    @classmethod
+    def runs_law(cls, law) -> bool:
+        from lammpsgran.engines.lammps.styles import runs_in_lammps
+        return runs_in_lammps(law)
+
+    @classmethod
+    def check_law(cls, law) -> None:
+        from lammpsgran.engines.lammps.styles import style_of
+        style_of(law)
 
     @classmethod
     def make(cls, nprocs: int = 1) -> Engine:

@@ -89,19 +89,29 @@ class NeighborList:
     """Pairs ``i < j`` (internal indices) closer than their reach plus the skin.
 
     Arrays are (P,), sorted by ``key = i * N + j`` so that per-pair state (the tangential
-    history) can be carried across rebuilds with ``np.searchsorted``.
+    history) can be carried across rebuilds with ``np.searchsorted``.  With ``split`` (see
+    :func:`neighbor_pairs`) the pairs that involve a flagged disk get ``N^2`` added to their
+    key, so they come after all the others, from index :attr:`first` on: the engine applies
+    the walls' own law to that tail (``[walls.contact]``).
     """
 
     i: np.ndarray
     j: np.ndarray
     key: np.ndarray
+    #: index of the first pair with a flagged disk (``len`` when nothing was split)
+    first: int = -1
+
+    def __post_init__(self):
+        if self.first < 0:
+            self.first = len(self.i)
 
     def __len__(self) -> int:
         return len(self.i)
 
 
 def neighbor_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = None,
-                   exclude: np.ndarray | None = None) -> NeighborList:
+                   exclude: np.ndarray | None = None,
+                   split: np.ndarray | None = None) -> NeighborList:
     """All pairs with ``|x_i - x_j| < cutoff (+ r_i + r_j if radius is given)``.
 
     x : (2, N) array [m] (component-major) or (N, 2) -- centre positions.
@@ -110,6 +120,8 @@ def neighbor_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = Non
     radius : (N,) [m] or None.
     exclude : (N,) bool or None -- pairs with *both* disks flagged are left out (LAMMPS
         ``neigh_modify exclude`` between wall and wheel groups: they never interact).
+    split : (N,) bool or None -- pairs with *one* disk flagged go after all the others
+        (:attr:`NeighborList.first`); None keeps the plain ``i * N + j`` order.
     """
     x = np.asarray(x, dtype=float)
     if x.ndim == 2 and x.shape[0] != 2 and x.shape[1] == 2:
@@ -136,9 +148,13 @@ def neighbor_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = Non
     a, b = a.take(kept, mode="clip"), b.take(kept, mode="clip")
     i, j = np.minimum(a, b), np.maximum(a, b)
     key = i.astype(np.int64) * n + j
+    if split is not None:
+        key += (split.take(i, mode="clip") | split.take(j, mode="clip")) * (np.int64(n) * n)
     order = np.argsort(key)    # keys are unique: any sort gives this order; the default is fastest
-    return NeighborList(i=i.take(order, mode="clip"), j=j.take(order, mode="clip"),
-                        key=key.take(order, mode="clip"))
+    key = key.take(order, mode="clip")
+    first = int(np.searchsorted(key, np.int64(n) * n)) if split is not None else -1
+    return NeighborList(i=i.take(order, mode="clip"), j=j.take(order, mode="clip"), key=key,
+                        first=first)
 
 
 def brute_force_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = None,

@@ -9,7 +9,9 @@ The files are the ones the LAMMPS deck writes (:mod:`lammpsgran.rundir`), at ste
   pair through the pair style's ``single()`` *at dump time*, i.e. with the full-step
   velocities after ``final_integrate`` and the stored history, not with the mid-step
   velocities the dynamics used.  We do the same: the law is evaluated again with
-  ``update_history=False`` (history neither advanced nor kept), and the tangential columns
+  ``update_history="single"`` (history not advanced; kept only where LAMMPS's ``single()``
+  writes it: pair granular's Coulomb rescale, see ``ContactLaw.dump_writes_history``), and
+  the tangential columns
   are ``single()``'s ``svector[0..1]`` (``p1``, ``p2``: the tangential force on id1).
 * ``thermo.csv`` -- kinetic energy of free disks (translational ``m v^2/2``, rotational
   ``m r^2 omega^2 / 4``), and the potential energy: LJ pair energy (unshifted) plus the
@@ -65,7 +67,9 @@ def contact_rows(state: State, model: Model, law: ContactLaw | None = None):
     Returns ``(id1, id2, dist, fn, fn_vec (M, 2), ft_vec (M, 2))`` with ``id1 < id2``
     (System ids, 1-based), forces on id1.
     """
-    t = integrate.pair_terms(state, model, update_history=False, law=law)
+    # "single": as compute pair/local evaluates a pair in LAMMPS (pair granular's laws keep
+    # the Coulomb rescale of a sliding contact's history then, which the next step sees)
+    t = integrate.pair_terms(state, model, update_history="single", law=law)
     dist = np.sqrt(t.rsq)
     fn = dist * t.ccel
     fnv = np.column_stack([t.dx * t.ccel, t.dy * t.ccel])
@@ -87,13 +91,13 @@ def energies(state: State, model: Model) -> tuple[float, float, float]:
     v = state.v[:, :nf]
     ke_t = 0.5 * float(np.sum(m * (v[0] * v[0] + v[1] * v[1])))
     ke_r = 0.0
-    if model.granular:
+    if model.touching:
         r = model.radius[:nf]
         w = state.omega[:nf]
         ke_r = 0.25 * float(np.sum(m * r * r * w * w))
     gx, gy = model.gacc
     pe_g = -float(np.sum(m * (gx * state.x[0, :nf] + gy * state.x[1, :nf])))
-    pe = (state.pair_energy if not model.granular else 0.0) + pe_g
+    pe = (state.pair_energy if not model.touching else 0.0) + pe_g
     return ke_t, ke_r, pe
 
 
@@ -226,7 +230,7 @@ def settle(state: State, model: Model, steps: int, every: int, energy_limit: flo
             if problem is not None:
                 return "settling stage: " + problem
             state.v[:, :nf] = 0.0
-            if model.granular:
+            if model.touching:
                 state.omega[:nf] = 0.0
     finally:
         model.wheel_rate = rate
@@ -249,11 +253,12 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
              integrator: str = integrators.DEFAULT, settle_steps: int = 0,
              settle_every: int = 0, checkpoint_every: int = 0,
              final_checkpoint: bool = False, resume_from: Path | None = None,
-             stop=None) -> dict:
+             stop=None, wall_law: ContactLaw | None = None) -> dict:
     """Integrate a copy of ``system`` for ``steps`` steps with ``integrator`` (a registered
     ``run.integrator``, :mod:`lammpsgran.integrators`: its step gets this engine's operations,
     :mod:`lammpsgran.engines.numpy.integrate`)
-    and write the run directory.
+    and write the run directory.  ``wall_law``: the law of free-disk/wall-disk pairs
+    (``[walls.contact]``; None: ``law`` for every pair).
     ``dump``: the scene's ``run.dump`` (columns, digits, compression; None: the default
     full dumps), written as the deck's dumps would be.  ``settle_steps`` in chunks of
     ``settle_every``: the settling stage before step 0 (:func:`settle`; nothing written).
@@ -271,7 +276,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
     system = system.copy()
     dump_every = max(1, int(dump_every))
     scheme = make_scheme(integrator)
-    model, state = integrate.make_model(system, law, dt, gravity, skin)
+    model, state = integrate.make_model(system, law, dt, gravity, skin, wall_law)
     writer = _Writer(rundir, system, model, dump, append=resume_from is not None)
     check_every = max(1, min(dump_every, 100))
     progress_every = 200
@@ -303,7 +308,7 @@ def simulate(system: System, law: ContactLaw, *, gravity=(0.0, 0.0), dt: float, 
                 if stop is not None and stop():
                     status, message = "interrupted", f"stopped at step {state.step}"
                     break
-                want_e = (state.step + 1) % dump_every == 0 and not model.granular
+                want_e = (state.step + 1) % dump_every == 0 and not model.touching
                 scheme.step(state, model, energy=want_e)
                 if state.step % check_every == 0 or state.step == steps:
                     problem = _problem(state, model, energy_limit)
@@ -356,7 +361,7 @@ class NumpyEngine(Engine):
     label = "NumPy engine"
     nprocs = 1
     mpi = False
-    checkpoint_kind = "numpy"
+    checkpoint_parts = ("state",)
 
     @classmethod
     def runs(cls, integrator: str) -> bool:
@@ -383,7 +388,7 @@ class NumpyEngine(Engine):
                            integrator=plan.notes.get("integrator", integrators.DEFAULT),
                            checkpoint_every=self.checkpoint_every,
                            final_checkpoint=self.write_final_checkpoint, resume_from=resume,
-                           stop=lambda: STOP.signum is not None)
+                           stop=lambda: STOP.signum is not None, wall_law=plan.wall_law)
         status = timings.pop("status", "ok")
         message = timings.pop("message", "")
         return RunResult(status, message if status != "ok" else "", timings.get("steps_done"),

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lammpsgran.laws import ContactLaw
-from lammpsgran.laws.granular import kinematics_owned
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 from lammpsgran.engines.numpy import cells
 
@@ -68,8 +67,16 @@ class Model:
     def wheel(self) -> slice:
         return slice(self.n_free + self.n_wall, self.n)
 
-    #: the law's ``granular`` flag, kept as a plain field: it is read several times a step
-    granular: bool = True
+    #: the law's ``touching`` capability (disks with a size and a spin; forces while they
+    #: overlap), kept as a plain field: it is read several times a step
+    touching: bool = True
+    #: the law of the pairs of a free disk and a wall or wheel disk (``[walls.contact]``),
+    #: or None: every pair has ``law`` (and the neighbour list is not split)
+    wall_law: ContactLaw | None = None
+    #: some law of this model takes torques about the middle of the overlap
+    contact_lever: bool = False
+    #: some law of this model needs the pairs' r_eff (``ContactLaw.curved``)
+    curved: bool = False
 
 
 @dataclass
@@ -86,6 +93,7 @@ class State:
     x_build: np.ndarray | None = None      # positions at the last neighbour build
     pair_meff: np.ndarray | None = None    # (P,) per list pair
     pair_radsum: np.ndarray | None = None  # (P,)
+    pair_reff: np.ndarray | None = None    # (P,) r_i r_j / (r_i + r_j) (curved laws only)
     pair_cut2: np.ndarray | None = None    # (P,) squared interaction range
     shear: np.ndarray | None = None        # (2, P) tangential history (cundall-strack)
     pair_energy: float = 0.0               # LJ energy at the last evaluation [J]
@@ -103,8 +111,10 @@ class State:
 
 
 def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
-               skin: float | None = None) -> tuple[Model, State]:
-    """Internal model and initial state for ``system`` (which is not modified)."""
+               skin: float | None = None, wall_law: ContactLaw | None = None
+               ) -> tuple[Model, State]:
+    """Internal model and initial state for ``system`` (which is not modified).  ``wall_law``:
+    the law of free-disk/wall-disk pairs (``[walls.contact]``), None for ``law`` everywhere."""
     perm = np.argsort(system.role, kind="stable")
     role = system.role[perm]
     n_free = int(np.sum(role == FREE))
@@ -125,7 +135,11 @@ def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
                   radius=radius, mass=mass, frozen=role == WALL, fixed=role != FREE,
                   dtfm=dtfm, dtirot=dtirot, gacc=gacc, skin=float(skin), box=system.box)
     model.neg_radius = -radius
-    model.granular = bool(law.granular)
+    model.touching = bool(law.touching)
+    model.wall_law = wall_law
+    laws = (law,) if wall_law is None else (law, wall_law)
+    model.contact_lever = any(getattr(lw, "contact_lever", False) for lw in laws)
+    model.curved = any(lw.curved for lw in laws)
     model.gforce = (mass[:n_free] * gacc[0], mass[:n_free] * gacc[1])
     x = np.ascontiguousarray(system.x[perm].T)
     if n_free + n_wall < system.n:
@@ -143,7 +157,7 @@ def make_model(system: System, law: ContactLaw, dt: float, gravity=(0.0, 0.0),
     walls = slice(n_free, n_free + n_wall)
     v[:, walls] = 0.0          # walls rest (the deck gives them no velocity)
     omega[walls] = 0.0
-    if not law.is_granular:
+    if not law.touching:
         omega[:] = 0.0         # LJ decks use atom_style atomic: no spin at all
     state = State(x=x, v=v, omega=omega, f=np.zeros((2, system.n)), torque=np.zeros(system.n))
     return model, state
@@ -153,7 +167,7 @@ def default_skin(system: System, law: ContactLaw) -> float:
     """Neighbour skin [m] when the caller gives none -- the deck's choice
     (:func:`lammpsgran.engines.lammps.deck.skin`): a quarter of the smallest free diameter (granular) or a
     tenth of the cutoff (LJ).  The skin changes the cost, never the trajectory."""
-    if not law.is_granular:
+    if not law.touching:
         return 0.1 * law.cutoff
     free = system.radius[system.free]
     return 0.25 * 2.0 * float(free.min() if len(free) else system.radius.min())
@@ -163,10 +177,15 @@ def default_skin(system: System, law: ContactLaw) -> float:
 def build_neighbors(state: State, model: Model) -> None:
     """Rebuild the neighbour list, carrying the tangential history of surviving pairs."""
     law = model.law
-    if model.granular:
-        nl = cells.neighbor_pairs(state.x, model.skin, radius=model.radius, exclude=model.fixed)
+    # with a wall law the pairs with a wall or wheel disk go last (nl.first on), so that each
+    # block of the list has one law; without one the list is what it always was
+    split = model.fixed if model.wall_law is not None else None
+    if model.touching:
+        nl = cells.neighbor_pairs(state.x, model.skin, radius=model.radius, exclude=model.fixed,
+                                  split=split)
     else:
-        nl = cells.neighbor_pairs(state.x, law.cutoff + model.skin, exclude=model.fixed)
+        nl = cells.neighbor_pairs(state.x, law.cutoff + model.skin, exclude=model.fixed,
+                                  split=split)
     i, j = nl.i, nl.j
     mi, mj = model.mass[i], model.mass[j]
     meff = mi * mj / (mi + mj)
@@ -174,7 +193,7 @@ def build_neighbors(state: State, model: Model) -> None:
     meff = np.where(model.frozen[i], mj, meff)
     meff = np.where(model.frozen[j], mi, meff)
     radsum = model.radius[i] + model.radius[j]
-    if law.has_history:
+    if law.history or (model.wall_law is not None and model.wall_law.history):
         shear = np.zeros((2, len(nl)))
         if state.nlist is not None and len(state.nlist) and len(nl):
             old = state.nlist.key
@@ -186,9 +205,11 @@ def build_neighbors(state: State, model: Model) -> None:
     # each its own contiguous (P,) array: a block takes them row by row, because a (2, b-a)
     # slice of a stacked (2, P) array is not contiguous and take() copies it whole first
     state.pair_radsum, state.pair_meff = radsum, meff
+    if model.curved:        # r_eff = r_i r_j / (r_i + r_j), for laws of curvature (Hertz)
+        state.pair_reff = model.radius[i] * model.radius[j] / radsum
     state.ij = np.vstack([i, j])
     state.out = None
-    state.pair_cut2 = radsum * radsum if model.granular else \
+    state.pair_cut2 = radsum * radsum if model.touching else \
         np.full(len(nl), law.cutoff * law.cutoff)
     state.x_build = state.x.copy()
     state.rebuilds += 1
@@ -255,8 +276,11 @@ class PairTerms:
     fs2: np.ndarray
     fx: np.ndarray         # total pair force on i [N]
     fy: np.ndarray
-    tor: np.ndarray | None = None   # (n x fs)_z [N]: torque on k is -r_k * tor
+    tor: np.ndarray | None = None   # (n x fs)_z [N]: torque on k is -(r_k - offset) * tor
     energy: np.ndarray | None = None
+    #: how much shorter than the radius each lever is (pair granular's contact point at the
+    #: middle of the overlap: delta/2), or None (the full radius)
+    offset: np.ndarray | None = None
 
 
 # The neighbour list is evaluated in blocks of at most this many pairs, so that the
@@ -270,10 +294,27 @@ CHUNK = 16384
 CLIP = "clip"
 
 
-def _blocks(p: int):
+def _blocks(p: int, start: int = 0):
+    """Blocks ``(a, b)`` of at most :data:`CHUNK` pairs over ``start:start + p``."""
     n = max(1, -(-p // CHUNK))
     size = max(1, -(-p // n))
-    return [(a, min(a + size, p)) for a in range(0, p, size)] or [(0, 0)]
+    return [(start + a, start + min(a + size, p)) for a in range(0, p, size)] or \
+        [(start, start)]
+
+
+def _law_blocks(state: State, model: Model, law: ContactLaw | None = None):
+    """``(law, a, b)``: the blocks of the neighbour list with the law each is evaluated with
+    -- the grains' law, then (``[walls.contact]``) the walls' law on the tail of the list
+    that holds the pairs with a wall or wheel disk (:attr:`cells.NeighborList.first`).
+    ``law`` given: that law on every block."""
+    p = len(state.nlist)
+    if model.wall_law is None or law is not None:
+        return [(law or model.law, a, b) for a, b in _blocks(p)]
+    first = state.nlist.first
+    out = [(model.law, a, b) for a, b in _blocks(first)] if first else []
+    if p > first:
+        out += [(model.wall_law, a, b) for a, b in _blocks(p - first, first)]
+    return out or [(model.law, 0, 0)]
 
 
 def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
@@ -308,11 +349,12 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
         cj = pij[1].take(cm, mode=CLIP, out=iout[1, :len(cm)])
     # the list indices of the contacts: only history laws and callers that ask for
     # every field need them (the shift costs a pass over the contacts); None otherwise
-    cc = (cm + a if a else cm) if iout is None or law.has_history else None
-    if not law.granular:
+    cc = (cm + a if a else cm) if iout is None or law.history else None
+    if not law.touching:
         fpair, e = law.central_force(rsq, energy)
         z = np.zeros(len(rsq))
-        return [cc, ci, cj, dx, dy, rsq, fpair, z, z, dx * fpair, dy * fpair, None, e, None]
+        return [cc, ci, cj, dx, dy, rsq, fpair, z, z, dx * fpair, dy * fpair, None, e, None,
+                None]
     # row by row: a (2, b - a) slice of the (2, P) array is not contiguous, and take()
     # would copy it whole first (measured: 2.4x the cost of the two row takes)
     radsum = state.pair_radsum[a:b].take(cm, mode=CLIP)
@@ -322,48 +364,68 @@ def _block_terms(state: State, model: Model, law: ContactLaw, a: int, b: int,
     rw = state.rw
     wsum = rw.take(ci, mode=CLIP)
     wsum += rw.take(cj, mode=CLIP)
-    # radsum, vr and wsum are this block's own: the kinematics overwrite them
-    k = kinematics_owned(gc, rsq, radsum, vr, wsum, meff)
-    history = state.shear.take(cc, axis=1, mode=CLIP) if law.has_history else None
+    # radsum, vr and wsum are this block's own: the kinematics may overwrite them
+    r_eff = state.pair_reff[a:b].take(cm, mode=CLIP) if law.curved else None
+    k = law.contact_kinematics(gc, rsq, radsum, vr, wsum, meff, r_eff)
+    history = state.shear.take(cc, axis=1, mode=CLIP) if law.history else None
     ccel, fs1, fs2, new = law.pair_force(k, history, model.dt, update_history)
     shear = None if new is None else np.asarray(new)     # (2, M); a law may return it so
     m = len(rsq)
-    fx, fy, tor = (np.empty((3, m)) if out is None else out)[:, :m]
+    rows = 4 if model.contact_lever else 3
+    buf = (np.empty((rows, m)) if out is None else out)[:, :m]
+    fx, fy, tor = buf[:3]
     np.multiply(dx, ccel, out=fx)
     fx += fs1
     np.multiply(dy, ccel, out=fy)
     fy += fs2
-    np.multiply(dx, fs2, out=tor)
-    if out is None:
-        tor -= dy * fs1
-    else:           # only fx, fy, tor are wanted: fs1 is free to hold dy fs1
-        tor -= np.multiply(fs1, dy, out=fs1)
-    tor *= k.rinv
-    return [cc, ci, cj, dx, dy, rsq, ccel, fs1, fs2, fx, fy, tor, None, shear]
+    offset = None
+    if law.contact_lever:     # torques about the middle of the overlap (pair granular)
+        tq, off = law.pair_torque(k, fs1 if out is None else fs1.copy(), fs2)
+        tor[...] = tq
+        offset = buf[3]
+        offset[...] = off
+    else:
+        np.multiply(dx, fs2, out=tor)
+        if out is None:
+            tor -= dy * fs1
+        else:           # only fx, fy, tor are wanted: fs1 is free to hold dy fs1
+            tor -= np.multiply(fs1, dy, out=fs1)
+        tor *= k.rinv
+        if rows == 4:   # another law of this model shortens its levers; this one does not
+            buf[3] = 0.0
+            offset = buf[3]
+    return [cc, ci, cj, dx, dy, rsq, ccel, fs1, fs2, fx, fy, tor, None, shear, offset]
 
 
-def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
+def _evaluate(state: State, model: Model, law: ContactLaw | None, update_history: bool,
               energy: bool, fields) -> list:
-    """Run the law block by block; return the requested PairTerms fields (concatenated over
-    blocks).  Cundall-Strack history is stored block by block: each block owns its slice of
-    the neighbour list, whose pairs that do not touch lose their history (LAMMPS unsets
-    them)."""
-    if law.granular:
+    """Run the law block by block (each block with its own law, :func:`_law_blocks`; ``law``
+    None: the model's); return the requested PairTerms fields (concatenated over blocks).
+    Cundall-Strack history is stored block by block: each block owns its slice of the
+    neighbour list, whose pairs that do not touch lose their history (LAMMPS unsets them)."""
+    if model.touching:
         state.rw = model.radius * state.omega
-    store = law.has_history and update_history
     # compute_forces wants only (i, j, fx, fy, tor): the blocks write fx, fy, tor straight
     # into one (3, P) buffer, so nothing but i and j is concatenated afterwards (at 100,000
     # disks the concatenation cost 6 ns per atom-step).
-    direct = law.granular and tuple(fields) == _FORCE_FIELDS
-    if direct and (state.out is None or state.out.shape[1] < len(state.nlist)):
-        state.out = np.empty((3, len(state.nlist)))
+    direct = model.touching and tuple(fields) == _FORCE_FIELDS
+    rows = 4 if model.contact_lever else 3
+    if direct and (state.out is None or state.out.shape[1] < len(state.nlist)
+                   or state.out.shape[0] != rows):
+        state.out = np.empty((rows, len(state.nlist)))
         state.iout = np.empty((2, len(state.nlist)), np.intp)
     parts, m = [], 0
-    for a, b in _blocks(len(state.nlist)):
-        t = _block_terms(state, model, law, a, b, update_history, energy,
+    for blaw, a, b in _law_blocks(state, model, law):
+        # a dump's evaluation ("single") keeps its history changes only for a law whose
+        # LAMMPS single() writes them (pair granular's Coulomb rescale, ContactLaw.
+        # dump_writes_history); for the others it is an evaluation that keeps nothing
+        upd = update_history
+        if upd == "single" and not blaw.dump_writes_history:
+            upd = False
+        t = _block_terms(state, model, blaw, a, b, upd, energy,
                          out=state.out[:, m:] if direct else None,
                          iout=state.iout[:, m:] if direct else None)
-        if store:
+        if blaw.history and upd:
             state.shear[:, a:b] = 0.0
             # row by row: a 1-D integer-index assignment is ~5x faster than the 2-D
             # shear[:, c] = new (and ~3x faster than put), measured on 9,400 contacts
@@ -374,24 +436,28 @@ def _evaluate(state: State, model: Model, law: ContactLaw, update_history: bool,
     if len(parts) == 1:
         return parts[0]
     if direct:     # the blocks wrote their contacts one after another into the buffers
-        fx, fy, tor = state.out[:, :m]
-        return [state.iout[0, :m], state.iout[1, :m], fx, fy, tor, None]
+        fx, fy, tor = state.out[:3, :m]
+        offset = state.out[3, :m] if model.contact_lever else None
+        return [state.iout[0, :m], state.iout[1, :m], fx, fy, tor, None, offset]
     return [None if parts[0][k] is None else np.concatenate([p[k] for p in parts])
             for k in range(len(fields))]
 
 
-_FORCE_FIELDS = (1, 2, 9, 10, 11, 12)     # i, j, fx, fy, tor, energy
+_FORCE_FIELDS = (1, 2, 9, 10, 11, 12, 14)     # i, j, fx, fy, tor, energy, lever offset
 
 
 def pair_terms(state: State, model: Model, *, update_history: bool, energy: bool = False,
                law: ContactLaw | None = None) -> PairTerms:
     """Evaluate the contact law on every touching pair of the current neighbour list.
 
-    ``update_history`` False reproduces LAMMPS's setup evaluation and its dump-time
-    ``single()``: the tangential history is neither advanced nor stored.
+    ``update_history`` False: the tangential history is neither advanced nor stored (an
+    evaluation); ``"single"``: LAMMPS's dump-time ``single()`` (``compute pair/local``),
+    which for pair granular's history models keeps the Coulomb rescale of a sliding
+    contact's history (:attr:`~lammpsgran.laws.ContactLaw.dump_writes_history`);
+    ``"setup"``: a run's setup evaluation (not advanced, rescale kept).
     """
-    law = law or model.law
-    return PairTerms(*_evaluate(state, model, law, update_history, energy, range(13)))
+    f = _evaluate(state, model, law, update_history, energy, (*range(13), 14))
+    return PairTerms(*f[:13], offset=f[13])
 
 
 def compute_forces(state: State, model: Model, *, setup: bool = False,
@@ -400,27 +466,33 @@ def compute_forces(state: State, model: Model, *, setup: bool = False,
     # only what the accumulation needs is gathered from the blocks: i, j, fx, fy, tor, energy
     # a run's setup keeps the history's Coulomb rescale but does not advance it (see
     # CundallStrack.pair_force): "setup", not False
-    i, j, fx, fy, tor, e = _evaluate(state, model, model.law, "setup" if setup else True,
-                                     energy, _FORCE_FIELDS)
-    accumulate(state, model, i, j, fx, fy, tor, e if energy else None)
+    i, j, fx, fy, tor, e, offset = _evaluate(state, model, None, "setup" if setup else True,
+                                             energy, _FORCE_FIELDS)
+    accumulate(state, model, i, j, fx, fy, tor, e if energy else None, offset)
 
 
-def accumulate(state: State, model: Model, i, j, fx, fy, tor, e=None) -> None:
+def accumulate(state: State, model: Model, i, j, fx, fy, tor, e=None, offset=None) -> None:
     """Per-contact forces (on ``i``, minus on ``j``) and torques summed into ``state.f`` and
     ``state.torque``, then gravity on the free disks and the freeze of the wall disks; ``e``
-    (per-contact energies, or None) sets ``state.pair_energy``.  The one assembly of forces
+    (per-contact energies, or None) sets ``state.pair_energy``.  The torque on disk ``k`` of
+    a contact is ``-r_k tor`` (the full radius as lever, the stock styles') plus ``offset
+    tor`` where a law's lever is shorter (``offset``, or None).  The one assembly of forces
     for every integrator."""
     n = model.n
-    if model.granular:
+    if model.touching:
         np.add(np.bincount(i, tor, n), np.bincount(j, tor, n), out=state.torque)
         state.torque *= model.neg_radius
+        if offset is not None:
+            lever = np.multiply(offset, tor)
+            state.torque += np.bincount(i, lever, n)
+            state.torque += np.bincount(j, lever, n)
     np.subtract(np.bincount(i, fx, n), np.bincount(j, fx, n), out=state.f[0])
     np.subtract(np.bincount(i, fy, n), np.bincount(j, fy, n), out=state.f[1])
     nf = model.n_free
     if model.gacc != (0.0, 0.0):
         state.f[0, :nf] += model.gforce[0]
         state.f[1, :nf] += model.gforce[1]
-    if model.granular:
+    if model.touching:
         # fix freeze (granular decks only: LJ walls are simply not integrated, and their
         # forces stay in the dump).
         frozen = slice(nf, nf + model.n_wall)
@@ -447,7 +519,7 @@ def place_wheel(state: State, model: Model, step: int) -> None:
     state.x[1, w] = model.wheel_point[1] + disp1
     state.v[0, w] = model.wheel_rate * (-(s * disp1))
     state.v[1, w] = model.wheel_rate * (s * disp0)
-    if model.granular:       # atom_style atomic (LJ) carries no spin
+    if model.touching:       # atom_style atomic (LJ) carries no spin
         state.omega[w] = model.wheel_rate * s
 
 
@@ -467,7 +539,7 @@ def step(state: State, model: Model, *, energy: bool = False) -> State:
     np.add(x, np.multiply(model.dt, v, out=t2), out=x)        # x += dt v
     # the largest move of a free disk along x or y this step (for _maybe_rebuild)
     moved = float(np.abs(t2, out=t2).max()) if t2.size else 0.0
-    if model.granular:
+    if model.touching:
         torque *= dtirot
         omega += torque
     state.step += 1
@@ -475,7 +547,7 @@ def step(state: State, model: Model, *, energy: bool = False) -> State:
     _maybe_rebuild(state, model, moved)
     compute_forces(state, model, energy=energy)
     np.add(v, np.multiply(dtfm, f, out=t2), out=v)
-    if model.granular:
+    if model.touching:
         np.add(omega, np.multiply(dtirot, torque, out=t1), out=omega)
     return state
 

@@ -22,11 +22,14 @@ escaped").
 Which file holds what (each name is re-exported here: ``lammpsgran.scene.schema.FIELDS`` and
 the like work for all of them), in import order: a file imports only files listed before it:
 
-- ``error.py``: :class:`SceneError`, the one input error of a scene.
+- :class:`SceneError`, the one input error of a scene, and the converters that check one
+  value (``Real``, ``Integer``, ``OneOf``, ``Registered``, ``Either``, ``Text``, ``ListOf``,
+  ``Columns``, ``Table``, ..., ``Invalid``, ``fmt``, ``Derived``) live below the scene
+  (:mod:`lammpsgran.errors`, :mod:`lammpsgran.converters`): a contact law declares its
+  parameters with them (:mod:`lammpsgran.laws.params`), and the keys of ``[contact]``,
+  ``[contact.material]`` and ``[walls.contact]`` are those declarations.
 - ``limits.py``: every number's range (``MIN_*``/``MAX_*``) and the allowed names
   (``SHAPES``, ``WALL_KINDS``, ``SPACINGS``, ``DT_RULES``), ``HEX_PACKING``.
-- ``converters.py``: the converters that check one value (``Real``, ``Integer``, ``OneOf``,
-  ``Registered``, ``Either``, ``Text``, ``ListOf``, ``Columns``, ...), ``Invalid``, ``fmt``.
 - ``dsl.py``: what the schema is declared in: ``Field``, ``Section``, ``When``, ``Derived``,
   ``REQUIRED``, ``Exclusive``, ``Rule``; ``lookup_attr``.
 - ``table.py``: the field table (``SECTIONS``, ``FIELDS``, ``EXCLUSIVE``), the sub-table
@@ -42,20 +45,19 @@ the like work for all of them), in import order: a file imports only files liste
 
 from lammpsgran.errors import InputError, safe_repr  # noqa: F401  (re-exported)
 
-from .error import SceneError  # noqa: F401
-from .limits import (DT_RULES, HEX_PACKING, MAX_CUTOFF_SIGMA, MAX_DAMPING, MAX_DENSITY,  # noqa: F401
-                     MAX_DIAMETER, MAX_DISKS, MAX_DT, MAX_DURATION, MAX_EPSILON, MAX_FRICTION,
-                     MAX_GRAVITY, MAX_LENGTH, MAX_SEED, MAX_SPECIES, MAX_SPEED, MAX_SPIN,
-                     MAX_STEPS, MAX_STIFFNESS, MAX_TEXT, MAX_WALL_DISKS, MAX_WHEEL_OMEGA,
-                     MAX_YOUNG, MIN_ACCURACY, MIN_DENSITY, MIN_DT, MIN_EPSILON, MIN_LENGTH,
-                     MIN_STIFFNESS, MIN_YOUNG, SHAPES, SPACINGS, WALL_KINDS)
-from .converters import (Boolean, Columns, Converter, Either, Integer, Invalid,  # noqa: F401
+from lammpsgran.errors import SceneError  # noqa: F401  (the scene's input error)
+from .limits import (DT_RULES, HEX_PACKING, MAX_DENSITY, MAX_DIAMETER, MAX_DISKS,  # noqa: F401
+                     MAX_DT, MAX_DURATION, MAX_GRAVITY, MAX_LENGTH, MAX_SEED, MAX_SPECIES,
+                     MAX_SPEED, MAX_SPIN, MAX_STEPS, MAX_WALL_DISKS, MAX_WHEEL_OMEGA,
+                     MIN_ACCURACY, MIN_DENSITY, MIN_DT, MIN_LENGTH, SHAPES, SPACINGS,
+                     WALL_KINDS)
+from lammpsgran.converters import (Boolean, Columns, Converter, Either, Integer, Invalid,  # noqa: F401
                          Keyword, ListOf, OneOf, Real, Registered, Text, Vector2, fmt,
                          in_range, list_of, nonnegative_int, nonnegative_real, one_of,
                          positive_int, positive_real, real, scene_error, vector2)
 from .dsl import REQUIRED, Derived, Exclusive, Field, Rule, Section, When, lookup_attr  # noqa: F401
 from .table import (BUILD_ORDER, EXCLUSIVE, FIELDS, SECTIONS, Table, TableList,  # noqa: F401
-                    allowed_keys, exclusive_of, field_of, fields_of, known_key, section_of,
+                    all_fields, law_fields, allowed_keys, exclusive_of, field_of, fields_of, known_key, section_of,
                     top_sections, unknown_key)
 from .rules import RULES, check_run_length, disk_count, rules_of, wall_disk_count  # noqa: F401
 from .readme import BEGIN, END, markdown, readme_block, write_readme  # noqa: F401

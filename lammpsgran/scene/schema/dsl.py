@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from .converters import Converter, fmt
+from lammpsgran.converters import Converter, Derived, fmt  # noqa: F401 (Derived: the dsl's)
 
 
 class _Required:
@@ -21,14 +21,6 @@ class _Required:
 
 REQUIRED = _Required()
 _SAME = object()
-
-
-@dataclass(frozen=True)
-class Derived:
-    """A default computed from the rest of the scene: ``fn(scene) -> value``."""
-
-    fn: Callable[[Any], Any]
-    doc: str
 
 
 @dataclass(frozen=True)
@@ -104,7 +96,8 @@ class Field:
 @dataclass(frozen=True)
 class Section:
     """A table of the scene file.  ``kind``: ``"top"`` (the Scene itself), ``"table"`` (a
-    Scene attribute holding a dataclass), ``"dict"`` (a sub-table held as a dict) or
+    Scene attribute holding a dataclass), ``"dict"`` (a sub-table held as a dict),
+    ``"sparse"`` (a sub-table held as a dict of the keys given only: overrides) or
     ``"entries"`` (an array of tables, a list of dataclasses)."""
 
     name: str

@@ -1,4 +1,5 @@
-"""The limits and allowed values of the scene schema: every number's finite, physical range
+"""The limits and allowed values of the scene schema (a contact law's own parameters carry
+theirs: :mod:`lammpsgran.laws.params`): every number's finite, physical range
 (``MIN_*``/``MAX_*``, each saying why it is where it is), the allowed names of the domain shapes,
 wall kinds, wall spacings and dt rules, and the densest disk packing."""
 
@@ -15,12 +16,6 @@ MIN_DENSITY, MAX_DENSITY = 1.0, 1e5     # kg/m^3: aerogel .. 5x osmium
 MAX_SPEED = 1e4                         # m/s: initial speeds, velocities, the wheel's rim
 MAX_SPIN = 1e6                          # rad/s: a disk's initial spin
 MAX_WHEEL_OMEGA = 1e4                   # rad/s: the turning inner ring
-MIN_STIFFNESS, MAX_STIFFNESS = 1e-3, 1e12   # N/m: kn, kt
-MAX_DAMPING = 1e9                       # 1/s: gamma_n, gamma_t
-MAX_FRICTION = 10.0                     # mu
-MIN_EPSILON, MAX_EPSILON = 1e-20, 1e6   # J: LJ well depth
-MAX_CUTOFF_SIGMA = 10.0                 # LJ cutoff / sigma: beyond it every pair is a neighbour
-MIN_YOUNG, MAX_YOUNG = 1e3, 1e13        # Pa: soft gels .. diamond
 MIN_DT, MAX_DT = 1e-12, 1.0             # s
 MIN_ACCURACY = 1e-4                     # run.accuracy: the dt = "auto" search takes ~3 s at
                                         # 1e-4 (measured), minutes below
@@ -31,7 +26,6 @@ MAX_DISKS = 5_000_000                   # free disks: packing 1e7 hung for minut
 MAX_WALL_DISKS = 5_000_000              # ghost disks of the walls
 MAX_STEPS = 2**31 - 1                   # one LAMMPS `run N` must fit a 32-bit int (run.cpp)
 MAX_SEED = 2**63 - 1                    # TOML integers are 64-bit
-MAX_TEXT = 200                          # characters of a name; descriptions get 10x
 
 SPACINGS = {"gap": 1.75, "tangent": 1.0, "overlap": 0.5}   # centre distance / wall diameter
 SHAPES = ("box", "annulus", "open")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .converters import fmt
+from lammpsgran.converters import fmt
 from .dsl import Derived, Field
 from .rules import RULES
 from .table import EXCLUSIVE, SECTIONS, exclusive_of, fields_of

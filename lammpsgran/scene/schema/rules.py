@@ -10,10 +10,12 @@ import math
 from lammpsgran.laws import law_class
 from lammpsgran.rundir.format import DUMP_PAIRED, DUMP_REQUIRED
 
-from .converters import fmt
+from lammpsgran.converters import fmt
 from .dsl import Rule
-from .error import SceneError
-from .limits import HEX_PACKING, MAX_CUTOFF_SIGMA, MAX_DISKS, MAX_SPEED, MAX_STEPS, MAX_WALL_DISKS
+from lammpsgran.errors import SceneError
+from lammpsgran.laws.params import MAX_CUTOFF_SIGMA
+
+from .limits import HEX_PACKING, MAX_DISKS, MAX_SPEED, MAX_STEPS, MAX_WALL_DISKS
 
 
 def _rule_annulus(s, raw):
@@ -131,7 +133,7 @@ def _rule_fit(s, raw):
 
 def _rule_cutoff(s, raw):
     c = s.contact
-    if "cutoff" not in law_class(c.model).parameters:
+    if "cutoff" not in law_class(c.model).recorded():
         return
     if c.cutoff <= 2 ** (1 / 6) * c.sigma * 0.5:
         raise SceneError("contact.cutoff", c.cutoff,
@@ -141,6 +143,17 @@ def _rule_cutoff(s, raw):
                          f"must be at most {fmt(MAX_CUTOFF_SIGMA)} sigma = "
                          f"{MAX_CUTOFF_SIGMA * c.sigma:.4g} m (beyond it every pair is a "
                          "neighbour)")
+
+
+def _rule_material(s, raw):
+    cls = law_class(s.contact.model)
+    need = [p.name for p in cls.parameters if p.table == "material" and p.record]
+    if need and not s.contact.material:
+        example = " ".join(f"--set contact.material.{k}={v!r}"
+                           for k, v in cls.example.get("material", {}).items())
+        raise SceneError("contact.material", {}, f"is required by {cls.name!r}, whose "
+                         f"parameters it holds ({', '.join(need)}): a [contact.material] table"
+                         + (f", or e.g. {example}" if example else ""))
 
 
 def check_run_length(s, dt: float, key: str = "run.duration") -> int:
@@ -191,6 +204,8 @@ RULES: tuple[Rule, ...] = (
          _rule_fit),
     Rule("contact", f"lennard-jones: 0.56 sigma < `cutoff` <= {fmt(MAX_CUTOFF_SIGMA)} sigma.",
          _rule_cutoff),
+    Rule("contact", "a law whose parameters are material constants (hertz-mindlin) needs "
+         "`[contact.material]`.", _rule_material),
     Rule("run", f"`duration` / `dt` is at most {MAX_STEPS} steps (one LAMMPS `run`; checked "
          "when dt is known).", _rule_steps),
     Rule("run.dump", "`columns` include " + " ".join(DUMP_REQUIRED) + "; vx vy and fx fy go "

@@ -6,7 +6,13 @@ keys are fields of this table) and the lookups over it (``fields_of``, ``field_o
 ``unknown_key``, ``known_key``).
 
 Adding a key is one entry in :data:`FIELDS`; the dataclass attribute, its default, its check,
-its error message, its ``scene.toml`` line and its README row follow from the entry."""
+its error message, its ``scene.toml`` line and its README row follow from the entry.
+
+The keys of ``[contact]``, ``[contact.material]`` and ``[walls.contact]`` are not written here:
+they are the parameters the registered laws declare (:mod:`lammpsgran.laws.params`), turned
+into fields by :func:`law_fields` (rebuilt when a law registers, so a law of the user's own
+is a ``contact.model`` with its keys like the others).  :data:`FIELDS` is the table at import
+time; :func:`all_fields` the current one."""
 
 from __future__ import annotations
 
@@ -15,45 +21,23 @@ from dataclasses import dataclass
 from typing import Any
 
 from lammpsgran import integrators
-from lammpsgran.laws import REGISTRY, SEED_GAMMA_N, SEED_GAMMA_S, SEED_KN, SEED_MU
+from lammpsgran.converters import (MAX_TEXT, Boolean, Columns, Converter, Either, Integer,
+                                   Invalid, Keyword, OneOf, Registered, Table, Text, in_range,
+                                   list_of, nonnegative_int, nonnegative_real, one_of,
+                                   positive_int, positive_real, real, vector2)
+from lammpsgran.errors import SceneError
+from lammpsgran.laws import LISTENERS, REGISTRY
+from lammpsgran.laws import params as law_params
 from lammpsgran.rundir.format import ATOM_COLUMNS, FULL_PRECISION
 
-from .converters import (Boolean, Columns, Converter, Either, Integer, Invalid, Keyword,
-                         OneOf, Registered, Text, in_range, list_of, nonnegative_int,
-                         nonnegative_real, one_of, positive_int, positive_real, real, vector2)
 from .dsl import REQUIRED, Derived, Exclusive, Field, Section, When
-from .error import SceneError
-from .limits import (DT_RULES, HEX_PACKING, MAX_CUTOFF_SIGMA, MAX_DAMPING, MAX_DENSITY,
-                     MAX_DIAMETER, MAX_DISKS, MAX_DT, MAX_DURATION, MAX_EPSILON, MAX_FRICTION,
-                     MAX_GRAVITY, MAX_LENGTH, MAX_SEED, MAX_SPECIES, MAX_SPEED, MAX_SPIN,
-                     MAX_STEPS, MAX_STIFFNESS, MAX_TEXT, MAX_WHEEL_OMEGA, MAX_YOUNG, MIN_ACCURACY,
-                     MIN_DENSITY, MIN_DT, MIN_EPSILON, MIN_LENGTH, MIN_STIFFNESS, MIN_YOUNG,
-                     SHAPES, SPACINGS, WALL_KINDS)
+from .limits import (DT_RULES, HEX_PACKING, MAX_DENSITY, MAX_DIAMETER, MAX_DISKS, MAX_DT,
+                     MAX_DURATION, MAX_GRAVITY, MAX_LENGTH, MAX_SEED, MAX_SPECIES, MAX_SPEED,
+                     MAX_SPIN, MAX_STEPS, MAX_WHEEL_OMEGA, MIN_ACCURACY, MIN_DENSITY, MIN_DT,
+                     MIN_LENGTH, SHAPES, SPACINGS, WALL_KINDS)
 
 
 # ---------------------------------------------------------------------- sub-table converters
-@dataclass(frozen=True)
-class Table(Converter):
-    """A sub-table whose keys are the fields of ``section`` (kept as a dict of checked values).
-    ``optional``: absent means "not used" (empty dict, left out of ``scene.toml``)."""
-
-    section: str = ""
-    optional: bool = False
-    unit: str = ""
-
-    pytype = dict
-    type_name = "table"
-    phrase = "a table"
-
-    def describe(self) -> str:
-        return f"keys of `[{self.section}]`"
-
-    def convert(self, value: Any) -> dict:
-        if not isinstance(value, dict):
-            raise Invalid(self.phrase)
-        return value
-
-
 @dataclass(frozen=True)
 class TableList(Converter):
     """An array of tables ``[[section]]``, each entry built from the fields of ``section``."""
@@ -97,11 +81,17 @@ SECTIONS: tuple[Section, ...] = (
             "drawn with number ``fractions`` of ``diameters``, or an explicit ``list``.  "
             "Mass = density * pi r^2 * thickness."),
     Section("particles.list", "Particle", "One explicitly placed disk.", kind="entries"),
+    Section("walls.contact", "", "Contact parameters of the pairs of a free disk and a wall "
+            "(or wheel) disk, overriding `[contact]` for those pairs only: any parameter of "
+            "the scene's law that a wall may have (e.g. `mu`, a rough wheel's grip).  Keys not "
+            "given are the grains'.", kind="sparse"),
     Section("contact", "Contact",
-            "The contact law (see :mod:`lammpsgran.laws`): the Hooke family (hooke, ciamarra, "
-            "cundall-strack) or Lennard-Jones."),
-    Section("contact.material", "", "Material constants that set kn, kt and gamma_n from the "
-            "2D Hertz line contact (lammpsgran/elastic/forcelaw.py).", kind="dict"),
+            "The contact law (see :mod:`lammpsgran.laws`): its keys are the parameters the "
+            "law declares."),
+    Section("contact.material", "", "Material constants: for the spring-dashpot laws they "
+            "set kn, kt and gamma_n from the 2D Hertz line contact "
+            "(lammpsgran/elastic/forcelaw.py); for hertz-mindlin they are its parameters.",
+            kind="dict"),
     Section("run", "Run", "The time integration: timestep, length, output, gravity."),
     Section("run.dump", "", "What traj.dump and contacts.dump hold: the columns, the digits, "
             "compression (lammpsgran/rundir/format.py, DumpSpec).", kind="dict"),
@@ -112,25 +102,6 @@ _ANNULUS = When("domain.shape", ("annulus",))
 _WALLED = When("domain.shape", ("box", "annulus"), strict=False)
 
 
-class _Laws:
-    """The names of the registered contact laws (those ``keep(cls)`` accepts), read from the
-    registry each time: a law registered after this module was imported is a model too."""
-
-    def __init__(self, keep=lambda cls: True):
-        self.keep = keep
-
-    def __iter__(self):
-        return iter([name for name, cls in REGISTRY.items() if self.keep(cls)])
-
-    def __contains__(self, name) -> bool:
-        return name in list(self)
-
-
-# which contact keys apply is the laws' to say (ContactLaw.parameters)
-_HOOKE = When("contact.model", _Laws(lambda cls: cls.granular))
-_LJ = When("contact.model", _Laws(lambda cls: "cutoff" in cls.parameters))
-_NO_MATERIAL = When("contact.material", empty=True, strict=False)
-
 _length = positive_real(MAX_LENGTH, floor=MIN_LENGTH)
 _diameter = positive_real(MAX_DIAMETER, floor=MIN_LENGTH)
 
@@ -139,7 +110,7 @@ def _mean_diameter(s):
     return s.mean_diameter
 
 
-FIELDS: tuple[Field, ...] = (
+_STATIC: tuple[Field, ...] = (
     # ---- top level
     Field("", "name", Text(), "scene", "", "the scene's name (deck header, reports)"),
     Field("", "description", Text(nonempty=False, max_len=10 * MAX_TEXT), "", "",
@@ -169,6 +140,9 @@ FIELDS: tuple[Field, ...] = (
     Field("walls", "inner_omega", real(MAX_WHEEL_OMEGA), 0.0, "rad/s",
           "angular velocity of the inner ring of an annulus (counter-clockwise positive; 0 "
           "for a box)", when=(_WALLED,)),
+    Field("walls", "contact", Table("walls.contact", optional=True), {}, "",
+          "`[walls.contact]`: the contact parameters of free-disk/wall-disk pairs, overriding "
+          "`[contact]` for them (e.g. `{mu = 1.0}`: a rough wheel)"),
     # ---- [particles]
     Field("particles", "count", nonnegative_int(MAX_DISKS), 0, "",
           "number of disks placed at random (0: none, with a warning)"),
@@ -202,41 +176,6 @@ FIELDS: tuple[Field, ...] = (
           "diameter", placeholder=0.0),
     Field("particles.list", "fixed", Boolean(), False, "",
           "pinned in place: a frozen disk (a wall disk), e.g. the partner of `lj-pair`"),
-    # ---- [contact]
-    Field("contact", "model", OneOf(options=_Laws()), "hooke", "",
-          "`hooke` (gran/hooke), `ciamarra` (loading-only damping: lammpsgran's gran/ciamarra "
-          "plugin; without a C++ compiler the gran/hooke mapping), "
-          "`cundall-strack` (gran/hooke/history), `lennard-jones` (lj/cut)"),
-    Field("contact", "kn", positive_real(MAX_STIFFNESS, floor=MIN_STIFFNESS), SEED_KN, "N/m",
-          "normal stiffness (seed: 3.2e3)", when=(_HOOKE, _NO_MATERIAL), unused=0.0),
-    Field("contact", "kt", nonnegative_real(MAX_STIFFNESS), 0.0, "N/m",
-          "tangential stiffness (cundall-strack)", when=(_HOOKE, _NO_MATERIAL), unused=0.0,
-          zero=Derived(lambda s: 2.0 / 7.0 * s.contact.kn, "2/7 kn, LAMMPS's NULL")),
-    Field("contact", "gamma_n", nonnegative_real(MAX_DAMPING), SEED_GAMMA_N, "1/s",
-          "normal damping rate, force = m_eff gamma_n v_n (seed: 1e4)",
-          when=(_HOOKE, _NO_MATERIAL), unused=0.0),
-    Field("contact", "gamma_t", nonnegative_real(MAX_DAMPING), SEED_GAMMA_S, "1/s",
-          "tangential damping rate, the seed's gamma_s (seed: 8e3)", when=(_HOOKE,),
-          unused=0.0),
-    Field("contact", "mu", nonnegative_real(MAX_FRICTION), SEED_MU, "",
-          "Coulomb friction coefficient (seed: 0.28)", when=(_HOOKE,), unused=0.0),
-    Field("contact", "epsilon", positive_real(MAX_EPSILON, floor=MIN_EPSILON), 1e-4, "J",
-          "LJ well depth", when=(_LJ,), unused=0.0),
-    Field("contact", "sigma", _diameter, Derived(_mean_diameter, "the mean particle diameter"),
-          "m", "LJ length", when=(_LJ,), unused=0.0, placeholder=0.0),
-    Field("contact", "cutoff", positive_real(MAX_CUTOFF_SIGMA * MAX_DIAMETER, floor=MIN_LENGTH),
-          Derived(lambda s: 2.5 * s.contact.sigma, "2.5 sigma"), "m",
-          "LJ cutoff (unshifted potential)", when=(_LJ,), unused=0.0, placeholder=0.0),
-    Field("contact", "material", Table("contact.material", optional=True), {}, "",
-          "`{youngs_modulus, poisson_ratio, restitution}`: sets kn, kt and gamma_n (given "
-          "values of those are superseded)", when=(_HOOKE,)),
-    # ---- [contact.material]
-    Field("contact.material", "youngs_modulus", positive_real(MAX_YOUNG, floor=MIN_YOUNG),
-          REQUIRED, "Pa", "Young's modulus"),
-    Field("contact.material", "poisson_ratio", in_range(-1, 0.5, lo_open=True), REQUIRED, "",
-          "Poisson's ratio (plane stress allows 1/2)"),
-    Field("contact.material", "restitution", in_range(0, 1, lo_open=True), REQUIRED, "",
-          "coefficient of restitution of a head-on collision"),
     # ---- [run]
     Field("run", "dt", Either(Keyword(word="auto"), positive_real(MAX_DT, floor=MIN_DT)), "auto",
           "s", "timestep, or `\"auto\"`: the largest meeting `accuracy` on the engine that runs "
@@ -294,22 +233,133 @@ EXCLUSIVE: tuple[Exclusive, ...] = (
 )
 
 
-# ---------------------------------------------------------------------------- lookups
-_BY_SECTION: dict[str, tuple[Field, ...]] = {}
-for _f in FIELDS:
-    _BY_SECTION.setdefault(_f.section, ())
-    _BY_SECTION[_f.section] += (_f,)
-_BY_KEY = {f.key: f for f in FIELDS}
+# ------------------------------------------------------------------ the laws' parameters
+class _Laws:
+    """The names of the registered laws that take parameter ``name`` (all of them when
+    ``name`` is None), read from the registry each time it is asked: a law registered
+    later takes part too."""
+
+    def __init__(self, name: str | None = None, table: str = ""):
+        self.name, self.table = name, table
+
+    def _takes(self, cls) -> bool:
+        if self.name is None:
+            return True
+        if self.name == MATERIAL_TABLE and not self.table:   # the table, as input or params
+            return any(p.table == MATERIAL_TABLE or p.name == MATERIAL_TABLE
+                       for p in cls.parameters)
+        return any(p.name == self.name and p.table == self.table for p in cls.parameters)
+
+    def __iter__(self):
+        return iter([n for n, cls in REGISTRY.items() if self._takes(cls)])
+
+    def __contains__(self, model) -> bool:
+        return model in list(self)
+
+    def __repr__(self):
+        return ", ".join(self)
+
+
+def _model_doc() -> str:
+    return "; ".join(f"`{n}`: {cls.about}" if cls.about else f"`{n}`"
+                     for n, cls in REGISTRY.items())
+
+
+MATERIAL_TABLE = "material"
+
+
+def _declared() -> dict[tuple[str, str], law_params.Param]:
+    """Every (table, name) any registered law declares, with its one declaration (the keys of
+    a sub-table parameter included); two laws declaring the same key differently is a
+    mistake the registry refuses here."""
+    out: dict[tuple[str, str], law_params.Param] = {}
+    owner: dict[tuple[str, str], str] = {}
+    for name, cls in REGISTRY.items():
+        for p in [q for p in cls.parameters for q in (p, *p.fields)]:
+            k = (p.table, p.name)
+            if k in out and out[k] != p:
+                raise TypeError(f"{p.key} is declared by {owner[k]!r} and {name!r} "
+                                "differently: share one Param (lammpsgran.laws.params)")
+            out.setdefault(k, p)
+            owner.setdefault(k, name)
+    return out
+
+
+def _from_param(p: law_params.Param, section: str, *, wall: bool = False) -> Field:
+    when = [When("contact.model", _Laws(p.name, p.table))]
+    if p.superseded and not wall:
+        when.append(When(f"contact.{p.superseded}", empty=True, strict=False))
+    default = REQUIRED if p.default is law_params.REQUIRED else p.default
+    if wall:            # not given: the grains' value, so no default of its own
+        default = law_params.REQUIRED
+    return Field(section, p.name, p.check, REQUIRED if default is law_params.REQUIRED
+                 else default, p.unit, p.help, when=tuple(when),
+                 zero=None if wall else p.zero, unused=0.0 if p.record else {},
+                 placeholder=p.placeholder)
+
+
+def law_fields() -> tuple[Field, ...]:
+    """The fields of ``[contact]``, ``[contact.material]`` and ``[walls.contact]``, from the
+    parameters the registered laws declare: ``contact.model``, then each parameter once (in
+    the order laws registered and list them), applying to the laws that take it."""
+    out = [Field("contact", "model", Registered(names=lambda: tuple(REGISTRY)), "hooke", "",
+                 "the contact law, one of the registered laws: " + _model_doc())]
+    declared = _declared()
+    if any(table == MATERIAL_TABLE for table, _ in declared) and \
+            ("", MATERIAL_TABLE) not in declared:     # material parameters, but no input
+        declared[("", MATERIAL_TABLE)] = law_params.MATERIAL
+    for (table, _name), p in declared.items():
+        if table:       # a key of a sub-table: the table's field says which laws take it
+            out.append(Field(f"contact.{table}", p.name, p.check, REQUIRED if p.default is
+                             law_params.REQUIRED else p.default, p.unit, p.help))
+        elif p.name == MATERIAL_TABLE:
+            out.append(Field("contact", p.name, p.check, {}, "", p.help,
+                             when=(When("contact.model", _Laws(MATERIAL_TABLE)),)))
+        else:
+            out.append(_from_param(p, "contact"))
+    for (table, _name), p in declared.items():
+        if p.wall and p.record and not table:
+            out.append(_from_param(p, "walls.contact", wall=True))
+    return tuple(out)
+
+
+class _Index:
+    """The field table with the laws' fields, by section and by key; rebuilt when a law
+    registers (:data:`lammpsgran.laws.LISTENERS`)."""
+
+    def __init__(self):
+        self.build()
+
+    def build(self, _cls=None) -> None:
+        self.fields = _STATIC[:_CONTACT_AT] + law_fields() + _STATIC[_CONTACT_AT:]
+        self.by_section: dict[str, tuple[Field, ...]] = {}
+        for f in self.fields:
+            self.by_section[f.section] = self.by_section.get(f.section, ()) + (f,)
+        self.by_key = {f.key: f for f in self.fields}
+
+
+# the laws' fields go where [contact] stood: after [[particles.list]], before [run]
+_CONTACT_AT = next(i for i, f in enumerate(_STATIC) if f.section == "run")
+_INDEX = _Index()
+LISTENERS.append(_INDEX.build)
+#: the field table at import time (every registered law's parameters included); a law
+#: registered later adds its keys to :func:`all_fields`
+FIELDS: tuple[Field, ...] = _INDEX.fields
+
+
+def all_fields() -> tuple[Field, ...]:
+    """Every field of the schema, the laws registered so far included, in table order."""
+    return _INDEX.fields
 
 
 def fields_of(section: str) -> tuple[Field, ...]:
     """The fields of ``section`` in table order."""
-    return _BY_SECTION.get(section, ())
+    return _INDEX.by_section.get(section, ())
 
 
 def field_of(key: str) -> Field | None:
     """The field of a dotted key (``"contact.kn"``), or None."""
-    return _BY_KEY.get(key)
+    return _INDEX.by_key.get(key)
 
 
 def section_of(name: str) -> Section | None:
@@ -326,8 +376,9 @@ def top_sections() -> tuple[Section, ...]:
 
 
 # Sections are checked in this order: walls.diameter and contact.sigma default to the mean
-# particle diameter, so particles come before walls and contact.
-BUILD_ORDER = ("domain", "particles", "walls", "contact", "run")
+# particle diameter, so particles come before walls and contact; [walls.contact] takes the
+# parameters of the scene's law, so contact comes before walls.
+BUILD_ORDER = ("domain", "particles", "contact", "walls", "run")
 
 
 def allowed_keys(section: str) -> list[str]:
@@ -350,4 +401,4 @@ def unknown_key(section: str, key: Any, value: Any, prefix: str | None = None) -
 
 def known_key(key: str) -> bool:
     """Whether a dotted key names a field or a section of the schema."""
-    return key in _BY_KEY or section_of(key) is not None
+    return key in _INDEX.by_key or section_of(key) is not None

@@ -14,6 +14,7 @@ from lammpsgran.scene import SceneError
 
 from .errors import PointError, SweepError
 from .grid import _UNSAFE, _label, parse_grid_item, toml_value
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 SWEEP_FILE = "sweep.toml"
 FORMAT = 1
@@ -47,7 +48,7 @@ class SweepSpec:
     grid: dict = field(default_factory=dict)
     zip: bool = False
     seeds: int = 1
-    engine: str = "lammps"
+    engine: str = DEFAULT_ENGINE
     np: int = 1
     base_seed: int = 1
     points: list = field(default_factory=list)
@@ -96,7 +97,7 @@ def _point_names(keys: list[str], combos: list[dict]) -> list[str]:
     return names
 
 
-def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine="lammps",
+def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine=DEFAULT_ENGINE,
            np=1) -> SweepSpec:
     """Validate a sweep and every one of its points (nothing runs).
 

@@ -10,9 +10,10 @@ from .directory import prepare
 from .errors import SweepError, SweepInterrupted
 from .executor import DEFAULT_RETRIES, SweepExecutor, SweepJob
 from .signals import _SIGNAL, _stop_on_signals
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
-def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine="lammps",
+def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine=DEFAULT_ENGINE,
           np=1, workers=None, scheduler=None, cluster=None, cluster_options=None,
           client=None, retries=DEFAULT_RETRIES, force=False, progress=False, log=None):
     """Run a sweep to completion and return its table (a pandas DataFrame if pandas is

@@ -103,11 +103,13 @@ def hide_compiler(monkeypatch, tmp_path):
 def test_ciamarra_falls_back_to_its_mapping_without_a_compiler(monkeypatch, tmp_path):
     hide_compiler(monkeypatch, tmp_path)
     plan = make_plan(load_scene("couette"))
+    d = render(plan)
+    # the mapping the fallback runs is the manifest's (the deck's rendering records it)
     mapping = plan.notes["ciamarra_mapping"]
     assert mapping["hooke_gamma_n"] < 2 * (3200 / mapping["reference_m_eff"]) ** 0.5
-    d = render(plan)
+    assert mapping["reference_m_eff"] == plan.reference.m_eff
     assert "pair_style      gran/hooke " in d and "plugin" not in commands(d)
-    assert f"{plan.law.lammps_gamma_n!r}" in d and "same restitution" in d
+    assert f"{mapping['hooke_gamma_n']!r}" in d and "same restitution" in d
     assert "FALLBACK" in d and "no C++ compiler" in d
     status = plan.notes["lammps_plugin"]
     assert status["available"] is False and "no C++ compiler" in status["reason"]

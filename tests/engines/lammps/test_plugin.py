@@ -122,7 +122,10 @@ def test_short_couette_agrees_with_the_numpy_engine(tmp_path):
     data = load_scene("couette", ["run.steps=1000", "run.dump_every=250", "run.settle=0"])
     from lammpsgran.scene.model import scene_data
     plan, ldir, ndir, d = run_both(scene_data(data), tmp_path)
-    assert plan.law.run_in_lammps(plan.notes) is plan.law     # the exact law in LAMMPS
+    from lammpsgran.engines.lammps.deck import types_of
+    from lammpsgran.engines.lammps.styles import law_in_lammps
+    # the exact law in LAMMPS
+    assert law_in_lammps(plan.law, None, types_of(plan), plan.notes) is plan.law
     div = check_agreement(plan, ldir, ndir, d, min_contacts=500)
     print(f"couette: max position difference {div.position.max():.2e} d over {plan.steps} "
           "steps")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.laws import collision as C
-from lammpsgran.laws.ciamarra import ciamarra_to_hooke
+from lammpsgran.engines.lammps.styles import ciamarra_to_hooke
 from lammpsgran.laws.lennard_jones import lj_stiffness
 from lammpsgran.rundir import format as rd
 from lammpsgran.laws import ContactLaw, make_law

@@ -164,7 +164,7 @@ def test_pair_forces_obey_newton_and_conserve_momentum():
         model, state = integrate.make_model(s, law, 1e-6)
         integrate.setup(state, model)
         assert np.abs(state.f.sum(axis=1)).max() < 1e-12 * np.abs(state.f).max()
-        if law.is_granular:
+        if law.touching:
             # Angular momentum about the origin: a contact adds (x_i - x_j) x F to the orbital
             # part and -(r_i + r_j) (n x F_t) to the spins (full radii as lever arms), so the
             # total torque is sum over contacts of -overlap (n x F_t): not zero, but exactly

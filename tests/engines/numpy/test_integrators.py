@@ -14,6 +14,7 @@ import pytest
 
 from lammpsgran import integrators
 from lammpsgran import timestep as T
+from lammpsgran.laws import Pair
 from lammpsgran.engines.numpy import simulate
 from lammpsgran.laws import make_law
 from lammpsgran.rundir.format import iter_frames
@@ -96,7 +97,7 @@ def test_engine_runs_the_collision_model_step_for_step(integrator, model, gamma)
     lw, dt = law(model, gamma), 5e-6
     for gap in (1.3e-6, 2.9e-6):
         phi = gap / (V_REL * dt) % 1.0 or 1.0
-        red = T._collide_granular(lw, M_EFF, V_REL, dt, np.array([phi]), integrator)
+        red = T._collide_touching(lw, Pair(M_EFF), V_REL, dt, np.array([phi]), integrator)
         engine = engine_velocities(lw, integrator, dt, gap)
         want = [red["e"][0], red.get("e_alt", red["e"])[0]]
         tol = 1e-5 if integrator == "predictor-corrector" else 1e-9

@@ -1,9 +1,11 @@
 """The C++ pair styles lammpsgran compiles for LAMMPS, and their build.
 
 ``gran/ciamarra`` (``pair_gran_ciamarra.{h,cpp}`` + the plugin entry
-``plugin_gran_ciamarra.cpp``) is the seed's Ciamarra law exactly; a law that needs such a
-style names it (:attr:`lammpsgran.laws.base.ContactLaw.lammps_plugin`) and the deck loads the
-library with ``plugin load PATH`` (the ``lammps`` wheel has the PLUGIN package).
+``plugin_gran_ciamarra.cpp``) is the seed's Ciamarra law exactly, and ``gran/hooke/typed``
+(the same library) is LAMMPS's ``gran/hooke`` with per-type-pair coefficients (a wall's own
+contact, ``[walls.contact]``); the LAMMPS rendering of a law that needs such a style names it
+(:mod:`lammpsgran.engines.lammps.styles`) and the deck loads the library with ``plugin load
+PATH`` (the ``lammps`` wheel has the PLUGIN package).
 
 Built for the user, never by hand: the first deck that needs a style compiles it once per
 LAMMPS version and source hash into a per-user cache, with the system C++ compiler against the
@@ -39,9 +41,11 @@ from importlib import resources
 from pathlib import Path
 
 #: style name -> (library stem, its source files in this package)
+_FILES = ("pair_gran_ciamarra.h", "pair_gran_ciamarra.cpp", "plugin_gran_ciamarra.cpp")
 STYLES = {
-    "gran/ciamarra": ("gran_ciamarra", ("pair_gran_ciamarra.h", "pair_gran_ciamarra.cpp",
-                                        "plugin_gran_ciamarra.cpp")),
+    "gran/ciamarra": ("gran_ciamarra", _FILES),
+    # gran/hooke with per-type-pair coefficients ([walls.contact]): the same library
+    "gran/hooke/typed": ("gran_ciamarra", _FILES),
 }
 FLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
 BUILD_TIMEOUT = 300   # s; a normal build takes ~1 s

@@ -18,8 +18,18 @@
    force is viscous, capped by Coulomb.  The torque on each atom uses
    its full radius as lever arm.  No energy is tallied (as gran/hooke).
 
+   gran/hooke/typed is the same code with the normal dashpot in both
+   phases: LAMMPS's gran/hooke (kn NULL gamma_n gamma_t mu 1), the same
+   doubles, with per-type-pair coefficients (a wall's own grip).
+
    pair_style gran/ciamarra kn gamma_n gamma_t mu
+   pair_style gran/hooke/typed kn gamma_n gamma_t mu
    pair_coeff * *
+   pair_coeff I J kn gamma_n gamma_t mu     (optional: a type pair's own
+                                             coefficients, e.g. a wall's grip)
+
+   Restart files keep the global and the per-type-pair coefficients; a
+   file written before per-type-pair coefficients existed reads the same.
 
    Written for lammpsgran, which compiles it as a plugin against the
    headers of the LAMMPS it runs (lammpsgran plugin build).
@@ -51,7 +61,7 @@ namespace {
 // on i in fs[3]; rinv = 1/r for the caller's torque.  The operations are
 // those, in that order, of lammpsgran's NumPy engine (laws.granular), so
 // that both engines give the same doubles.
-inline double ciamarra_law(double kn, double gamman, double gammat, double xmu,
+inline double ciamarra_law(int loading_only, double kn, double gamman, double gammat, double xmu,
                            double delx, double dely, double delz, double rsq,
                            double radsum, const double *vr, const double *wsum,
                            double meff, double *fs, double &rinv)
@@ -68,10 +78,11 @@ inline double ciamarra_law(double kn, double gamman, double gammat, double xmu,
   const double vt2 = vr[1] - dely * vnscale;
   const double vt3 = vr[2] - delz * vnscale;
 
-  // Hooke spring + dashpot on the approach only (the Heaviside of the law)
+  // Hooke spring + dashpot on the approach only (the Heaviside of the law),
+  // or in both phases (gran/hooke)
 
   double ccel = kn * (radsum - r) * rinv;
-  if (vnnr < 0.0) ccel -= meff * gamman * vnnr * rsqinv;
+  if (vnnr < 0.0 || !loading_only) ccel -= meff * gamman * vnnr * rsqinv;
 
   // relative surface velocity at the contact point
 
@@ -118,6 +129,14 @@ PairGranCiamarra::PairGranCiamarra(LAMMPS *lmp) : Pair(lmp)
   kn = gamman = gammat = xmu = 0.0;
   freeze_group_bit = 0;
   onerad_dynamic = onerad_frozen = maxrad_dynamic = maxrad_frozen = nullptr;
+  kn_ij = gamman_ij = gammat_ij = xmu_ij = nullptr;
+  own_ij = nullptr;
+  loading_only = 1;
+}
+
+PairGranHookeTyped::PairGranHookeTyped(LAMMPS *lmp) : PairGranCiamarra(lmp)
+{
+  loading_only = 0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -128,6 +147,11 @@ PairGranCiamarra::~PairGranCiamarra()
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
+    memory->destroy(kn_ij);
+    memory->destroy(gamman_ij);
+    memory->destroy(gammat_ij);
+    memory->destroy(xmu_ij);
+    memory->destroy(own_ij);
     delete[] onerad_dynamic;
     delete[] onerad_frozen;
     delete[] maxrad_dynamic;
@@ -149,6 +173,7 @@ void PairGranCiamarra::compute(int eflag, int vflag)
   double *radius = atom->radius;
   double *rmass = atom->rmass;
   int *mask = atom->mask;
+  int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int newton_pair = force->newton_pair;
 
@@ -165,6 +190,7 @@ void PairGranCiamarra::compute(int eflag, int vflag)
     const double ytmp = x[i][1];
     const double ztmp = x[i][2];
     const double radi = radius[i];
+    const int itype = type[i];
     int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
 
@@ -196,8 +222,10 @@ void PairGranCiamarra::compute(int eflag, int vflag)
       if (mask[j] & freeze_group_bit) meff = mi;
 
       double rinv;
-      const double ccel = ciamarra_law(kn, gamman, gammat, xmu, delx, dely, delz, rsq, radsum,
-                                       vr, wsum, meff, fs, rinv);
+      const int jtype = type[j];
+      const double ccel = ciamarra_law(loading_only, kn_ij[itype][jtype], gamman_ij[itype][jtype],
+                                       gammat_ij[itype][jtype], xmu_ij[itype][jtype], delx,
+                                       dely, delz, rsq, radsum, vr, wsum, meff, fs, rinv);
 
       const double fx = delx * ccel + fs[0];
       const double fy = dely * ccel + fs[1];
@@ -243,6 +271,13 @@ void PairGranCiamarra::allocate()
     for (int j = i; j <= n; j++) setflag[i][j] = 0;
 
   memory->create(cutsq, n + 1, n + 1, "pair:cutsq");
+  memory->create(kn_ij, n + 1, n + 1, "pair:kn_ij");
+  memory->create(gamman_ij, n + 1, n + 1, "pair:gamman_ij");
+  memory->create(gammat_ij, n + 1, n + 1, "pair:gammat_ij");
+  memory->create(xmu_ij, n + 1, n + 1, "pair:xmu_ij");
+  memory->create(own_ij, n + 1, n + 1, "pair:own_ij");
+  for (int i = 0; i <= n; i++)
+    for (int j = 0; j <= n; j++) own_ij[i][j] = 0;
 
   onerad_dynamic = new double[n + 1];
   onerad_frozen = new double[n + 1];
@@ -269,22 +304,40 @@ void PairGranCiamarra::settings(int narg, char **arg)
 }
 
 /* ----------------------------------------------------------------------
-   set coeffs for one or more type pairs (the law is global: no values)
+   set coeffs for one or more type pairs: "pair_coeff I J" (the global
+   law) or "pair_coeff I J kn gamma_n gamma_t mu" (the pairs' own)
 ------------------------------------------------------------------------- */
 
 void PairGranCiamarra::coeff(int narg, char **arg)
 {
-  if (narg > 2) error->all(FLERR, "Incorrect args for pair coefficients: pair_coeff * *");
+  if (narg != 2 && narg != 6)
+    error->all(FLERR, "Incorrect args for pair coefficients: pair_coeff I J [kn gamma_n "
+               "gamma_t mu]");
   if (!allocated) allocate();
 
   int ilo, ihi, jlo, jhi;
   utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
 
+  const int own = narg == 6;
+  double c[4] = {0.0, 0.0, 0.0, 0.0};
+  if (own) {
+    for (int m = 0; m < 4; m++) c[m] = utils::numeric(FLERR, arg[2 + m], false, lmp);
+    if (c[0] < 0.0 || c[1] < 0.0 || c[2] < 0.0 || c[3] < 0.0)
+      error->all(FLERR, "Incorrect args for pair coefficients: negative coefficient");
+  }
+
   int count = 0;
   for (int i = ilo; i <= ihi; i++) {
     for (int j = (jlo > i ? jlo : i); j <= jhi; j++) {
       setflag[i][j] = 1;
+      own_ij[i][j] = own;
+      if (own) {
+        kn_ij[i][j] = c[0];
+        gamman_ij[i][j] = c[1];
+        gammat_ij[i][j] = c[2];
+        xmu_ij[i][j] = c[3];
+      }
       count++;
     }
   }
@@ -345,6 +398,19 @@ double PairGranCiamarra::init_one(int i, int j)
 {
   if (!allocated) allocate();
 
+  // the pair's own coefficients, or the global law; symmetric in i, j
+
+  if (!own_ij[i][j]) {
+    kn_ij[i][j] = kn;
+    gamman_ij[i][j] = gamman;
+    gammat_ij[i][j] = gammat;
+    xmu_ij[i][j] = xmu;
+  }
+  kn_ij[j][i] = kn_ij[i][j];
+  gamman_ij[j][i] = gamman_ij[i][j];
+  gammat_ij[j][i] = gammat_ij[i][j];
+  xmu_ij[j][i] = xmu_ij[i][j];
+
   double cut = maxrad_dynamic[i] + maxrad_dynamic[j];
   if (maxrad_frozen[i] + maxrad_dynamic[j] > cut) cut = maxrad_frozen[i] + maxrad_dynamic[j];
   if (maxrad_dynamic[i] + maxrad_frozen[j] > cut) cut = maxrad_dynamic[i] + maxrad_frozen[j];
@@ -357,9 +423,21 @@ double PairGranCiamarra::init_one(int i, int j)
 
 void PairGranCiamarra::write_restart(FILE *fp)
 {
+  // per pair: 0 unset, 1 the global law, 2 its own coefficients (which
+  // follow); files of the global law alone read as before they existed
+
   write_restart_settings(fp);
   for (int i = 1; i <= atom->ntypes; i++)
-    for (int j = i; j <= atom->ntypes; j++) fwrite(&setflag[i][j], sizeof(int), 1, fp);
+    for (int j = i; j <= atom->ntypes; j++) {
+      const int flag = setflag[i][j] ? (own_ij[i][j] ? 2 : 1) : 0;
+      fwrite(&flag, sizeof(int), 1, fp);
+      if (flag == 2) {
+        fwrite(&kn_ij[i][j], sizeof(double), 1, fp);
+        fwrite(&gamman_ij[i][j], sizeof(double), 1, fp);
+        fwrite(&gammat_ij[i][j], sizeof(double), 1, fp);
+        fwrite(&xmu_ij[i][j], sizeof(double), 1, fp);
+      }
+    }
 }
 
 /* ----------------------------------------------------------------------
@@ -374,8 +452,20 @@ void PairGranCiamarra::read_restart(FILE *fp)
   const int me = comm->me;
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = i; j <= atom->ntypes; j++) {
-      if (me == 0) utils::sfread(FLERR, &setflag[i][j], sizeof(int), 1, fp, nullptr, error);
-      MPI_Bcast(&setflag[i][j], 1, MPI_INT, 0, world);
+      int flag = 0;
+      if (me == 0) utils::sfread(FLERR, &flag, sizeof(int), 1, fp, nullptr, error);
+      MPI_Bcast(&flag, 1, MPI_INT, 0, world);
+      setflag[i][j] = flag ? 1 : 0;
+      own_ij[i][j] = flag == 2;
+      if (flag == 2) {
+        double c[4];
+        if (me == 0) utils::sfread(FLERR, c, sizeof(double), 4, fp, nullptr, error);
+        MPI_Bcast(c, 4, MPI_DOUBLE, 0, world);
+        kn_ij[i][j] = c[0];
+        gamman_ij[i][j] = c[1];
+        gammat_ij[i][j] = c[2];
+        xmu_ij[i][j] = c[3];
+      }
     }
 }
 
@@ -410,7 +500,7 @@ void PairGranCiamarra::read_restart_settings(FILE *fp)
    svector = tangential force on i (x, y, z) and its magnitude
 ------------------------------------------------------------------------- */
 
-double PairGranCiamarra::single(int i, int j, int /*itype*/, int /*jtype*/, double rsq,
+double PairGranCiamarra::single(int i, int j, int itype, int jtype, double rsq,
                                 double /*factor_coul*/, double /*factor_lj*/, double &fforce)
 {
   double *radius = atom->radius;
@@ -445,7 +535,8 @@ double PairGranCiamarra::single(int i, int j, int /*itype*/, int /*jtype*/, doub
   if (mask[j] & freeze_group_bit) meff = mi;
 
   double fs[3], rinv;
-  fforce = ciamarra_law(kn, gamman, gammat, xmu, delx, dely, delz, rsq, radsum, vr, wsum, meff,
+  fforce = ciamarra_law(loading_only, kn_ij[itype][jtype], gamman_ij[itype][jtype], gammat_ij[itype][jtype],
+                        xmu_ij[itype][jtype], delx, dely, delz, rsq, radsum, vr, wsum, meff,
                         fs, rinv);
   svector[0] = fs[0];
   svector[1] = fs[1];

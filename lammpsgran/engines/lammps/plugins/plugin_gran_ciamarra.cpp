@@ -1,6 +1,7 @@
 /* ----------------------------------------------------------------------
-   Plugin entry of gran/ciamarra: "plugin load gran_ciamarra.so" in a
-   LAMMPS built with the PLUGIN package registers the pair style.
+   Plugin entry of gran/ciamarra and gran/hooke/typed: "plugin load
+   gran_ciamarra.so" in a LAMMPS built with the PLUGIN package registers
+   both pair styles.
 
    The plugin record below is the C structure the PLUGIN package reads
    (see LAMMPS's lammpsplugin.h).  Installed LAMMPS headers (the Python
@@ -39,6 +40,11 @@ static Pair *gran_ciamarra_creator(LAMMPS *lmp)
   return new PairGranCiamarra(lmp);
 }
 
+static Pair *gran_hooke_typed_creator(LAMMPS *lmp)
+{
+  return new PairGranHookeTyped(lmp);
+}
+
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   lammpsgran_plugin_t plugin;
@@ -52,5 +58,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.author = "lammpsgran";
   plugin.creator.v1 = (lammpsgran_factory1 *) &gran_ciamarra_creator;
   plugin.handle = handle;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "gran/hooke/typed";
+  plugin.info = "LAMMPS's gran/hooke law with per-type-pair coefficients (lammpsgran)";
+  plugin.creator.v1 = (lammpsgran_factory1 *) &gran_hooke_typed_creator;
   (*register_plugin)(&plugin, lmp);
 }

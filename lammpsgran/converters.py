@@ -1,12 +1,17 @@
-"""The converters that check one value each (after HOOMD-blue's ``typeconverter``): ``fmt``
-(a number as a message shows it), :class:`Invalid` (raised inside a converter),
+"""The vocabulary of checked values, for every layer that declares its inputs (after
+HOOMD-blue's ``typeconverter``): the scene schema's fields, a contact law's parameters
+(:mod:`lammpsgran.laws.params`) and the options of a study.
+
+``fmt`` (a number as a message shows it), :class:`Invalid` (raised inside a converter),
 :class:`Converter` and its kinds -- :class:`Real` (``positive_real``, ``nonnegative_real``,
 ``in_range``, ``real``), :class:`Integer`, :class:`OneOf`, :class:`Registered`,
 :class:`Keyword`, :class:`Either`, :class:`Boolean`, :class:`Text`, :class:`Vector2`,
-:class:`ListOf`, :class:`Columns` -- and ``scene_error``, which turns :class:`Invalid` into a
-:class:`~lammpsgran.scene.schema.SceneError` naming the key, the value and what is allowed.
-The two converters of sub-tables, ``Table`` and ``TableList``, read the field table and live
-beside it (:mod:`lammpsgran.scene.schema.table`)."""
+:class:`ListOf`, :class:`Columns` --, :class:`Derived` (a default computed from the rest of
+the scene) and ``scene_error``, which turns :class:`Invalid` into a
+:class:`~lammpsgran.errors.SceneError` naming the key, the value and what is allowed.
+The two converters of sub-tables, ``Table`` and ``TableList``, read the scene's field table
+and live beside it (:mod:`lammpsgran.scene.schema.table`).  This module sits in the lowest
+layer: it imports only :mod:`lammpsgran.errors`."""
 
 from __future__ import annotations
 
@@ -15,8 +20,9 @@ import numbers
 from dataclasses import dataclass, field, replace as _dc_replace
 from typing import Any, Callable, Iterable
 
-from .error import SceneError
-from .limits import MAX_TEXT
+from lammpsgran.errors import SceneError
+
+MAX_TEXT = 200     # characters of a name (a deck comment line); descriptions get 10x
 
 
 def fmt(x: Any) -> str:
@@ -36,6 +42,15 @@ def fmt(x: Any) -> str:
                 break
         return short if len(short) < len(repr(x)) else repr(x)
     return repr(x)
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A default computed from the rest of the scene: ``fn(scene) -> value``; ``doc`` says
+    how, for the README and ``--help`` (``"2/7 kn, LAMMPS's NULL"``)."""
+
+    fn: Callable[[Any], Any]
+    doc: str
 
 
 class Invalid(Exception):
@@ -496,3 +511,26 @@ class Columns(Converter):
         if len(set(value)) != len(value):
             raise Invalid("each column at most once")
         return list(value)
+
+
+@dataclass(frozen=True)
+class Table(Converter):
+    """A sub-table whose keys are the fields of ``section`` (kept as a dict of checked values;
+    the scene schema checks each key with its field).
+    ``optional``: absent means "not used" (empty dict, left out of ``scene.toml``)."""
+
+    section: str = ""
+    optional: bool = False
+    unit: str = ""
+
+    pytype = dict
+    type_name = "table"
+    phrase = "a table"
+
+    def describe(self) -> str:
+        return f"keys of `[{self.section}]`"
+
+    def convert(self, value: Any) -> dict:
+        if not isinstance(value, dict):
+            raise Invalid(self.phrase)
+        return value
