@@ -4,8 +4,8 @@ side in one run (interleaved repeats, best of K: the machine may be shared).
     .venv/bin/python bench/bench_contact.py [--steps N] [--repeat K]
 
 Cases, each the couette scene (1150 atoms, no settling stage, no dumps but the last frame),
-all at the same dt (the cundall-strack couette's flow dt) so that every case does the same
-number of steps over the same motion scale:
+all at the same dt (the smallest of the cases' own flow dts, ``run.dt = "auto"`` of the 3 s
+couette) so that every case does the same number of steps over the same motion:
 
 * ``hertz-mindlin`` (pair granular, photoelastic polyurethane: E = 4 MPa, nu = 0.5, e = 0.9,
   mu = 0.28) against ``cundall-strack`` (``gran/hooke/history``, the stock history law) --
@@ -55,8 +55,8 @@ PAIRS = [("hertz-mindlin", "cundall-strack"), ("ciamarra + walls.contact", "ciam
 def plans(steps: int, dt: float | None = None):
     base = [f"run.steps={steps}", f"run.dump_every={steps}", "run.settle=0",
             "run.checkpoint_every=0"]
-    if dt is None:
-        dt = make_plan(load_scene("couette", base + CASES["cundall-strack"])).dt
+    if dt is None:     # the smallest of the cases' own flow dts (the 3 s couette's dt = auto)
+        dt = min(make_plan(load_scene("couette", over)).dt for over in CASES.values())
     out = {}
     for name, over in CASES.items():
         plan = make_plan(load_scene("couette", base + over + [f"run.dt={dt!r}"]))

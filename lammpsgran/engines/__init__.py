@@ -43,6 +43,12 @@ def engine_class(name: str) -> type[Engine]:
     return load()
 
 
+def artifacts() -> tuple[str, ...]:
+    """Every engine's own files in a run directory (``Engine.artifacts``): what replacing a
+    run there clears besides the run directory's own files, whichever engine wrote it."""
+    return tuple(a for name in ENGINE_NAMES for a in engine_class(name).artifacts)
+
+
 def engine_for(name: str, nprocs: int = 1) -> Engine:
     """The engine called ``name`` on ``nprocs`` MPI ranks (more than one only where the
     engine has ``mpi``)."""

@@ -120,6 +120,9 @@ class Engine(ABC):
     #: the parts of a checkpoint it writes and resumes (files ``<part>.<step>[.<ext>]`` of
     #: ``checkpoint/``, :func:`lammpsgran.rundir.checkpoint.list_checkpoints`)
     checkpoint_parts: tuple[str, ...] = ()
+    #: the files it writes into a run directory besides the run directory's own (its inputs,
+    #: its log): cleared when a run there is replaced
+    artifacts: tuple[str, ...] = ()
     #: whether it runs a law through a pair style of lammpsgran's plugin library,
     #: so that a plugin that could not be built means the law's stock fallback
     #: (:mod:`lammpsgran.engines.lammps.styles`)

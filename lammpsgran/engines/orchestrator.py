@@ -22,8 +22,8 @@ from dataclasses import asdict
 from pathlib import Path
 
 from lammpsgran._version import __version__
-from lammpsgran.engines import (DEFAULT_ENGINE, ENGINE_NAMES, check_integrator, engine_class,
-                                engine_for)
+from lammpsgran.engines import (DEFAULT_ENGINE, ENGINE_NAMES, artifacts, check_integrator,
+                                engine_class, engine_for)
 from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
 from lammpsgran.engines.base import stop_on_signals
 from lammpsgran.plan import Plan, make_plan
@@ -98,7 +98,7 @@ def prepare(scene, out, overrides=None, engine: str = DEFAULT_ENGINE,
     # what resolving the scene cost (the packing, mostly) and whether the cache served it
     plan.notes["plan_time"] = time.perf_counter() - t0
     plan.notes["packing_cached"] = STATS["hits"] > hits
-    out = lifecycle.claim(out, exist)
+    out = lifecycle.claim(out, exist, artifacts())
     write_inputs(plan, out, engine)
     return plan, out
 
@@ -279,7 +279,7 @@ def execute(plan: Plan, out, *, engine: str = DEFAULT_ENGINE, nprocs=1,
     """Write ``plan``'s scene.toml and the engine's inputs into ``out`` and run it: the path
     for a plan a study changed (``dataclasses.replace(plan, ...)``) rather than one made from
     a scene."""
-    out = lifecycle.claim(out, "replace")
+    out = lifecycle.claim(out, "replace", artifacts())
     write_inputs(plan, out, engine)
     return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 

@@ -28,7 +28,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from lammpsgran.laws.granular import kinematics_owned
+from lammpsgran.laws.contact import kinematics_owned
 from lammpsgran.laws.params import Param
 
 REGISTRY: dict[str, type["ContactLaw"]] = {}
@@ -236,11 +236,11 @@ class ContactLaw:
 
     # ----------------------------------------------------------------- NumPy force
     def contact_kinematics(self, d, rsq, radsum, vr, wsum, meff, r_eff):
-        """How the law sees M contacts: a :class:`~lammpsgran.laws.granular.Kinematics` from
+        """How the law sees M contacts: a :class:`~lammpsgran.laws.contact.Kinematics` from
         ``d`` (2, M) ``x_i - x_j`` [m], ``rsq`` (M,) [m^2], ``radsum`` (M,) [m], ``vr`` (2, M)
         ``v_i - v_j`` [m/s], ``wsum`` (M,) ``r_i w_i + r_j w_j`` [m/s], ``meff`` (M,) [kg]
         and ``r_eff`` (M,) [m] (None unless the law is :attr:`curved`).  The stock LAMMPS
-        styles' order (:func:`~lammpsgran.laws.granular.kinematics_owned`, which overwrites
+        styles' order (:func:`~lammpsgran.laws.contact.kinematics_owned`, which overwrites
         ``radsum``, ``vr`` and ``wsum``); a law LAMMPS computes otherwise overrides it."""
         return kinematics_owned(d, rsq, radsum, vr, wsum, meff)
 
@@ -254,7 +254,7 @@ class ContactLaw:
 
     def pair_force(self, k, history=None, dt: float = 0.0, update: bool = False):
         """A touching law on M pairs in contact: ``k`` a
-        :class:`lammpsgran.laws.granular.Kinematics`; ``history`` ``(shear1, shear2)`` (M,)
+        :class:`lammpsgran.laws.contact.Kinematics`; ``history`` ``(shear1, shear2)`` (M,)
         [m] for a law with a slip history.  Returns ``(ccel, fs1, fs2, new_history)``: normal
         force / r [N/m] (force on i is ``del * ccel``), the tangential force on i [N], and the
         history to keep (or None).  ``update``: advance the history (True), only apply its

@@ -32,7 +32,7 @@ import numpy as np
 from lammpsgran.laws import params as P
 from lammpsgran.laws.base import SpringDashpot, as_pair, register
 from lammpsgran.laws.collision import ciamarra_collision, ciamarra_gamma_for_restitution
-from lammpsgran.laws.granular import normal_force, viscous_coulomb
+from lammpsgran.laws.contact import normal_force, viscous_coulomb
 
 
 @register

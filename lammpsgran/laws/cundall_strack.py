@@ -15,7 +15,7 @@ import numpy as np
 from lammpsgran.laws import params as P
 from lammpsgran.laws.base import SpringDashpot, as_pair, register
 from lammpsgran.laws.collision import hooke_collision, hooke_gamma_for_restitution
-from lammpsgran.laws.granular import normal_force
+from lammpsgran.laws.contact import normal_force
 
 
 @register
@@ -137,7 +137,7 @@ class CundallStrackGranular(CundallStrack):
     dump_writes_history = True
 
     def contact_kinematics(self, d, rsq, radsum, vr, wsum, meff, r_eff):
-        from lammpsgran.laws.granular import granular_kinematics
+        from lammpsgran.laws.contact import granular_kinematics
         return granular_kinematics(d, rsq, radsum, vr, wsum, meff, r_eff)
 
     def with_walls(self) -> "CundallStrackGranular":
@@ -147,8 +147,8 @@ class CundallStrackGranular(CundallStrack):
         """``pair granular`` ``hooke`` + ``mass_velocity`` + ``linear_history`` in its order:
         ``F_n = kn delta - (gamma_n m_eff) v_nn``, ``F_scrit = |F_n| mu``, then the history
         spring ``k_s = kt`` with the dashpot ``x_gamma_t gamma_n m_eff``
-        (:func:`~lammpsgran.laws.granular.history_spring`)."""
-        from lammpsgran.laws.granular import history_spring
+        (:func:`~lammpsgran.laws.contact.history_spring`)."""
+        from lammpsgran.laws.contact import history_spring
         dp = self.gamma_n * k.meff
         fn = self.kn * k.overlap - dp * k.vnn
         ccel = fn * k.rinv
@@ -161,5 +161,5 @@ class CundallStrackGranular(CundallStrack):
         return ccel, fs1, fs2, h
 
     def pair_torque(self, k, fs1, fs2):
-        from lammpsgran.laws.granular import contact_point_torque
+        from lammpsgran.laws.contact import contact_point_torque
         return contact_point_torque(k, fs1, fs2)

@@ -53,7 +53,7 @@ import numpy as np
 from lammpsgran.converters import in_range
 from lammpsgran.laws import params as P
 from lammpsgran.laws.base import ContactLaw, Pair, as_pair, register
-from lammpsgran.laws.granular import (contact_point_torque, granular_kinematics,
+from lammpsgran.laws.contact import (contact_point_torque, granular_kinematics,
                                       history_spring)
 
 FOUR_THIRDS = 1.33333333333333333333      # LAMMPS's FOURTHIRDS (math_const.h)
@@ -238,7 +238,7 @@ class HertzMindlin(ContactLaw):
     # --------------------------------------------------------------- NumPy force
     def contact_kinematics(self, d, rsq, radsum, vr, wsum, meff, r_eff):
         """pair granular's view of a contact
-        (:func:`~lammpsgran.laws.granular.granular_kinematics`)."""
+        (:func:`~lammpsgran.laws.contact.granular_kinematics`)."""
         return granular_kinematics(d, rsq, radsum, vr, wsum, meff, r_eff)
 
     def elastic_energy(self, overlap, r_eff):

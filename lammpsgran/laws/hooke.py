@@ -10,7 +10,7 @@ from __future__ import annotations
 from lammpsgran.laws import params as P
 from lammpsgran.laws.base import SpringDashpot, as_pair, register
 from lammpsgran.laws.collision import hooke_collision, hooke_gamma_for_restitution
-from lammpsgran.laws.granular import normal_force, viscous_coulomb
+from lammpsgran.laws.contact import normal_force, viscous_coulomb
 
 
 @register

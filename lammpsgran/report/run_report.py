@@ -281,16 +281,19 @@ def _facts(run: Run) -> list[tuple[str, str]]:
     for c in m.get("choices", []):
         facts.append((f"choice: {c['choice']}", f"{c['reason']}{_saving(c, costs)}"))
     facts += start_facts(run)
-    # the deck's pair style where the law needs lammpsgran's plugin (every run directory's
-    # in.lammps; a NumPy run integrates the law itself either way)
+    # the deck's pair style where the law needs lammpsgran's plugin (a LAMMPS run; a NumPy
+    # run integrates the law itself either way)
     plugin = m.get("notes", {}).get("lammps_plugin")
     if plugin and plugin.get("available"):
-        facts.append(("LAMMPS pair style (in.lammps)", f"{plugin['style']}: lammpsgran's "
+        facts.append(("LAMMPS pair style", f"{plugin['style']}: lammpsgran's "
                       "plugin, the law exactly (built for LAMMPS "
                       f"{plugin.get('lammps_version', '?')})"))
     elif plugin:
-        facts.append(("WARNING: in.lammps runs a fallback", plugin.get("warning") or
+        facts.append(("WARNING: LAMMPS runs a fallback", plugin.get("warning") or
                       plugin.get("reason", "")))
+    wall = law_of((m.get("notes") or {}).get("wall_law"))
+    if wall is not None:
+        facts.append(("the walls' own contact ([walls.contact])", wall.summary()))
     return facts
 
 

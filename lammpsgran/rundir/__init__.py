@@ -3,7 +3,7 @@
 run reads as ``incomplete``, as ``open_run`` shows it."""
 
 from lammpsgran.rundir.format import (  # noqa: F401
-    ATOM_COLUMNS, CONTACT_COLUMNS, CONTACTS, DECK, MANIFEST, SCENE, THERMO, THERMO_COLUMNS, TRAJ,
+    ATOM_COLUMNS, CONTACT_COLUMNS, CONTACTS, MANIFEST, SCENE, THERMO, THERMO_COLUMNS, TRAJ,
     ContactFrame, DumpWriter, Frame, ThermoWriter, iter_contacts, iter_frames, read_thermo,
     write_manifest)
 from lammpsgran.rundir.lifecycle import read_manifest  # noqa: F401

@@ -3,10 +3,9 @@
 A run with checkpoints keeps them in ``RUNDIR/checkpoint/``.  A checkpoint is the files of
 one step, each named ``<part>.<step>`` or ``<part>.<step>.<ext>``; which parts make a whole
 checkpoint is the engine's to say (its ``checkpoint_parts``: LAMMPS's restart file and the
-forces beside it, ``restart.<step>`` and ``forces.<step>.dump``; the NumPy engine's whole
-state, ``state.<step>.npz``, :mod:`lammpsgran.engines`), so this module knows no engine's
-file names: :func:`list_checkpoints` groups the files by step and keeps the groups that hold
-every part asked for.
+forces beside it, the NumPy engine's whole state; :mod:`lammpsgran.engines`), so this module
+knows no engine's file names: :func:`list_checkpoints` groups the files by step and keeps
+the groups that hold every part asked for.
 
 Both engines write one every ``checkpoint_every`` steps (:func:`interval`) and one when a run
 ends normally; the NumPy engine also writes one when it is interrupted.  ``lammpsgran resume``

@@ -3,12 +3,14 @@
 ::
 
     scene.toml      the fully resolved scene (every default filled in)
-    in.lammps       the deck (the NumPy engine writes the deck it mirrors)
     manifest.json   engine, versions, seed, dt, steps, wall time, status, timings
-    atoms.data      the LAMMPS data file the deck reads (read_data): box, atoms, velocities
     traj.dump       LAMMPS text dump: id type x y z vx vy vz omegaz radius mass fx fy
     contacts.dump   LAMMPS dump local: id1 id2 dist fn fnx fny ftx fty
     thermo.csv      step,time,ke_trans,ke_rot,pe
+
+and whatever the engine that ran wrote for itself (``Engine.write_inputs``,
+``Engine.artifacts``: LAMMPS's deck, the data file it reads and its log; the NumPy engine
+nothing more).
 
 ``[run.dump]`` (read as :class:`DumpSpec`) may drop columns of ``traj.dump``
 (always id type x y z), write fewer digits, and gzip both dumps (``traj.dump.gz``,
@@ -36,14 +38,13 @@ from typing import Iterator
 
 import numpy as np
 
-TRAJ, CONTACTS, THERMO, MANIFEST, SCENE, DECK = (
-    "traj.dump", "contacts.dump", "thermo.csv", "manifest.json", "scene.toml", "in.lammps")
+TRAJ, CONTACTS, THERMO, MANIFEST, SCENE = (
+    "traj.dump", "contacts.dump", "thermo.csv", "manifest.json", "scene.toml")
 ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "radius", "mass",
                 "fx", "fy")
 CONTACT_COLUMNS = ("id1", "id2", "dist", "fn", "fnx", "fny", "ftx", "fty")
 THERMO_COLUMNS = ("step", "time", "ke_trans", "ke_rot", "pe")
 FLOAT_FMT = "%.16e"   # full double precision: engines are compared to 1e-9 of a diameter
-DATA = "atoms.data"
 
 DUMP_REQUIRED = ("id", "type", "x", "y", "z")     # MDAnalysis's LAMMPSDUMP reader needs x y z
 DUMP_PAIRED = (("vx", "vy"), ("fx", "fy"))         # half a vector is no use to an analysis

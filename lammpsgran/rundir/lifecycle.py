@@ -309,10 +309,13 @@ class RunDirError(MessageInputError):
     """A run directory that cannot be used as asked (the command line exits with status 2)."""
 
 
-#: what lammpsgran writes into a run directory; ``--force`` removes these and nothing else
-ARTIFACTS = ("scene.toml", "in.lammps", "atoms.data", "manifest.json", "traj.dump",
-             "contacts.dump", "traj.dump.gz", "contacts.dump.gz", "thermo.csv", "log.lammps", LOCK, "report.html", "figures", "checkpoint",
-             "photoelastic_*.png", "manifest.json.tmp", LOCK + ".tmp", "*.dump.gz.tmp")
+#: what lammpsgran writes into a run directory whatever the engine; ``--force`` removes these,
+#: the files the engines write themselves (``Engine.artifacts``, which the orchestrator
+#: passes to :func:`claim`) and nothing else
+ARTIFACTS = ("scene.toml", "manifest.json", "traj.dump",
+             "contacts.dump", "traj.dump.gz", "contacts.dump.gz", "thermo.csv", LOCK,
+             "report.html", "figures", "checkpoint", "photoelastic_*.png", "manifest.json.tmp",
+             LOCK + ".tmp", "*.dump.gz.tmp")
 
 
 def is_run_dir(path) -> bool:
@@ -329,11 +332,12 @@ def describe(path) -> str:
     return (f"a run of scene {m.get('scene')!r} ({m.get('engine')}, {completion(m)})")
 
 
-def clear_run(path) -> None:
-    """Delete a previous run's files (:data:`ARTIFACTS`) from ``path``."""
+def clear_run(path, extra: tuple[str, ...] = ()) -> None:
+    """Delete a previous run's files (:data:`ARTIFACTS` and the patterns ``extra``: the
+    engines' own files) from ``path``."""
     import shutil
     p = Path(path)
-    for pattern in ARTIFACTS:
+    for pattern in (*ARTIFACTS, *extra):
         for f in p.glob(pattern):
             if f.is_dir() and not f.is_symlink():
                 shutil.rmtree(f)
@@ -341,7 +345,7 @@ def clear_run(path) -> None:
                 f.unlink(missing_ok=True)
 
 
-def claim(out, mode: str = "replace") -> Path:
+def claim(out, mode: str = "replace", artifacts: tuple[str, ...] = ()) -> Path:
     """Make ``out`` ready for a new run.
 
     ``mode``: ``"refuse"`` -- a directory that is not empty is an error (the command line's
@@ -349,7 +353,8 @@ def claim(out, mode: str = "replace") -> Path:
     non-empty directory that holds no run is refused (``--force`` never deletes files it did
     not write); ``"replace"`` (the Python API's default) -- as "force", except that a
     non-empty directory holding no run is simply written into.  A directory whose run is
-    still going (a live ``run.lock``) is always refused."""
+    still going (a live ``run.lock``) is always refused.  ``artifacts``: the file patterns
+    the engines write besides :data:`ARTIFACTS` (cleared with them)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RunDirError(f"--out = {str(out)!r}: is a file, not a directory")
@@ -369,7 +374,7 @@ def claim(out, mode: str = "replace") -> Path:
                           "give --force to replace that run, --resume to continue or extend "
                           "it, or another --out")
     if is_run_dir(out):
-        clear_run(out)
+        clear_run(out, artifacts)
     elif mode == "force":
         raise RunDirError(f"--out = {str(out)!r}: the directory is not empty and holds no run; "
                           "--force only replaces a run directory (choose an empty or new one)")

@@ -149,18 +149,14 @@ TIMING_REPEATS = 3
 
 def _timed(data, engine, out: Path, dt: float, steps: int,
            integrator: str = DEFAULT_INTEGRATOR) -> float:
-    """Best of :data:`TIMING_REPEATS` run times [s] without per-step dumps: LAMMPS's own loop
-    time (no setup), the NumPy engine's integration time."""
-    import re
+    """Best of :data:`TIMING_REPEATS` run times [s] without per-step dumps: the engine's own
+    loop time where it reports one (LAMMPS's "Loop time", no setup, the manifest's
+    ``timings.loop_time``), else its integration time."""
     best = math.inf
     for _ in range(TIMING_REPEATS):
         m, _plan = _run(data, engine, out, dt, steps, steps, integrator)
-        t = m.get("timings", {}).get("run_time", m["wall_time"])
-        log = out / "log.lammps"
-        if log.exists():    # LAMMPS's log (the NumPy engine writes none)
-            hit = re.search(r"Loop time of ([\d.eE+-]+)", log.read_text())
-            if hit:
-                t = float(hit.group(1))
+        timings = m.get("timings", {})
+        t = timings.get("loop_time", timings.get("run_time", m["wall_time"]))
         best = min(best, t)
     return best
 

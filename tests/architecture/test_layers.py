@@ -191,3 +191,53 @@ def test_the_regexes_catch_what_they_guard():
                  'integrator: str = DEFAULT'):
         assert not NAME_COMPARISON.search(line), line
     assert DEFAULT_LITERAL.search('integrator: str = "velocity-verlet"')
+
+
+# ------------------------------------------------- laws and engines: the homes of issue 29
+#: the family flag that dozens of branches once tested (``law.granular``, ``is_granular``,
+#: ``GranularLaw``, ``GRANULAR_MODELS``): a name comparison in disguise
+FAMILY_FLAG = re.compile(r"\b(is_granular\w*|GranularLaw|GRANULAR_MODELS|\w+\.granular\b)")
+#: an engine's own files: LAMMPS's deck, data file, log and checkpoint parts, the NumPy
+#: engine's state
+ENGINE_FILES = re.compile(r"""["'`](in\.lammps|atoms\.data|log\.lammps|restart\.|forces\.|"""
+                          r"""state\.)|\bin\.lammps\b|\batoms\.data\b|\blog\.lammps\b""")
+
+
+def test_the_family_flag_pattern_sees_what_it_guards():
+    for line in ("if law.granular:", "law.is_granular", "class X(GranularLaw):",
+                 "GRANULAR_MODELS", "model.granular and x"):
+        assert FAMILY_FLAG.search(line), line
+    assert not FAMILY_FLAG.search("from lammpsgran.laws.contact import kinematics")
+    assert ENGINE_FILES.search('DECK = "in.lammps"') and ENGINE_FILES.search("'restart.'")
+    assert not ENGINE_FILES.search("lammpsgran.engines.lammps.deck")
+
+
+@pytest.mark.parametrize("path", _package_files(), ids=lambda p: str(p.relative_to(PKG)))
+def test_no_law_family_flag(path):
+    """Code asks a law its capabilities (``touching``, ``rotates``, ``history``...)."""
+    hits = [f"{path.relative_to(PKG)}:{k}: {line.strip()}"
+            for k, line in enumerate(path.read_text().splitlines(), 1)
+            if FAMILY_FLAG.search(line)]
+    assert not hits, "ask the law a capability instead:\n" + "\n".join(hits)
+
+
+@pytest.mark.parametrize("path", [p for p in _package_files()
+                                  if p.relative_to(PKG).parts[0] not in ("engines", "cli")],
+                         ids=lambda p: str(p.relative_to(PKG)))
+def test_engine_file_names_live_in_the_engines(path):
+    """Only the engines (and the commands named after LAMMPS's files: ``deck``, ``lmp``)
+    name an engine's files; the run directory, the plan, the analyses and the pages ask the
+    engine (``Engine.write_inputs``, ``artifacts``, ``checkpoint_parts``)."""
+    hits = [f"{path.relative_to(PKG)}:{k}: {line.strip()}"
+            for k, line in enumerate(path.read_text().splitlines(), 1)
+            if ENGINE_FILES.search(line)]
+    assert not hits, "ask the engine instead:\n" + "\n".join(hits)
+
+
+def test_laws_hold_physics_only():
+    """No LAMMPS in the laws: their renderings are lammpsgran/engines/lammps/styles.py's."""
+    hits = [f"{p.relative_to(PKG)}:{k}: {line.strip()}"
+            for p in (PKG / "laws").rglob("*.py")
+            for k, line in enumerate(p.read_text().splitlines(), 1)
+            if re.search(r"\bdef lammps_|pair_style|pair_coeff|lammps_plugin", line)]
+    assert not hits, "\n".join(hits)

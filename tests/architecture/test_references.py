@@ -107,7 +107,7 @@ def test_the_parsers_see_what_they_must():
     assert "tests/engines/test_resume.py" in paths and "cells.py" in paths
     assert not _resolves("lammpsgran.system.System")
     assert not _resolves("lammpsgran.run.Run")          # a function has no attribute Run
-    assert not _exists("lammpsgran/reference_engine/") and not _exists("contact.py")
+    assert not _exists("lammpsgran/reference_engine/") and not _exists("reference_engine.py")
     assert _exists("templates/TEMPLATE") and not _exists("tests/test_schema.py")
 
 

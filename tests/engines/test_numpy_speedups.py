@@ -4,7 +4,7 @@
   disk can have moved half the skin (:func:`integrate._maybe_rebuild`): the list must be
   rebuilt on exactly the steps the exact test (LAMMPS's ``check yes``) picks, with free disks
   flying through a box and a wheel turning, and the trajectory must be the same bit for bit.
-* The engine hands its own arrays to :func:`lammpsgran.laws.granular.kinematics_owned`, which
+* The engine hands its own arrays to :func:`lammpsgran.laws.contact.kinematics_owned`, which
   overwrites them; the public :func:`kinematics` must give the same bits and leave its
   arguments alone.
 """
@@ -18,7 +18,7 @@ import pytest
 
 from lammpsgran.engines.numpy import integrate
 from lammpsgran.laws import make_law
-from lammpsgran.laws.granular import kinematics, kinematics_owned
+from lammpsgran.laws.contact import kinematics, kinematics_owned
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 
 HOOKE = make_law("hooke", kn=3200.0, gamma_n=1000.0, gamma_t=500.0, mu=0.28)

@@ -432,6 +432,7 @@ class LammpsEngine(Engine):
     label = "LAMMPS"
     mpi = True
     checkpoint_parts = ("restart", "forces")
+    artifacts = ("in.lammps", "atoms.data", "log.lammps")
     loads_plugins = True
     thermo_final_newline = False
 

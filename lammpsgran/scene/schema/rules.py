@@ -113,6 +113,23 @@ def _rule_disk_count(s, raw):
                              f"exceeds {HEX_PACKING:.4f}")
 
 
+def _rule_room(s, raw):
+    """Disks placed at random need room: the largest fits across the domain."""
+    p, d = s.particles, s.domain
+    if p.list or not (p.count or p.packing_fraction):
+        return
+    dmax = max(p.diameters)
+    if d.shape == "annulus":
+        key, room = "domain.outer_radius", d.outer_radius - d.inner_radius
+    else:
+        key, room = min((("domain.width", d.width), ("domain.height", d.height)),
+                        key=lambda kv: kv[1])
+    if room <= dmax:
+        raise SceneError(key, getattr(d, key.split(".")[1]),
+                         f"leaves {fmt(room)} m across the domain, no room for a disk of "
+                         f"particles.diameters {fmt(dmax)} m (it needs more than that)")
+
+
 def _rule_fit(s, raw):
     dom = s.domain
     for i, q in enumerate(s.particles.list):
@@ -202,6 +219,9 @@ RULES: tuple[Rule, ...] = (
          _rule_disk_count),
     Rule("particles", "every disk of `list` lies inside the domain, clear of the walls.",
          _rule_fit),
+    Rule("particles", "disks placed at random (`count`, `packing_fraction`) fit across the "
+         "domain: its width, height, or ring width exceeds the largest diameter.",
+         _rule_room),
     Rule("contact", f"lennard-jones: 0.56 sigma < `cutoff` <= {fmt(MAX_CUTOFF_SIGMA)} sigma.",
          _rule_cutoff),
     Rule("contact", "a law whose parameters are material constants (hertz-mindlin) needs "

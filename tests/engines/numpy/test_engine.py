@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from lammpsgran.rundir import format as rd
 from lammpsgran.laws import make_law
-from lammpsgran.laws.granular import kinematics
+from lammpsgran.laws.contact import kinematics
 from lammpsgran.engines.numpy import simulate
 from lammpsgran.engines.numpy import cells
 from lammpsgran.engines.numpy import integrate

@@ -59,7 +59,7 @@ namespace {
 // wsum = radi*omega_i + radj*omega_j.  Returns ccel = F_n / r (positive:
 // repulsive; the normal force on i is del*ccel) and the tangential force
 // on i in fs[3]; rinv = 1/r for the caller's torque.  The operations are
-// those, in that order, of lammpsgran's NumPy engine (laws.granular), so
+// those, in that order, of lammpsgran's NumPy engine (laws.contact), so
 // that both engines give the same doubles.
 inline double ciamarra_law(int loading_only, double kn, double gamman, double gammat, double xmu,
                            double delx, double dely, double delz, double rsq,
@@ -131,6 +131,7 @@ PairGranCiamarra::PairGranCiamarra(LAMMPS *lmp) : Pair(lmp)
   onerad_dynamic = onerad_frozen = maxrad_dynamic = maxrad_frozen = nullptr;
   kn_ij = gamman_ij = gammat_ij = xmu_ij = nullptr;
   own_ij = nullptr;
+  any_own = 0;
   loading_only = 1;
 }
 
@@ -221,11 +222,19 @@ void PairGranCiamarra::compute(int eflag, int vflag)
       if (mask[i] & freeze_group_bit) meff = mj;
       if (mask[j] & freeze_group_bit) meff = mi;
 
+      // the pair's own coefficients where some pair has them, else the global law (no
+      // lookup: a deck without per-type-pair coefficients runs as before they existed)
+      double c_kn = kn, c_gn = gamman, c_gt = gammat, c_mu = xmu;
+      if (any_own) {
+        const int jtype = type[j];
+        c_kn = kn_ij[itype][jtype];
+        c_gn = gamman_ij[itype][jtype];
+        c_gt = gammat_ij[itype][jtype];
+        c_mu = xmu_ij[itype][jtype];
+      }
       double rinv;
-      const int jtype = type[j];
-      const double ccel = ciamarra_law(loading_only, kn_ij[itype][jtype], gamman_ij[itype][jtype],
-                                       gammat_ij[itype][jtype], xmu_ij[itype][jtype], delx,
-                                       dely, delz, rsq, radsum, vr, wsum, meff, fs, rinv);
+      const double ccel = ciamarra_law(loading_only, c_kn, c_gn, c_gt, c_mu, delx, dely, delz,
+                                       rsq, radsum, vr, wsum, meff, fs, rinv);
 
       const double fx = delx * ccel + fs[0];
       const double fy = dely * ccel + fs[1];
@@ -371,9 +380,16 @@ void PairGranCiamarra::init_style()
     if (fix->rigid_flag)
       error->all(FLERR, "Pair gran/ciamarra does not support rigid bodies (fix {})", fix->style);
 
-  // largest radius per type, of dynamic and of frozen atoms, for the cutoff
+  // does any type pair have coefficients of its own? (coeff() or read_restart() set them)
 
   const int ntypes = atom->ntypes;
+  any_own = 0;
+  for (int i = 1; i <= ntypes; i++)
+    for (int j = i; j <= ntypes; j++)
+      if (own_ij[i][j]) any_own = 1;
+
+  // largest radius per type, of dynamic and of frozen atoms, for the cutoff
+
   for (int t = 1; t <= ntypes; t++) onerad_dynamic[t] = onerad_frozen[t] = 0.0;
 
   double *radius = atom->radius;

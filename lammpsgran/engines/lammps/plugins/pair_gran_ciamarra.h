@@ -48,6 +48,7 @@ class PairGranCiamarra : public Pair {
   // per type pair (pair_coeff I J kn gamma_n gamma_t mu; the global values otherwise)
   double **kn_ij, **gamman_ij, **gammat_ij, **xmu_ij;
   int **own_ij;       // 1 where pair_coeff gave the pair its own coefficients
+  int any_own;        // some pair has its own: look them up (else the globals, no lookup)
 
   double *onerad_dynamic, *onerad_frozen;    // per type, this rank
   double *maxrad_dynamic, *maxrad_frozen;    // per type, all ranks

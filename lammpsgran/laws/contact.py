@@ -1,4 +1,4 @@
-"""Contact kinematics of the Hooke family and the force terms its laws share.
+"""A contact: its kinematics and the force terms the laws share.
 
 Nothing here knows about neighbour lists or atoms: every function takes (M,) arrays that
 describe M touching pairs ``(i, j)`` and returns (M,) arrays.  Conventions follow LAMMPS's
