@@ -13,7 +13,7 @@ the exact law's, e = 0.4313, and whose contact time is its own).
 **The onset phase** is swept by shifting the initial gap through ``--phases`` equal fractions
 of one step's approach, ``v dt k / phases`` (the issue's 0.7 um steps were a fifth of
 ``v dt``): the contact then starts at every phase of a step.  ``e`` and ``t_c`` come from the
-first and last frames (both in free flight, :func:`lammpsgran.studies.tradeoff.
+first and last frames (both in free flight, :func:`lammpsgran.timestep.evidence.tradeoff.
 collision_observables`); the row's error is the worst phase's.
 
 Rows: each engine (and NumPy integrator) at ``dt = "auto"`` for the given ``run.accuracy``
@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import lammpsgran  # noqa: E402
 from lammpsgran.plan import make_plan  # noqa: E402
 from lammpsgran.scene.model import load_scene  # noqa: E402
-from lammpsgran.studies.tradeoff import collision_observables  # noqa: E402
+from lammpsgran.timestep.evidence.tradeoff import collision_observables  # noqa: E402
 
 D = 7.4e-3
 GAP = 1e-4

@@ -26,8 +26,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from lammpsgran.analysis.summary import ANNULUS_KEYS, BASE_KEYS  # noqa: E402
-from lammpsgran.studies.converge import run_cost, run_steps  # noqa: E402
-from lammpsgran.studies.sweep import read_table, sweep  # noqa: E402
+from lammpsgran.timestep.evidence.converge import run_cost, run_steps  # noqa: E402
+from lammpsgran.sweep import read_table, sweep  # noqa: E402
 
 
 def main() -> None:

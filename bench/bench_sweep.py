@@ -108,7 +108,7 @@ def _manifests(out: Path) -> dict:
 
 
 def _table(out: Path) -> list[dict]:
-    from lammpsgran.studies.sweep import read_table
+    from lammpsgran.sweep import read_table
     return read_table(out)
 
 
@@ -161,7 +161,7 @@ def bench_resume(tmp: Path, runs: int, duration: float) -> None:
 def bench_worker(tmp: Path, duration: float) -> None:
     from distributed import Client, LocalCluster
 
-    from lammpsgran.studies.sweep import SweepExecutor
+    from lammpsgran.sweep import SweepExecutor
     out = tmp / "worker"
     print("worker: SIGKILL of the worker process running a point")
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",

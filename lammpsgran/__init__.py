@@ -8,6 +8,9 @@ Quick use::
     run = lammpsgran.run(scene, "out/couette")            # real LAMMPS
     u = lammpsgran.open_run("out/couette").universe()     # MDAnalysis Universe
 
+    from lammpsgran.sweep import sweep                    # grids of runs on Dask
+    table = sweep("box", {"contact.mu": [0.1, 0.3]}, "sweeps/mu", seeds=3)
+
 Heavy modules (lammps, MDAnalysis, matplotlib) load only when a function needs them.
 """
 
@@ -44,11 +47,4 @@ def open_run(path):
     return Run(path)
 
 
-def sweep(scene, grid=None, out="sweep", **kw):
-    """A grid of a scene's keys run as Dask tasks into ``out``; returns the results table
-    (see :func:`lammpsgran.studies.sweep.sweep`)."""
-    from lammpsgran.studies.sweep import sweep as _sweep
-    return _sweep(scene, grid, out, **kw)
-
-
-__all__ = ["Scene", "SceneError", "load_scene", "run", "open_run", "sweep", "__version__"]
+__all__ = ["Scene", "SceneError", "load_scene", "run", "resume", "open_run", "__version__"]

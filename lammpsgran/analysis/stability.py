@@ -6,7 +6,7 @@ status; the peak contact force per frame.
 family's spring energy), :func:`escapes` (free disks beyond the walls, frame by frame),
 :func:`peak_forces` (largest contact force per frame); ``ENERGY_GROWTH``, ``CLASSES``.
 The timestep sweep that runs a scene at many dts and classifies each run with these is
-:mod:`lammpsgran.studies.stability`.
+:mod:`lammpsgran.timestep.evidence.stability`.
 
 Classifying a run
 -----------------

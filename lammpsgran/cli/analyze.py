@@ -11,7 +11,7 @@ else its block error (``block``); and, when timestep evidence exists (``--eviden
 ``converge.json`` above RUNDIR, or the packaged ``lammpsgran/data/flow-dt.json``, when it
 measured the same flow: the same resolved scene but for dt, seed and run length),
 ``timestep``: the systematic error the run's dt contributes
-(:func:`lammpsgran.studies.converge.timestep_error`) and ``timestep_source``.
+(:func:`lammpsgran.timestep.evidence.converge.timestep_error`) and ``timestep_source``.
 
 A collision scene (fewer free disks than a flow, :mod:`lammpsgran.scene.kind`) is about its
 collisions, not about averages over a packing: ``analyze`` then leads with the first binary
@@ -160,7 +160,7 @@ def _replicas(rundir: Path, names) -> dict:
     ``{"replica_std", "replica_mean", "replicas"}``, from the sweep's results table."""
     import tomllib
     import numpy as np
-    from lammpsgran.studies.sweep import RESULTS_CSV, SEED_KEY, SWEEP_FILE, read_table
+    from lammpsgran.sweep import RESULTS_CSV, SEED_KEY, SWEEP_FILE, read_table
     sweepdir = rundir.resolve().parent
     if not ((sweepdir / SWEEP_FILE).is_file() and (sweepdir / RESULTS_CSV).is_file()):
         return {}
@@ -184,9 +184,9 @@ def _replicas(rundir: Path, names) -> dict:
 def _evidence(rundir: Path, given, scene: dict):
     """The timestep evidence for this run: ``--evidence``, else a converge.json up to three
     levels above RUNDIR, else the packaged one -- the last two only when they measured the
-    same flow (:func:`lammpsgran.studies.converge.flow_identity`)."""
+    same flow (:func:`lammpsgran.timestep.evidence.converge.flow_identity`)."""
     from importlib.resources import files
-    from lammpsgran.studies.converge import EVIDENCE_FILE, flow_identity, load_evidence
+    from lammpsgran.timestep.evidence.converge import EVIDENCE_FILE, flow_identity, load_evidence
     if given:
         return load_evidence(given), str(given)
     me = flow_identity(scene)
@@ -207,7 +207,7 @@ def error_budget(rundir: Path, summary: dict, evidence=None) -> dict:
     """Each observable's statistical error and, with evidence, the timestep's (module
     docstring)."""
     from lammpsgran.rundir.reader import Run
-    from lammpsgran.studies.converge import timestep_error
+    from lammpsgran.timestep.evidence.converge import timestep_error
     names = [k for k in summary if f"{k}_err" in summary]
     run = Run(rundir)
     reps = _replicas(rundir, names)

@@ -19,7 +19,7 @@ def unexercised_exit(res, allow: bool) -> int:
 
 
 def cmd(args) -> int:
-    from lammpsgran.studies.crosscheck import compare
+    from lammpsgran.verify.crosscheck import compare
     res = compare(args.scene, args.steps, args.out or f"runs/{Path(args.scene).stem}-compare",
                   overrides=args.set, dump_every=args.dump_every, progress=not args.quiet)
     print(res.summary())

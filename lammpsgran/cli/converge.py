@@ -1,6 +1,6 @@
 """``lammpsgran converge SCENE``: a timestep ladder with replicas, the systematic error of
 each observable against its statistical error, and the dt minimising their sum at a
-wall-time budget (:mod:`lammpsgran.studies.converge`).
+wall-time budget (:mod:`lammpsgran.timestep.evidence.converge`).
 
 Exit status: 0 done; 2 invalid input (a bad option, observable or scene key), before
 anything runs; 1 runs failed so that fewer than two timesteps are usable, or interrupted
@@ -32,7 +32,7 @@ def _floats(flag):
 
 def register(sub) -> None:
     from lammpsgran.cli.sweep import _positive_int
-    from lammpsgran.studies.converge import DEFAULT_BUDGET
+    from lammpsgran.timestep.evidence.converge import DEFAULT_BUDGET
     q = sub.add_parser(
         "converge", help="a dt ladder with replicas: each observable's timestep error "
                          "against its statistical error, and the dt that minimises the total "
@@ -67,8 +67,8 @@ def register(sub) -> None:
 
 def cmd(args) -> int:
     from lammpsgran.scene import SceneError
-    from lammpsgran.studies.converge import EVIDENCE_FILE, CHART_FILE, _clean, converge, table
-    from lammpsgran.studies.sweep import SweepError, SweepInterrupted
+    from lammpsgran.timestep.evidence.converge import EVIDENCE_FILE, CHART_FILE, _clean, converge, table
+    from lammpsgran.sweep import SweepError, SweepInterrupted
     out = Path(args.out or f"converge/{Path(args.scene).stem}")
     obs = [o.strip() for o in args.observables.split(",") if o.strip()] or None
     log = (lambda line: print(line, file=sys.stderr)) if args.json else print

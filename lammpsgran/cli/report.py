@@ -9,7 +9,7 @@ from lammpsgran.cli.common import EXIT_INPUT, EXIT_OK, error, set_arg
 
 def cmd(args) -> int:
     if len(args.rundirs) == 1 and not args.compare:
-        from lammpsgran.studies.sweep_report import is_sweep_dir, sweep_report
+        from lammpsgran.report.sweep_report import is_sweep_dir, sweep_report
         if is_sweep_dir(args.rundirs[0]):
             print(f"report: {sweep_report(args.rundirs[0], args.out)}")
             return EXIT_OK
@@ -18,7 +18,7 @@ def cmd(args) -> int:
             error("report: give RUNDIR... or --compare SCENE, not both")
             return EXIT_INPUT
         from lammpsgran.cli.compare import unexercised_exit
-        from lammpsgran.studies.comparison import comparison_page
+        from lammpsgran.report.comparison_report import comparison_page
         path, res = comparison_page(args.compare, Path(args.out or "comparison/report.html"),
                                     steps=args.steps, overrides=args.set,
                                     stability_cases=args.cases, tradeoff_points=args.points)

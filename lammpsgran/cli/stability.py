@@ -7,11 +7,11 @@ import math
 
 from lammpsgran.cli.common import EXIT_INPUT, EXIT_OK, engine_arg, error, set_arg
 from lammpsgran.scene import SceneError
-from lammpsgran.studies.stability import DEFAULT_CASES, DEFAULT_RANGE
+from lammpsgran.timestep.evidence.stability import DEFAULT_CASES, DEFAULT_RANGE
 
 
 def cmd(args) -> int:
-    from lammpsgran.studies.stability import StabilitySweep
+    from lammpsgran.timestep.evidence.stability import StabilitySweep
     try:
         for flag, v in (("--dt-min", args.dt_min), ("--dt-max", args.dt_max),
                         ("--duration", args.duration)):

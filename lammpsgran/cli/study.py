@@ -93,7 +93,7 @@ def cmd(args) -> int:
     from lammpsgran.analysis.base import AnalysisInputError
     from lammpsgran.studies.couette_study import define, run_study
     if args.report_only:
-        from lammpsgran.studies.couette_study_report import rewrite_report
+        from lammpsgran.report.couette_study_report import rewrite_report
         print(f"study couette: {rewrite_report(args.out)}")
         return EXIT_OK
     if args.workers is not None and args.workers < 1:
@@ -117,9 +117,11 @@ def cmd(args) -> int:
         from lammpsgran.studies.couette_study import describe_plan
         print(describe_plan(spec))
         return EXIT_OK
-    from lammpsgran.studies.sweep import SweepError, SweepInterrupted
+    from lammpsgran.sweep import SweepError, SweepInterrupted
     try:
+        from lammpsgran.report.couette_study_report import write_report
         run_study(args.out, spec, workers=args.workers, scheduler=args.scheduler,
+                  write_page=write_report,
                   progress=not args.quiet, log=(lambda *a, **k: None) if args.quiet else print,
                   finished_only=args.finished_only)
     except SweepInterrupted as exc:

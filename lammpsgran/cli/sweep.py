@@ -42,7 +42,7 @@ def _nonnegative_int(text):
 
 def register(sub):
     """Add ``sweep`` to an argparse ``add_subparsers()`` object."""
-    from lammpsgran.studies.sweep import CLUSTERS, DEFAULT_RETRIES
+    from lammpsgran.sweep import CLUSTERS, DEFAULT_RETRIES
     q = sub.add_parser(
         "sweep", help="run a scene over a grid of keys and seeds on Dask workers, into one "
                       "directory with a results table",
@@ -114,7 +114,7 @@ def cluster_options(args) -> dict:
 
 def sweep_main(args) -> int:
     from lammpsgran.scene import SceneError
-    from lammpsgran.studies.sweep import (SweepError, SweepInterrupted, define, exit_status,
+    from lammpsgran.sweep import (SweepError, SweepInterrupted, define, exit_status,
                                           jobqueue_cluster, sweep)
     # the one --np parser; in a sweep the parallelism is the workers', so auto is 1 per run
     args.np = 1 if args.np == "auto" else args.np

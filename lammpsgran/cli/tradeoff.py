@@ -1,7 +1,7 @@
 """``lammpsgran tradeoff SCENE``: error against cost for each law, engine, integrator and dt
-(:mod:`lammpsgran.studies.tradeoff`); with ``--from-converge PATH`` a sustained flow's
+(:mod:`lammpsgran.timestep.evidence.tradeoff`); with ``--from-converge PATH`` a sustained flow's
 observables against their statistical floor, from converge evidence, nothing run
-(:mod:`lammpsgran.studies.tradeoff_flow`).  Exit 2 for bad input, naming the option."""
+(:mod:`lammpsgran.timestep.evidence.tradeoff_flow`).  Exit 2 for bad input, naming the option."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from lammpsgran.cli.common import EXIT_INPUT, error, set_arg
 from lammpsgran import integrators as registry
-from lammpsgran.studies.tradeoff import (DENSE_SCENE, ENGINES, FRACTIONS, LAWS,
+from lammpsgran.timestep.evidence.tradeoff import (DENSE_SCENE, ENGINES, FRACTIONS, LAWS,
                                          Point, chart, sweep, winners, winners_markdown,
                                          write_csv)
 
@@ -77,10 +77,10 @@ def cmd(args) -> int:
 
 
 def cmd_from_converge(args) -> int:
-    """The flow trade-off from converge evidence (:mod:`lammpsgran.studies.tradeoff_flow`)."""
+    """The flow trade-off from converge evidence (:mod:`lammpsgran.timestep.evidence.tradeoff_flow`)."""
     import json
     import math
-    from lammpsgran.studies.tradeoff_flow import from_converge
+    from lammpsgran.timestep.evidence.tradeoff_flow import from_converge
     given = [k for k in SWEEP_DEFAULTS if getattr(args, k) not in (None, [], False)]
     if given:
         flags = ", ".join("--" + k for k in given)

@@ -26,11 +26,11 @@ Technol. 71, 239 (1992), have the same ``delta^(1/4)`` form).  The equation of a
 collision ``m_eff delta'' = -k sqrt(R_eff) delta^(3/2) - beta sqrt(m_eff k sqrt(R_eff))
 delta^(1/4) delta'`` (``k = 4/3 E*``) is invariant under ``delta -> D delta``, ``t -> D^(-1/4)
 t``: the restitution depends on ``beta`` alone, **not on the impact speed**, and the contact
-time scales as ``v^(-1/5)`` (:meth:`HertzMindlin.collision`).  The restitution that ``beta``
-gives is close to, not equal to, the ``e`` it is built from (the formula is the linear
-oscillator's): the law's own is computed from its 1-D model and reported (0.7 gives
-0.69996, 0.3 gives 0.2996; ``tests/laws/test_hertz_mindlin.py``).  The normal force may turn
-slightly attractive at the end of a contact (no ``limit_damping``), as LAMMPS computes it.
+time scales as ``v^(-1/5)`` (:meth:`HertzMindlin.collision`).  The restitution that
+``beta`` gives is the ``e`` it is built from, to 1e-11 for e = 0.1 to 0.99 (the law's own
+1-D model integrated to 1e-12, :func:`scaled_collision`; ``bench/bench_hertz.py``,
+``tests/laws/test_hertz_mindlin.py``).  The normal force may turn slightly attractive at the
+end of a contact (no ``limit_damping``), as LAMMPS computes it.
 
 Tangential: Mindlin's stiffness ``k_s = 8 G* a``, ``1/G* = 2(2 - nu_i)(1 + nu_i)/E_i + 2(2 -
 nu_j)(1 + nu_j)/E_j``, on the tangential displacement ``h`` kept per contact, plus a dashpot
@@ -232,8 +232,8 @@ class HertzMindlin(ContactLaw):
 
     def summary(self) -> str:
         return (f"hertz-mindlin E = {self.youngs_modulus:g} Pa, nu = {self.poisson_ratio:g}, "
-                f"e = {self.restitution:g} (gives {self.restitution_at():.5g}), mu = "
-                f"{self.mu:g}, x_gamma_t = {self.tangential_damping:g}")
+                f"e = {self.restitution:g}, mu = {self.mu:g}, x_gamma_t = "
+                f"{self.tangential_damping:g}")
 
     # --------------------------------------------------------------- NumPy force
     def contact_kinematics(self, d, rsq, radsum, vr, wsum, meff, r_eff):

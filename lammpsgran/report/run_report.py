@@ -196,8 +196,12 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
 def energy_figure(run: Run, path: Path) -> str:
     from lammpsgran.analysis import EnergySeries
     EnergySeries().compute(run).plot(path)
-    return ("Energy against time. Potential = pair energy (Lennard-Jones) + gravity; the "
-            "springs of the Hooke-family laws store energy that LAMMPS does not tally.")
+    law = law_of(run.manifest.get("law"))
+    stored = ("" if law is not None and not law.touching else
+              "; the elastic energy stored in the contacts is not tallied (LAMMPS's granular "
+              "styles do not)")
+    return ("Energy against time. Potential = the pair potential's energy + gravity" + stored
+            + ".")
 
 
 def profile_analysis(run: Run):
@@ -265,7 +269,7 @@ def _facts(run: Run) -> list[tuple[str, str]]:
     wall = m.get("wall_time")
     facts = [("engine", f"{m.get('engine')} ({m.get('nprocs', 1)} rank(s))"),
              ("disks", f"{m.get('n_free')} free, {m.get('n_atoms', 0) - m.get('n_free', 0)} wall"),
-             ("contact law", law.get("model", "?")),
+             ("contact law", law_of(law).summary() if law_of(law) else law.get("model", "?")),
              ("dt", f"{m.get('dt', 0):.4g} s ({m.get('notes', {}).get('dt_rule', '')})"),
              ("steps", completion(m)),
              # the judgment `resume` and `sweep` make: finished however many segments it took

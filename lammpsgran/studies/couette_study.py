@@ -3,7 +3,7 @@
 ``lammpsgran study couette`` measures the jamming transition of a sheared 2D Couette cell
 and sets it against the experiment (Howell, Behringer & Veje, PRL 82, 5241 (1999); Veje,
 Howell & Behringer, PRE 59, 739 (1999)).  The study is a set of *groups*, each one sweep
-(:mod:`lammpsgran.studies.sweep`: one Dask task per run) over packing fractions with
+(:mod:`lammpsgran.sweep`: one Dask task per run) over packing fractions with
 ``seeds`` replicas per fraction (independent packings: ``particles.seed`` = the scene's seed
 + 0, 1, ...):
 
@@ -725,7 +725,7 @@ def _results(futures, each=None) -> list:
 def _stopped(session, out, timing, reused, n_runs, t0, jobs=()):
     """Ctrl-C or SIGTERM: stop the workers (the runs they had are interrupted and resume
     next time), log the session, and return the :class:`SweepInterrupted` to raise."""
-    from lammpsgran.studies import sweep as sw
+    from lammpsgran import sweep as sw
     if session.owns_cluster:
         session.stop_workers()
     for job in jobs:
@@ -797,15 +797,17 @@ def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n
 
 def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = False, log=None,
-              finished_only: bool = False) -> dict:
-    """Run the study into ``out`` (a directory) and write its report; returns the study's
-    numbers (also ``out/study.json``).  ``workers``: local Dask worker processes (default:
+              finished_only: bool = False, write_page=None) -> dict:
+    """Run the study into ``out`` (a directory); returns the study's numbers (also
+    ``out/study.json``).  ``write_page(study, out)``: the page's writer, called with them
+    (the command line passes :func:`lammpsgran.report.couette_study_report.write_report`;
+    None: numbers only, no page).  ``workers``: local Dask worker processes (default:
     the cores); ``scheduler``: the address of a running Dask scheduler instead.  Re-running
     into the same ``out`` resumes it (finished runs and their analyses are kept); Ctrl-C or
-    SIGTERM stop the workers and raise :class:`~lammpsgran.studies.sweep.SweepInterrupted`.
+    SIGTERM stop the workers and raise :class:`~lammpsgran.sweep.SweepInterrupted`.
     ``finished_only``: run nothing; analyse the runs finished so far and write the report,
     whose page lists every point not done (a study stopped at a deadline)."""
-    from lammpsgran.studies import sweep as sw
+    from lammpsgran import sweep as sw
     say = log or (lambda line: None)
     spec = resolve_dt(spec or define())
     out = Path(out)
@@ -890,7 +892,6 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
         timing["g2_s"] = time.perf_counter() - t1
     finally:
         session.close()
-    from lammpsgran.studies.couette_study_report import write_report
     t1 = time.perf_counter()
     timing["worker_run_s"] = {role: sum(p["wall_time"] for p in points if p["role"] == role)
                               for role in ROLES}
@@ -901,7 +902,8 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
              "g2": g2, "stress_optic": C, "timing": timing, "missing": missing,
              "expected": len(expected_points(groups)),
              "sessions": [*logged_sessions(out), session_row(timing, reused, _finished(out))]}
-    write_report(study, out)
+    if write_page is not None:
+        write_page(study, out)
     timing["report_s"] = time.perf_counter() - t1
     timing["total_s"] = time.perf_counter() - t0
     sessions = record_session(out, timing, reused, _finished(out))

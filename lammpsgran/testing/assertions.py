@@ -9,7 +9,7 @@ engine or scene that cannot run) fails the same way, saying what and why.
 check                      against
 =========================  ==============================================================
 assert_engines_agree       LAMMPS and the NumPy engine run from one System
-                           (:func:`lammpsgran.studies.crosscheck.run_both`)
+                           (:func:`lammpsgran.verify.crosscheck.run_both`)
 assert_restitution         the analytic e of the run's law for the pair's m_eff
 assert_contact_time        the analytic t_c of the same (:mod:`lammpsgran.laws.collision`)
 assert_energy_conserved    the total energy at the first frame (``thermo.csv``)
@@ -74,7 +74,7 @@ def assert_engines_agree(scene, steps: int | None = None, tol_d: float = 1e-9, *
         if m["status"] != "ok":
             raise CheckFailed(f"the {name} run of scene {sc.name!r} ended {m['status']!r}: "
                               f"{m.get('message', '')} (run directories {both.lammps_dir.parent})")
-    from lammpsgran.studies.crosscheck import divergence
+    from lammpsgran.verify.crosscheck import divergence
     div = divergence(both.lammps_dir, both.numpy_dir, both.diameter)
     n_l = len(list(_steps(both.lammps_dir)))
     if len(div.steps) == 0 or len(div.steps) < n_l:
@@ -94,7 +94,7 @@ def _steps(rundir):
 def _run_both(sc, out):
     from lammpsgran.rundir.lifecycle import RunDirError
     from lammpsgran.scene.model import SceneError
-    from lammpsgran.studies.crosscheck import run_both
+    from lammpsgran.verify.crosscheck import run_both
     try:
         both = run_both(sc, out)
     except (SceneError, ValueError, RunDirError) as exc:

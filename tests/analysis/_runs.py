@@ -16,7 +16,7 @@ import numpy as np
 
 # run.settle=0: these checks were set on the unsettled start, whose released overlaps set the
 # flow going within 0.2 s; a settled start (the default) builds the flow up from rest, more
-# slowly than this 0.5 s run allows (tests/studies/test_settle.py covers it)
+# slowly than this 0.5 s run allows (tests/verify/test_settle.py covers it)
 COUETTE = ["domain.outer_radius=0.1", "particles.packing_fraction=0.8", "run.duration=0.5",
            "run.dump_every=40", "run.settle=0"]
 COUETTE_START = 0.2       # s: the flow has developed (the torque profile is flat after it)

@@ -14,7 +14,7 @@ SCENE = ["contact.model=hooke", "contact.gamma_n=2000.0", "domain.outer_radius=0
          "particles.packing_fraction=0.76",
          "run.steps=300", "run.dump_every=30",
          # unsettled: 300 steps after a settled start (the default) the unjammed packing at
-         # 0.76 has hardly a contact left to compare (tests/studies/test_settle.py compares
+         # 0.76 has hardly a contact left to compare (tests/verify/test_settle.py compares
          # the engines on a settled start)
          "run.settle=0"]
 

@@ -3,10 +3,14 @@ outside the laws package asks a law which model it is.
 
 The layers, top to bottom (a module may import its own layer and those below):
 
-    cli -> testing -> studies -> report -> analysis -> engines -> plan, timestep -> elastic
-        -> setup -> scene -> laws, integrators, rundir, jinja, errors, progress, plotting
+    cli -> testing -> report -> studies -> verify -> timestep.evidence -> sweep -> analysis
+        -> engines -> plan, timestep -> elastic -> setup -> scene
+        -> laws, integrators, rundir, converters, jinja, errors, progress, plotting
 
-(elastic sits below plan: material constants become Hooke constants through its force law.)
+(elastic sits below plan: material constants become Hooke constants through its force law.
+``timestep.evidence`` is the part of the timestep package that runs simulations to show where
+each method breaks; the bounds themselves, ``timestep``, sit below the engines. Every page
+lives in ``report``, above what it shows; a study takes its page writer as an argument.)
 """
 
 from __future__ import annotations
@@ -21,11 +25,11 @@ PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
 
 # rank of each top-level part of the package: imports may only go to an equal or lower rank
 RANK = {
-    "cli": 9, "testing": 8.5, "studies": 8, "report": 7, "analysis": 6, "engines": 5, "plan": 4,
-    "timestep": 4, "elastic": 3, "setup": 2, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0,
-    "integrators": 0, "errors": 0, "progress": 0, "plotting": 0, "data": 0, "_version": 0,
-    "converters": 0,
-    "__init__": 10, "__main__": 10,
+    "cli": 10, "testing": 9, "report": 8, "studies": 7.5, "verify": 7, "timestep.evidence": 6.8,
+    "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4, "elastic": 3,
+    "setup": 2, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
+    "progress": 0, "plotting": 0, "data": 0, "_version": 0, "converters": 0,
+    "__init__": 11, "__main__": 11,
 }
 
 
@@ -71,7 +75,10 @@ def _graph():
 
 
 def _part(module: str) -> str:
+    """The layer a module belongs to: its top-level part, or a sub-part that RANK names."""
     parts = module.split(".")
+    if len(parts) > 2 and ".".join(parts[1:3]) in RANK:
+        return ".".join(parts[1:3])
     return parts[1] if len(parts) > 1 else "__init__"
 
 

@@ -10,7 +10,7 @@ import pytest
 
 #: (old module, new module, names)
 MOVED = [
-    ("lammpsgran.studies.stability", "lammpsgran.analysis.stability",
+    ("lammpsgran.timestep.evidence.stability", "lammpsgran.analysis.stability",
      ("CLASSES", "ENERGY_GROWTH", "classify", "energy_series", "escapes", "peak_forces")),
     # lammpsgran/scene/schema.py became a package: every name is still lammpsgran.scene.schema.X
     # (its converters moved below the scene, lammpsgran.converters, for the laws' parameters)
@@ -31,25 +31,25 @@ MOVED = [
     ("lammpsgran.scene.schema", "lammpsgran.scene.schema.readme",
      ("BEGIN", "END", "markdown", "readme_block", "write_readme")),
     ("lammpsgran.scene.schema", "lammpsgran.scene.schema.cli", ("main",)),
-    # lammpsgran/studies/sweep.py became a package: every name is still lammpsgran.studies.sweep.X
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.errors",
+    # lammpsgran/sweep/ became a package: every name is still lammpsgran.sweep.X
+    ("lammpsgran.sweep", "lammpsgran.sweep.errors",
      ("SweepError", "PointError", "SweepInterrupted")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.grid",
+    ("lammpsgran.sweep", "lammpsgran.sweep.grid",
      ("parse_grid_item", "parse_values", "toml_value")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.definition",
+    ("lammpsgran.sweep", "lammpsgran.sweep.definition",
      ("SWEEP_FILE", "SEED_KEY", "FORMAT", "Point", "SweepSpec", "define", "load_spec")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.table",
+    ("lammpsgran.sweep", "lammpsgran.sweep.table",
      ("RESULTS_CSV", "RESULTS_PARQUET", "MANIFEST_COLUMNS", "EXIT_OK", "EXIT_FAILED",
       "EXIT_UNSTABLE", "parse_cell", "write_table", "read_table", "read_means", "as_table",
       "exit_status")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.directory",
+    ("lammpsgran.sweep", "lammpsgran.sweep.directory",
      ("CHANGED", "run_state", "Plan", "prepare")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.task", ("collect_row", "run_point")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.executor",
+    ("lammpsgran.sweep", "lammpsgran.sweep.task", ("collect_row", "run_point")),
+    ("lammpsgran.sweep", "lammpsgran.sweep.executor",
      ("DEFAULT_RETRIES", "SweepExecutor", "SweepJob")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.clusters",
+    ("lammpsgran.sweep", "lammpsgran.sweep.clusters",
      ("CLUSTERS", "local_workers", "jobqueue_cluster", "start_session")),
-    ("lammpsgran.studies.sweep", "lammpsgran.studies.sweep.run", ("sweep",)),
+    ("lammpsgran.sweep", "lammpsgran.sweep.run", ("sweep",)),
 ]
 
 

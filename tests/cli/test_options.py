@@ -76,7 +76,7 @@ def test_every_input_error_exits_2():
     from lammpsgran.elastic.errors import ElasticInputError
     from lammpsgran.rundir.lifecycle import RunDirError
     from lammpsgran.scene import SceneError
-    from lammpsgran.studies.sweep import PointError, SweepError
+    from lammpsgran.sweep import PointError, SweepError
     from lammpsgran.timestep import NoStableStep
     errors = [SceneError("contact.kn", -1, "must be > 0"), SweepError("--grid", "x", "a list"),
               AnalysisInputError("start", -2.0, "a time >= 0 [s]"),

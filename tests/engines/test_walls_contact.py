@@ -1,7 +1,7 @@
 """A wall's own contact (``[walls.contact]``): its parameters act on the pairs of a free disk
 and a wall or wheel disk only, on both engines, for every contact law; a scene without it
 runs exactly as before.  (That the engines agree with it on a 30-disk box and a 100-disk
-couette: ``tests/studies/test_crosscheck.py::test_walls_with_their_own_contact_agree``.)"""
+couette: ``tests/verify/test_crosscheck.py::test_walls_with_their_own_contact_agree``.)"""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.scene import SceneError, load_scene
-from tests.studies.test_crosscheck import LAWS, TOUCHING
+from tests.verify.test_crosscheck import LAWS, TOUCHING
 
 OMEGA0 = 60.0       # rad/s: the disk's spin on the floor
 

@@ -1,7 +1,7 @@
 """Hertz-Mindlin: the law's own collision against Hertz's closed form and an independent
 integration, and real LAMMPS runs against the law (contact time, its v^(-1/5), the
 restitution at the automatic dt).  The two engines' agreement is in
-``tests/studies/test_crosscheck.py`` (two-disk, three-disk, bounce, a 30-disk box, a
+``tests/verify/test_crosscheck.py`` (two-disk, three-disk, bounce, a 30-disk box, a
 100-disk couette with its wheel; with and without [walls.contact])."""
 
 from __future__ import annotations

@@ -258,7 +258,7 @@ def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
     from lammpsgran.engines.orchestrator import run_scene
     from lammpsgran.rundir import iter_frames
     from lammpsgran.scene import SceneError, load_scene, schema
-    from lammpsgran.studies.tradeoff import LAWS
+    from lammpsgran.timestep.evidence.tradeoff import LAWS
 
     assert "restitution-spring" not in REGISTRY
     exec(compile(readme_law_example(), "README.md", "exec"), {"__name__": "restitution_spring"})

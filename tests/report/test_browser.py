@@ -212,9 +212,10 @@ def test_sweep_page_loads_cleanly(tmp_path):
     figure loads, the replica figures behind the toggle too, and nothing errs."""
     from lammpsgran.analysis.summary import OBSERVABLES
     out = tmp_path / "sw"
-    lammpsgran.sweep("box", {"contact.mu": [0.1, 0.5]}, out, seeds=2, workers=2,
-                     set=["particles.count=30", "run.steps=300"])
-    from lammpsgran.studies.sweep_report import sweep_report
+    from lammpsgran.sweep import sweep
+    sweep("box", {"contact.mu": [0.1, 0.5]}, out, seeds=2, workers=2,
+          set=["particles.count=30", "run.steps=300"])
+    from lammpsgran.report.sweep_report import sweep_report
     # the page alone (the runs' own pages are test_run_report_loads_cleanly's)
     images = _assert_clean(sweep_report(out, run_reports=False))
     names = [Path(i["src"]).name for i in images if i["src"].startswith("figures/")]

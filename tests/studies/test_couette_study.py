@@ -21,7 +21,7 @@ import pytest
 from lammpsgran.analysis.base import AnalysisInputError
 from lammpsgran.analysis.transition import crossing, fluidity_length, locate_transition
 from lammpsgran.studies import couette_study as cs
-from lammpsgran.studies import couette_study_report as rep
+from lammpsgran.report import couette_study_report as rep
 from lammpsgran.studies.couette_study import define, parse_fractions, parse_omegas
 
 
@@ -34,7 +34,7 @@ FIGURES = ("transition", "decay-length", "rate-independence", "force-distributio
 def quick(tmp_path_factory):
     pytest.importorskip("distributed")
     out = tmp_path_factory.mktemp("study")
-    study = cs.run_study(out, define(quick=True), workers=2)
+    study = cs.run_study(out, define(quick=True), workers=2, write_page=rep.write_report)
     return out, study
 
 
@@ -97,14 +97,14 @@ def test_finished_only_reports_without_running(tmp_path):
     other, even when no point of it is steady yet."""
     pytest.importorskip("distributed")
     one = dict(quick=True, omegas="2", experiment="none", mus="none", seeds=1, duration=0.05)
-    study = cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1,
+    study = cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1, write_page=rep.write_report,
                          finished_only=True)
     assert study["points"] == [] and len(study["missing"]) == 1
     assert study["missing"][0]["state"] == "new"
     assert "Not done" in (tmp_path / "report.html").read_text()
     assert not any(tmp_path.rglob("traj.dump"))
-    cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1)      # one real run
-    study = cs.run_study(tmp_path, define(fractions="0.8,0.76", **one), workers=1,
+    cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1, write_page=rep.write_report)      # one real run
+    study = cs.run_study(tmp_path, define(fractions="0.8,0.76", **one), workers=1, write_page=rep.write_report,
                          finished_only=True)
     assert [p["phi_nominal"] for p in study["missing"] and study["points"]] == [0.8]
     assert [(m["phi"], m["state"]) for m in study["missing"]] == [(0.76, "new")]
@@ -123,10 +123,10 @@ def test_a_run_not_steady_is_continued_and_kept(tmp_path):
     pytest.importorskip("distributed")
     from lammpsgran import open_run
     from lammpsgran.rundir import lifecycle
-    from lammpsgran.studies.sweep.directory import run_state as point_state
+    from lammpsgran.sweep.directory import run_state as point_state
     spec = define(fractions="0.8", quick=True, omegas="2", experiment="none", mus="none",
                   seeds=2, duration=0.05, extend=1)
-    study = cs.run_study(tmp_path, spec, workers=2)
+    study = cs.run_study(tmp_path, spec, workers=2, write_page=rep.write_report)
     longer = [p for p in study["points"] if p["duration"] > 0.06]
     assert longer, "no run was continued: both 0.05 s runs were steady"
     for p in longer:
@@ -145,7 +145,7 @@ def test_a_run_not_steady_is_continued_and_kept(tmp_path):
     assert f"{len(longer)} run{'s' if len(longer) != 1 else ''} continued" in page
     stamps = {p["rundir"]: (Path(p["rundir"]) / "manifest.json").stat().st_mtime_ns
               for p in study["points"]}
-    again = cs.run_study(tmp_path, spec, workers=1)
+    again = cs.run_study(tmp_path, spec, workers=1, write_page=rep.write_report)
     assert {p["rundir"]: (Path(p["rundir"]) / "manifest.json").stat().st_mtime_ns
             for p in again["points"]} == stamps          # nothing ran or was extended again
     # the page quotes the whole study: both sessions, not only the last one

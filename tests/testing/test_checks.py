@@ -214,7 +214,7 @@ def test_engines_agree_and_a_disagreement_names_frame_atom_and_law():
     both = assert_engines_agree("two-disk", steps=2000, tol_d=1e-9)
     assert both.lammps_manifest["status"] == both.numpy_manifest["status"] == "ok"
     # the Lennard-Jones gas is the most chaotic scene: rounding differences between the
-    # engines (the order of force sums) pass 1e-9 d after ~1800 steps here (tests/studies/
+    # engines (the order of force sums) pass 1e-9 d after ~1800 steps here (tests/verify/
     # test_crosscheck.py), a real disagreement of the kind a user meets
     with pytest.raises(CheckFailed) as info:
         assert_engines_agree("lj-gas", steps=2500, tol_d=1e-9, dump_every=100)

@@ -17,7 +17,7 @@ import pytest
 import lammpsgran
 from lammpsgran import timestep as T
 from lammpsgran.laws import Pair, make_law
-from lammpsgran.studies.tradeoff import collision_observables
+from lammpsgran.timestep.evidence.tradeoff import collision_observables
 
 D = 7.4e-3
 MASS = 1200.0 * math.pi * (D / 2) ** 2 * 0.003

@@ -10,7 +10,7 @@ the time between the crossings of zero gap of the incoming and outgoing free-fli
 (the definition :mod:`lammpsgran.timestep` bounds).  The build: cached, rebuilt by source,
 and without a compiler the gran/hooke fallback with its warning in the manifest.  (The
 equivalence with the NumPy engine to 1e-9 of a diameter on two-disk, three-disk, bounce, box
-and annulus scenes is :mod:`tests.studies.test_crosscheck`, whose ciamarra cases run this
+and annulus scenes is :mod:`tests.verify.test_crosscheck`, whose ciamarra cases run this
 plugin; a short couette is here.)
 """
 
@@ -118,7 +118,7 @@ def test_short_couette_agrees_with_the_numpy_engine(tmp_path):
     """The couette scene itself (1150 disks, frozen walls, the turning wheel), 1000 steps
     from its packing (no settling, to keep it cheap): LAMMPS with the plugin and the NumPy
     engine's exact law within 1e-9 of a diameter, the contact forces of single() too."""
-    from tests.studies.test_crosscheck import check_agreement, run_both
+    from tests.verify.test_crosscheck import check_agreement, run_both
     data = load_scene("couette", ["run.steps=1000", "run.dump_every=250", "run.settle=0"])
     from lammpsgran.scene.model import scene_data
     plan, ldir, ndir, d = run_both(scene_data(data), tmp_path)
@@ -183,7 +183,7 @@ def test_without_a_compiler_the_run_falls_back_and_says_so(tmp_path, monkeypatch
     e_th, tc_th = ciamarra_collision(KN, 1e4, m_eff)
     assert e == pytest.approx(e_th, rel=5e-3) and tc > 1.1 * tc_th
     page = write_report([out]).read_text()
-    assert "in.lammps runs a fallback" in page and "no C++ compiler" in page
+    assert "LAMMPS runs a fallback" in page and "no C++ compiler" in page
 
 
 def test_plugin_command_line(tmp_path, capsys):

@@ -227,7 +227,7 @@ def test_stability_sweep_measures_each_integrators_bound():
     Lennard-Jones oscillation up to about the seed's 1/w (finite amplitude: 0.81), and a
     damped lasting contact (``rest``) is unstable at every dt; the predictor-corrector's
     damped bound holds to within 10%."""
-    from lammpsgran.studies.stability import StabilitySweep
+    from lammpsgran.timestep.evidence.stability import StabilitySweep
     lj = StabilitySweep().compute("lj-pair", engine="numpy", n=4, dt_min=0.5 / 702.45,
                                   dt_max=1.3 / 702.45,
                                   overrides=["run.integrator=midpoint"])

@@ -16,9 +16,9 @@ import pytest
 import lammpsgran
 from lammpsgran.plan import SETTLE_AUTO_CHUNKS, make_plan
 from lammpsgran.scene.model import load_scene
-from lammpsgran.studies import crosscheck
+from lammpsgran.verify import crosscheck
 
-from tests.studies.test_crosscheck import LAWS, check_agreement, fixed_dt, lj_quarter_dt
+from tests.verify.test_crosscheck import LAWS, check_agreement, fixed_dt, lj_quarter_dt
 
 
 OVERLAP_BOUND = 1e-3      # largest overlap of the first frame, of the smallest diameter

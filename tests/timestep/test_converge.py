@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from lammpsgran.studies.converge import (DT_KEY, converge, evaluate, load_evidence,
+from lammpsgran.timestep.evidence.converge import (DT_KEY, converge, evaluate, load_evidence,
                                          timestep_error)
-from lammpsgran.studies.sweep import SweepError
+from lammpsgran.sweep import SweepError
 
 DTS = [1e-6, 2e-6, 4e-6, 8e-6, 1.6e-5]
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from lammpsgran.studies.sweep import (PointError, SweepError, SweepExecutor, define,
+from lammpsgran.sweep import (PointError, SweepError, SweepExecutor, define,
                                       exit_status, jobqueue_cluster, parse_values, read_table,
                                       run_state, sweep, write_table)
 
@@ -105,7 +105,7 @@ def test_product_zip_seeds_and_names():
 def test_a_definition_reads_back_equal_from_sweep_toml(tmp_path):
     import numpy as np
     from lammpsgran import load_scene
-    from lammpsgran.studies.sweep import load_spec, prepare
+    from lammpsgran.sweep import load_spec, prepare
     spec = define(load_scene("box", SMALL), {"contact.mu": np.linspace(0.1, 0.3, 3),
                                              "run.gravity": [(0.0, -9.81), (0.0, -1.62)]})
     prepare(spec, tmp_path / "sw")
@@ -139,7 +139,7 @@ def test_invalid_point_exits_2_naming_point_and_key_before_anything_runs(tmp_pat
 # --------------------------------------------------------- run state and the task itself
 def test_run_state_and_run_point_on_real_runs(tmp_path, monkeypatch):
     import lammpsgran
-    from lammpsgran.studies.sweep import prepare, run_point
+    from lammpsgran.sweep import prepare, run_point
     spec = define("box", {"contact.mu": [0.3]}, set=SMALL)
     plan = prepare(spec, tmp_path / "sw")
     job = plan.jobs[0]
@@ -443,7 +443,7 @@ def test_jobqueue_local_stand_in_runs_a_sweep(tmp_path):
 def test_report_averages_replicas_and_draws_only_observables(tmp_path, client, cli):
     import math
     from lammpsgran.analysis.summary import OBSERVABLES
-    from lammpsgran.studies.sweep import read_means
+    from lammpsgran.sweep import read_means
     out = tmp_path / "rep"
     sweep("box", {"contact.mu": [0.1, 0.5]}, out, set=SMALL, seeds=2, client=client)
     rows, means = read_table(out), read_means(out)

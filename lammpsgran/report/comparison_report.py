@@ -1,14 +1,15 @@
-"""The comparison view: LAMMPS against NumPy against analytic for one scene, with the
-stability sweep and the trade-off chart, as one HTML page (``lammpsgran report --compare``).
+"""The comparison page: LAMMPS against NumPy against analytic for one scene, with the
+stability sweep and the trade-off chart, as one HTML page (``lammpsgran report --compare``);
+a view of :func:`lammpsgran.verify.comparison.compare_all`'s numbers.
 
 Sections:
 
 1. the two engines' runs (snapshots, energy) from the same initial state over the window
-   the scene calls for (:mod:`lammpsgran.studies.window`: a collision scene to the end of its
+   the scene calls for (:mod:`lammpsgran.verify.window`: a collision scene to the end of its
    first contact episode, a flow until its chaos baseline loses agreement), what the window
    held (contact-steps, distinct contacts, peak force; flagged when it held no contact), and
    their agreement: to the last bit, said so with why, or the differences plotted where they
-   are nonzero (:mod:`lammpsgran.studies.crosscheck`, with a flow's chaos baseline);
+   are nonzero (:mod:`lammpsgran.verify.crosscheck`, with a flow's chaos baseline);
 2. for a collision scene (:func:`lammpsgran.scene.kind.scene_kind`), the collision: its
    restitution and contact time measured from each run beside the exact law's
    (:mod:`lammpsgran.analysis.collision`);
@@ -16,8 +17,8 @@ Sections:
    (the exact law, which LAMMPS runs too -- ciamarra as the gran/ciamarra plugin, or its
    gran/hooke mapping where the plugin cannot be built), the linear stability bound (ours and the
    seed report's), what ``dt = "auto"`` picked and the error it keeps;
-4. the stability sweep on both engines (:mod:`lammpsgran.studies.stability`);
-5. the trade-off chart for the scene's law on both engines (:mod:`lammpsgran.studies.tradeoff`),
+4. the stability sweep on both engines (:mod:`lammpsgran.timestep.evidence.stability`);
+5. the trade-off chart for the scene's law on both engines (:mod:`lammpsgran.timestep.evidence.tradeoff`),
    whose errors are against the analytic law for a collision scene.
 """
 
@@ -32,7 +33,6 @@ from lammpsgran.report import blocks
 
 
 
-STABILITY_DURATION = 0.1   # s, per stability case on the comparison page
 
 
 def stability_figure(sweeps: dict, path: Path) -> Path:
@@ -317,53 +317,35 @@ def gravity_note(res) -> str:
 def comparison_page(scene, out: Path, *, steps: int | None = None, overrides=None,
                     stability_cases: int = 8, tradeoff_points: int = 4,
                     stability_duration: float | None = None, progress=print):
-    """Run everything and write ``out`` (an HTML file; figures and runs beside it); returns
-    ``(out, the engines' CompareResult)``.  ``steps`` None: the engines are compared over the
-    window the scene calls for (:mod:`lammpsgran.studies.window`)."""
-    from lammpsgran.studies import stability
-    from lammpsgran.studies import tradeoff
-    from lammpsgran.studies.crosscheck import compare
-    from lammpsgran.engines.orchestrator import prepare
+    """Run everything (:func:`lammpsgran.verify.comparison.compare_all`) and write ``out``
+    (an HTML file; figures and runs beside it); returns ``(out, the engines'
+    CompareResult)``.  ``steps`` None: the engines are compared over the window the scene
+    calls for (:mod:`lammpsgran.verify.window`)."""
     from lammpsgran.report.run_report import write_report
-    from lammpsgran.scene.model import load_scene
+    from lammpsgran.scene.kind import FLOW
+    from lammpsgran.timestep.evidence import tradeoff
+    from lammpsgran.verify.comparison import compare_all
+    from lammpsgran.verify.crosscheck import plot
 
     out = Path(out)
     work = out.parent / (out.stem + "-runs")
-    work.mkdir(parents=True, exist_ok=True)
     figs = out.parent / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    sc = load_scene(scene, list(overrides or []))
-    plan, _ = prepare(sc, work / "plan")
-    progress(f"[1/4] LAMMPS and NumPy from the same state ({sc.name}, "
-             + (f"{steps} steps" if steps else "window chosen from the scene") + ")")
-    res = compare(sc.to_dict(), steps, work / "compare")
-    progress(f"      compared {res.steps} steps: {res.window.rule}; "
-             + ("exercised" if res.exercised else "NOT EXERCISED (no contact)"))
-    progress("[2/4] analytic numbers")
-    rows = analytic_rows(plan)
-    # each case need not last the whole scene: 0.1 s (or less) shows a blow-up
-    dur = stability_duration or min(plan.duration, STABILITY_DURATION)
-    progress(f"[3/4] stability sweep, {stability_cases} cases of {dur:.3g} s per engine")
-    sweeps = {e: stability.StabilitySweep().compute(sc, engine=e, n=stability_cases,
-                                                    duration=dur)
-              for e in ("lammps", "numpy")}
+    c = compare_all(scene, work, steps=steps, overrides=overrides,
+                    stability_cases=stability_cases, tradeoff_points=tradeoff_points,
+                    stability_duration=stability_duration, progress=progress)
+    res, plan, sweeps = c.engines, c.plan, c.sweeps
     stab_png = stability_figure(sweeps, figs / f"{out.stem}-stability.png")
-    progress(f"[4/4] trade-off, {tradeoff_points} timesteps per engine")
-    fracs = tuple(np.geomspace(tradeoff.FRACTIONS[0], tradeoff.FRACTIONS[-1], tradeoff_points))
-    pts = tradeoff.sweep(sc, laws=(plan.law.model,), fractions=fracs)
-    trade_png = tradeoff.chart(pts, figs / f"{out.stem}-tradeoff.png", f"{sc.name}: error "
-                               "against cost")
-    tradeoff.write_csv(pts, out.parent / f"{out.stem}-tradeoff.csv")
-
-    from lammpsgran.studies.crosscheck import plot
-    from lammpsgran.scene.kind import FLOW
+    trade_png = tradeoff.chart(c.tradeoff, figs / f"{out.stem}-tradeoff.png",
+                               f"{c.scene.name}: error against cost")
+    tradeoff.write_csv(c.tradeoff, out.parent / f"{out.stem}-tradeoff.csv")
     cmp_png = plot(res, figs / f"{out.stem}-compare.png")
     col_png = collision_figure(res, figs / f"{out.stem}-contacts.png")
     sections = engine_blocks(res, plan, cmp_png, col_png)
     if res.window.kind != FLOW:
         sections += collision_blocks(res, plan.law)
     sections += [
-        blocks.heading("Analytic"), blocks.table(rows),
+        blocks.heading("Analytic"), blocks.table(analytic_rows(plan)),
         blocks.heading("Stability"),
         blocks.table([(eng, f"{sw.measured_dt_max:.4g} s" if sw.measured_dt_max else "none stable",
                  f"{sw.bound.dt:.4g} s", f"{sw.bound.seed_dt:.4g} s")
@@ -376,10 +358,5 @@ def comparison_page(scene, out: Path, *, steps: int | None = None, overrides=Non
              "engines (log-log); data in the CSV beside this page."),
     ]
     path = write_report([work / "compare" / "lammps", work / "compare" / "numpy"], out,
-                        extra=sections, title=f"comparison: {sc.name}")
+                        extra=sections, title=f"comparison: {c.scene.name}")
     return path, res
-
-
-def comparison_report(scene, out: Path, **kw) -> Path:
-    """:func:`comparison_page`, returning the page's path only."""
-    return comparison_page(scene, out, **kw)[0]

@@ -27,7 +27,7 @@ import pytest
 
 from lammpsgran.rundir import lifecycle
 from lammpsgran.rundir.checkpoint import list_checkpoints
-from lammpsgran.studies.sweep import read_table
+from lammpsgran.sweep import read_table
 
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 

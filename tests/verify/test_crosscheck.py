@@ -30,8 +30,8 @@ import pytest
 
 from lammpsgran.rundir import format as rd
 from lammpsgran.engines.orchestrator import execute
-from lammpsgran.studies import crosscheck
-from lammpsgran.studies.crosscheck import divergence, like_for_like
+from lammpsgran.verify import crosscheck
+from lammpsgran.verify.crosscheck import divergence, like_for_like
 from lammpsgran.scene.model import load_scene
 
 pytestmark = pytest.mark.lammps   # runs real LAMMPS

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .sweep import SweepError, read_table, sweep
+from lammpsgran.sweep import SweepError, read_table, sweep
 from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 EVIDENCE_FILE, CHART_FILE, LADDER_DIR = "converge.json", "converge.png", "ladder"

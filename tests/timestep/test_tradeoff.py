@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from lammpsgran.studies.tradeoff import read_csv
+from lammpsgran.timestep.evidence.tradeoff import read_csv
 import pytest
 
 

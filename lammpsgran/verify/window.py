@@ -13,7 +13,7 @@ A comparison of free flight cannot fail, so the window must hold what the scene 
   (fewer if the window would need more than :data:`MAX_FRAMES`).
 * **flow** (many disks, chaotic): until the chaos baseline -- the NumPy engine against
   itself with every free disk nudged by one ulp -- has lost agreement to
-  :data:`lammpsgran.studies.divergence.TOLERANCE` (the engines' rounding differences grow no
+  :data:`lammpsgran.verify.divergence.TOLERANCE` (the engines' rounding differences grow no
   faster than that), plus :data:`FLOW_MARGIN` of it, so the page shows whether LAMMPS
   against NumPy separates at the baseline's rate.  The two NumPy runs step in lockstep in
   memory; their frame-by-frame difference is the baseline the page draws.
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lammpsgran.scene.kind import COLLISION, FLOW, scene_kind
-from lammpsgran.studies.divergence import relative_difference
+from lammpsgran.verify.divergence import relative_difference
 
 FRAMES_PER_CONTACT = 20   # dumped frames over the first contact episode (at least)
 TARGET_FRAMES = 200       # dumped frames over a window without an episode to resolve
@@ -47,7 +47,7 @@ class Window:
     steps of the first contact episode (None: no contact / it did not end); ``horizon``: the
     step at which the chaos baseline lost agreement (flows; None if it never did);
     ``baseline``: that baseline's frame-by-frame difference (a
-    :class:`lammpsgran.studies.divergence.Divergence`, flows only)."""
+    :class:`lammpsgran.verify.divergence.Divergence`, flows only)."""
 
     kind: str
     steps: int
@@ -142,7 +142,7 @@ def nudged(system):
 def flow_window(plan, diameter: float, tol: float) -> Window:
     """The window of a flow (module docstring); ``plan``: the NumPy engine's; ``diameter``
     [m]: the unit of position differences; ``tol``: the agreement the baseline must lose."""
-    from lammpsgran.studies.divergence import Divergence
+    from lammpsgran.verify.divergence import Divergence
     ma, a, sa = _engine_state(plan)
     mb, b, sb = _engine_state(plan, nudged(plan.system))
     n = plan.steps

@@ -1,6 +1,6 @@
 """The results table: one row per run in ``results.csv`` (and ``results.parquet`` when
 pyarrow is installed), one row per point in ``results-mean.csv``
-(:mod:`lammpsgran.studies.sweep_means`); :func:`write_table`, :func:`read_table`,
+(:mod:`lammpsgran.sweep.means`); :func:`write_table`, :func:`read_table`,
 :func:`read_means`, :func:`as_table` (a DataFrame when pandas is installed), ``parse_cell``,
 and :func:`exit_status` (0 every run ok, 1 some failed, 3 some went unstable)."""
 
@@ -71,8 +71,8 @@ def _csv(rows: list[dict], cols: list[str]) -> bytes:
 
 def write_table(rows: list[dict], out, keys: list[str]) -> list[Path]:
     """``results.csv`` (always), ``results-mean.csv`` (one row per point, averaged over the
-    replicas: :mod:`lammpsgran.studies.sweep_means`) and ``results.parquet`` (when pyarrow is installed)."""
-    from lammpsgran.studies.sweep_means import MEANS_CSV, aggregate, columns
+    replicas: :mod:`lammpsgran.sweep.means`) and ``results.parquet`` (when pyarrow is installed)."""
+    from lammpsgran.sweep.means import MEANS_CSV, aggregate, columns
     out = Path(out)
     cols = _columns(rows, keys)
     _write_atomic(out / RESULTS_CSV, _csv(rows, cols))
@@ -116,10 +116,10 @@ def read_table(sweepdir, name: str = RESULTS_CSV) -> list[dict]:
 def read_means(sweepdir) -> list[dict]:
     """``SWEEPDIR/results-mean.csv``: one row per point, each quantity's mean over the
     replicas with ``_sem`` (across replicas) and ``_err`` (within-run blocks), as
-    :mod:`lammpsgran.studies.sweep_means` describes; computed from ``results.csv`` for a sweep written before
+    :mod:`lammpsgran.sweep.means` describes; computed from ``results.csv`` for a sweep written before
     the file existed.  The report and the study commands read a sweep's means through this;
     in a notebook ``pandas.read_csv("SWEEPDIR/results-mean.csv")`` reads the same table."""
-    from lammpsgran.studies.sweep_means import MEANS_CSV, aggregate
+    from lammpsgran.sweep.means import MEANS_CSV, aggregate
     sweepdir = Path(sweepdir)
     if (sweepdir / MEANS_CSV).is_file():
         return read_table(sweepdir, MEANS_CSV)

@@ -19,7 +19,7 @@ plus ``n_runs`` (replicas in the sweep) and ``n_ok`` (those that ended ``ok``), 
 ``wall_per_sim_s``: wall seconds per simulated second (``wall_time / (steps_done * dt)``).
 Units are those of ``results.csv`` (:data:`lammpsgran.analysis.summary.OBSERVABLES`).  The
 sweep writes the file with ``results.csv``; ``lammpsgran report``, the study commands and a
-notebook read it the same way (:func:`lammpsgran.studies.sweep.read_means`, or
+notebook read it the same way (:func:`lammpsgran.sweep.read_means`, or
 ``pandas.read_csv``).
 """
 

@@ -1,7 +1,7 @@
 """The frame-by-frame difference of two run directories (or two runs in memory): the
 largest relative differences in positions (per diameter), velocities, spins and forces, and
-how long positions agree to :data:`TOLERANCE`.  Used by :mod:`lammpsgran.studies.crosscheck`
-(LAMMPS against NumPy) and :mod:`lammpsgran.studies.window` (the chaos baseline)."""
+how long positions agree to :data:`TOLERANCE`.  Used by :mod:`lammpsgran.verify.crosscheck`
+(LAMMPS against NumPy) and :mod:`lammpsgran.verify.window` (the chaos baseline)."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import math
 import pytest
 
 from lammpsgran.laws.lennard_jones import lj_force, lj_stiffness
-from lammpsgran.studies import stability as S
+from lammpsgran.timestep.evidence import stability as S
 from lammpsgran.analysis.base import NotComputedError
 from lammpsgran.plan import make_plan
 from lammpsgran.scene.model import load_scene

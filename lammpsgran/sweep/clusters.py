@@ -199,6 +199,6 @@ def start_session(*, workers: int | None = None, scheduler: str | None = None,
         c = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                          dashboard_address=":0", host="127.0.0.1")
     client = Client(c)
-    from lammpsgran.studies._worker_plugins import DieWithDriver
+    from lammpsgran.sweep.worker_plugins import DieWithDriver
     client.register_plugin(DieWithDriver())
     return _Session(client, c, f"{n} local worker process{'es' if n > 1 else ''}", True)

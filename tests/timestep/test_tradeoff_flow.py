@@ -11,7 +11,7 @@ from importlib.resources import files
 
 import pytest
 
-from lammpsgran.studies.tradeoff_flow import (EvidenceError, all_methods, from_converge,
+from lammpsgran.timestep.evidence.tradeoff_flow import (EvidenceError, all_methods, from_converge,
                                               gather, points, winners, winners_markdown)
 
 SHIPPED = files("lammpsgran") / "data" / "flow-dt.json"
@@ -142,7 +142,7 @@ def test_the_shipped_couette_evidence_renders(cli, tmp_path):
 def test_converge_records_the_law_its_runs_integrated(tmp_path):
     """New evidence says which law the engine ran, so the chart's caption need not guess:
     the plugin, its fallback (the warning the deck wrote) or a law stock LAMMPS has."""
-    from lammpsgran.studies.converge import law_as_run
+    from lammpsgran.timestep.evidence.converge import law_as_run
     law = {"model": "ciamarra", "kn": 3200.0}
 
     def run(name, engine="lammps", **notes):

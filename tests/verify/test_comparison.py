@@ -10,7 +10,7 @@ import pytest
 
 from lammpsgran.scene.kind import FLOW_MIN_DISKS, is_flow, scene_kind
 from lammpsgran.scene.model import builtin_names
-from lammpsgran.studies.crosscheck import compare
+from lammpsgran.verify.crosscheck import compare
 
 
 def test_scene_kind_is_a_rule_on_the_free_disks():
@@ -40,7 +40,7 @@ def _numpy_plan(name, overrides=()):
     import dataclasses
     from lammpsgran.plan import make_plan
     from lammpsgran.scene.model import load_scene
-    from lammpsgran.studies.crosscheck import like_for_like
+    from lammpsgran.verify.crosscheck import like_for_like
     plan = make_plan(load_scene(name, list(overrides)))
     law, wall_law = like_for_like(plan)
     return dataclasses.replace(plan, law=law, wall_law=wall_law)
@@ -50,7 +50,7 @@ def test_collision_window_ends_after_the_contact():
     """two-disk (NumPy scout only): the 1 cm gap closes at 0.2 m/s, i.e. at t = 0.05 s, step
     7403 of 6.754 us; the contact lasts ~t_c = 0.675 ms (100 steps); the window adds its
     margin and resolves the contact with FRAMES_PER_CONTACT frames."""
-    from lammpsgran.studies import window as win
+    from lammpsgran.verify import window as win
     plan = _numpy_plan("two-disk")
     w = win.choose_window(plan, 0.01, 1e-9)
     assert w.kind == "collision" and w.scene_steps == plan.steps
@@ -67,7 +67,7 @@ def test_collision_window_ends_after_the_contact():
 def test_flow_window_runs_until_the_chaos_baseline_separates():
     """lj-gas (NumPy only): the baseline loses 1e-9 of a diameter at some step h; the
     window is 25% longer, and the baseline it recorded agrees until just before h."""
-    from lammpsgran.studies import window as win
+    from lammpsgran.verify import window as win
     plan = _numpy_plan("lj-gas")
     w = win.choose_window(plan, 0.008, 1e-9)
     assert w.kind == "flow" and w.horizon is not None

@@ -11,7 +11,7 @@ A sweep is a scene, fixed overrides (``--set``), a grid of keys (their product, 
     p000_mu=0.1/ ...  one run directory per run (``lammpsgran.run``), named from its point
     results.csv       one row per run; results.parquet too when pyarrow is installed
     results-mean.csv  one row per point: means over the replicas (particles.seed) with their
-                      errors (:mod:`lammpsgran.studies.sweep_means`, :func:`read_means`)
+                      errors (:mod:`lammpsgran.sweep.means`, :func:`read_means`)
 
 Each run is one Dask task calling :func:`lammpsgran.run` in a worker process (in-process LAMMPS,
 or ``mpiexec`` with ``np`` ranks), so the GIL never matters and the same code runs on a
@@ -30,7 +30,7 @@ the run directories.  The sweep directory must be on a file system every worker 
 The API: :func:`define` (validate a sweep), :func:`sweep` (run it, blocking, returning the
 table) and :class:`SweepExecutor` (submit it to a Dask client you own).
 
-Which file holds what (every name is re-exported here, so ``lammpsgran.studies.sweep.define``
+Which file holds what (every name is re-exported here, so ``lammpsgran.sweep.define``
 and the like keep working), in import order -- a file imports only files listed before it:
 
 - ``errors.py``: ``SweepError``, ``PointError``, ``SweepInterrupted``.

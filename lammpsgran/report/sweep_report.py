@@ -4,7 +4,7 @@ What is drawn, and how:
 
 * **Replicas** (runs that differ only in ``particles.seed``: ``--seeds N`` or a grid over
   the key) are one point: its mean with the standard error across replicas as the error bar
-  (``results-mean.csv``, :mod:`.sweep_means`).  A point with a single run shows the run's own
+  (``results-mean.csv``, :mod:`lammpsgran.sweep.means`).  A point with a single run shows the run's own
   block-averaging error instead, and the caption says which.  A toggle on the page shows the
   replicas faintly behind the means.
 * **Observables only**: the summary observables of ``lammpsgran analyze``, labelled with
@@ -27,8 +27,8 @@ import math
 import tomllib
 from pathlib import Path
 
-from .sweep import RESULTS_CSV, SWEEP_FILE, read_means, read_table
-from .sweep_means import COST, MEANS_CSV, cost, replica_key
+from lammpsgran.sweep import RESULTS_CSV, SWEEP_FILE, read_means, read_table
+from lammpsgran.sweep.means import COST, MEANS_CSV, cost, replica_key
 
 HEAT_MIN = 5           # both keys with more than 4 values: a heat map
 COST_LABEL = "wall time per simulated second [s/s]"

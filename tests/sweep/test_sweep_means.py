@@ -8,8 +8,8 @@ import math
 import pytest
 
 from lammpsgran.analysis.summary import BOOKKEEPING, OBSERVABLES, UNITS, keys, label
-from lammpsgran.studies.sweep_means import aggregate, block_error, columns, cost, mean_sem
-from lammpsgran.studies.sweep_report import key_label, layout, observables
+from lammpsgran.sweep.means import aggregate, block_error, columns, cost, mean_sem
+from lammpsgran.report.sweep_report import key_label, layout, observables
 
 
 def _row(mu, seed, p, p_err, status="ok", **extra):

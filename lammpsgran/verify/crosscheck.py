@@ -2,7 +2,7 @@
 
 Both engines start from the same :class:`~lammpsgran.setup.system.System` (one Plan), so any
 difference is a difference in the physics they apply.  They run over the window the scene
-calls for (:mod:`lammpsgran.studies.window`), or the steps asked for; the result says whether
+calls for (:mod:`lammpsgran.verify.window`), or the steps asked for; the result says whether
 that window exercised a contact at all (a comparison of free flight cannot fail), whether the
 engines agreed to the last bit, and where they first did not.  For every dumped frame the report
 gives the largest relative difference in positions (per diameter), velocities, angular
@@ -37,7 +37,7 @@ from lammpsgran.plotting import write_json
 
 # the frame-by-frame difference of two runs has its own module (the window's chaos baseline
 # uses it too); its names are this module's as well
-from lammpsgran.studies.divergence import (  # noqa: F401
+from lammpsgran.verify.divergence import (  # noqa: F401
     TOLERANCE, Divergence, divergence, relative_difference)
 
 
@@ -59,7 +59,7 @@ def contact_agreement(dir_a, dir_b) -> dict:
 @dataclass
 class CompareResult:
     """What :func:`compare` found.  ``window``: the compared steps and why
-    (:class:`lammpsgran.studies.window.Window`); ``activity``: what the window's contacts held
+    (:class:`lammpsgran.verify.window.Window`); ``activity``: what the window's contacts held
     (LAMMPS's dumps, :class:`lammpsgran.analysis.collision.ContactActivity`); ``collision``:
     the first binary collision measured in each engine's run (``{"lammps": ..., "numpy":
     ...}``, each a :class:`lammpsgran.analysis.collision.Collision` dict or the reason there
@@ -224,7 +224,7 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     """Run ``scene`` in both engines from the same System; write and return the comparison.
 
     ``steps`` None: the window is chosen from the scene
-    (:func:`lammpsgran.studies.window.choose_window`: a collision scene to the end of its
+    (:func:`lammpsgran.verify.window.choose_window`: a collision scene to the end of its
     first contact episode and a margin, a flow until the chaos baseline loses agreement);
     else exactly ``steps`` steps, whatever they hold.  ``dump_every``: the compared frames'
     interval (default: the window's).  The result says whether the window was exercised
@@ -240,7 +240,7 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
     from lammpsgran.plan import make_plan
     from lammpsgran.scene.kind import FLOW
     from lammpsgran.scene.model import load_scene
-    from lammpsgran.studies import window as win
+    from lammpsgran.verify import window as win
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
