@@ -353,7 +353,7 @@ def _frame_list(frames, n: int) -> list[int]:
 def frame_times(run) -> tuple[float, float, int]:
     """(first, last frame time [s], number of frames) of a run's ``traj.dump`` (from the
     headers alone)."""
-    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    dt = float(run.manifest.dt or 0.0)
     steps = run.frame_steps()
     if not steps:
         raise AnalysisInputError("RUNDIR", str(run.path), "a run directory whose traj.dump "
@@ -368,7 +368,7 @@ def _chosen(run, start=None, stop=None, step=None, t_start=None, t_stop=None,
     reads them) or ``frames`` (indices or a boolean mask; not with start/stop/step), then
     narrowed to the times ``[t_start, t_stop]`` [s]; a clear error when it holds none."""
     start, stop, step = _check_window(start, stop, step, t_start, t_stop)
-    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    dt = float(run.manifest.dt or 0.0)
     steps = run.frame_steps()
     n_all = len(steps)
     if frames is not None:
@@ -456,7 +456,7 @@ def _loop(analyses, run, chosen: list[int], only: dict, verbose: bool = False) -
     """One pass over the frames ``chosen`` (the others are skipped by the run-directory
     reader without parsing); ``only``: id(analysis) -> the frame indices it takes.  Returns
     {index: time [s]} of the frames read (fewer than chosen when the dump is cut short)."""
-    dt = float(run.manifest.get("dt", 0.0) or 0.0)
+    dt = float(run.manifest.dt or 0.0)
     roles = run.roles()
     need_contacts = any(a.needs_contacts for a in analyses)
     for a in analyses:

@@ -7,7 +7,8 @@ for the ``dump_every`` steps around it), the *distinct contacts* (pairs of disk 
 contact at least once), the *peak force* (largest normal-force magnitude dumped) [N], and
 ``exercised``: some contact carried a force.
 
-:func:`first_collision` -- the restitution and contact time of the run's first binary
+:func:`first_collision` (or :class:`NoCollision`, saying why there is none;
+:func:`collision_summary` sets it beside the exact law's values) -- the restitution and contact time of the run's first binary
 collision, measured as the exact law defines them: the normal relative velocity at the
 moment of touching and at the moment of separating, and the time between.  Those moments
 fall between dumped frames; they are found exactly from the free flight on either side:
@@ -63,7 +64,7 @@ class ContactActivity:
 def contact_activity(rundir) -> ContactActivity:
     """:class:`ContactActivity` of a run directory's ``contacts.dump`` (every frame)."""
     run = rundir if isinstance(rundir, Run) else Run(rundir)
-    every = int(run.manifest.get("dump_every") or 1)
+    every = int(run.manifest.dump_every or 1)
     frames = with_contact = rows = 0
     pairs: set = set()
     peak, peak_step, first = 0.0, None, None
@@ -144,10 +145,23 @@ def _touch_time(r, v, a, radsum: float, forward: bool) -> float | None:
     return float(real.min() if forward else real.max())
 
 
-def first_collision(rundir) -> Collision | str:
-    """The run's first binary collision (:class:`Collision`), or a sentence saying why there
-    is none to measure (no contact; several contacts at once; the contact did not end in the
-    run; it began at the first frame).  One pass over ``contacts.dump``, then only the two
+@dataclass(frozen=True)
+class NoCollision:
+    """A run without a binary collision to measure, and why (no contact; several contacts at
+    once; the contact did not end in the run; it began at the first frame)."""
+
+    reason: str
+
+    def __str__(self) -> str:
+        return self.reason
+
+    def to_dict(self) -> dict:
+        return {"reason": self.reason}
+
+
+def first_collision(rundir) -> Collision | NoCollision:
+    """The run's first binary collision (:class:`Collision`), or :class:`NoCollision` saying
+    why there is none to measure.  One pass over ``contacts.dump``, then only the two
     trajectory frames on either side of the contact are parsed."""
     run = rundir if isinstance(rundir, Run) else Run(rundir)
     before = pair = first_step = last = None
@@ -159,22 +173,50 @@ def first_collision(rundir) -> Collision | str:
                 before = k
                 continue
             if len(live) > 1:
-                return f"{len(live)} contacts begin at once (step {c.step}): no binary collision"
+                return NoCollision(f"{len(live)} contacts begin at once (step {c.step}): no "
+                                   "binary collision")
             if before is None:
-                return f"in contact from the first frame (step {c.step}): no approach to measure"
+                return NoCollision(f"in contact from the first frame (step {c.step}): no "
+                                   "approach to measure")
             pair, first_step = next(iter(live)), c.step
         if live - {pair}:
-            return (f"another contact joins the first one at step {c.step}: no binary "
-                    "collision to measure")
+            return NoCollision(f"another contact joins the first one at step {c.step}: no "
+                               "binary collision to measure")
         if pair in live:
             last = c.step
             continue
         fr_before, fr_after = run.frames(frames={before, k})
-        g = np.asarray(run.manifest.get("gravity", [0.0, 0.0]), dtype=float)
+        g = np.asarray(run.manifest.gravity, dtype=float)
         return _measure(run, run.roles(), g, pair, fr_before, fr_after, first_step, last)
     if pair is None:
-        return "no contact in the run"
-    return f"the contact begun at step {first_step} had not ended by the run's last frame"
+        return NoCollision("no contact in the run")
+    return NoCollision(f"the contact begun at step {first_step} had not ended by the run's "
+                       "last frame")
+
+
+def collision_summary(rundir) -> dict | None:
+    """For a collision scene (:func:`lammpsgran.scene.kind.is_flow` false), the first binary
+    collision measured (``measured``) against the exact law the engine ran (``exact``,
+    :attr:`lammpsgran.rundir.reader.Run.law`: ciamarra in LAMMPS is the plugin's exact law, or
+    the fallback's mapping) and their ``relative_error``; ``{"reason"}`` when there is none
+    to measure; None for a flow."""
+    import math
+    from lammpsgran.scene.kind import is_flow
+    run = rundir if isinstance(rundir, Run) else Run(rundir)
+    if is_flow(run.manifest.n_free):
+        return None
+    c = first_collision(run)
+    if isinstance(c, NoCollision):
+        return c.to_dict()
+    law = run.law
+    out = {"measured": c.to_dict()}
+    if law.touching:
+        e, tc = law.collision(c.pair)
+        out["exact"] = {"restitution": e, "contact_time": tc, "law": law.summary()}
+        out["relative_error"] = {
+            "restitution": c.restitution / e - 1.0 if e else math.nan,
+            "contact_time": c.contact_time / tc - 1.0 if math.isfinite(tc) and tc else math.nan}
+    return out
 
 
 def _measure(run, roles, g, pair, before, after, first_step, last_step) -> Collision:

@@ -102,7 +102,7 @@ class CouetteProfiles(CoarseGrainedFields):
         super()._prepare()
         dom = self.domain
         if not dom.is_annulus:
-            raise AnalysisInputError("domain.shape", self.scene.get("domain", {}).get("shape"),
+            raise AnalysisInputError("domain.shape", self.scene.domain.shape,
                                      "'annulus' (Couette profiles need a wheel and a ring)")
         self.r_mid = 0.5 * (dom.r_in + dom.r_out)
         self.wheel_speed = dom.omega * dom.r_in

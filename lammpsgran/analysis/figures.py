@@ -383,10 +383,10 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
         if also:
             run_windows(also, verbose=progress)
         return []
-    law = law_of(run.manifest.get("law"))
+    law = law_of(run.manifest.law)
     if law is not None and not law.touching:
         return nothing()
-    if int(run.manifest.get("n_free", MIN_DISKS)) < MIN_DISKS:
+    if int(run.manifest.n_free) < MIN_DISKS:
         return nothing()
     from lammpsgran.rundir.format import CONTACTS, TRAJ, dump_file
     if not dump_file(run.path, TRAJ).exists() or not dump_file(run.path, CONTACTS).exists():
@@ -397,7 +397,7 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     if start is None:
         from .summary import default_start
         start = default_start(run)
-    annulus = run.scene.get("domain", {}).get("shape") == "annulus"
+    annulus = run.scene.domain.shape == "annulus"
     fields = CouetteProfiles(run) if annulus else CoarseGrainedFields(run)
     net = ContactNetwork(run)
     groups = [([fields, net], {"t_start": start})]

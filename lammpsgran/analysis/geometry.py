@@ -44,7 +44,9 @@ class DomainInfo:
 
 def domain_info(run, frame, free: np.ndarray) -> DomainInfo:
     """:class:`DomainInfo` of ``run`` from its scene and one frame (free: (N,) bool)."""
-    sc = run.scene
+    # the file as written: a run directory made from arrays (rundir.synthetic) gives no
+    # domain, and its frame's extent stands in for it
+    sc = run.scene_data
     dom = sc.get("domain", {})
     shape = dom.get("shape")
     r = frame.radius[free]

@@ -339,7 +339,7 @@ class ContactNetwork(FrameAnalysis):
                        edge_rgba=(0.6, 0.6, 0.6, 1.0), edge_px=0.2 * 110 / 72)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"force chains at t = {fr.step * float(self.manifest.get('dt', 0)):.3g} "
+        ax.set_title(f"force chains at t = {fr.step * float(self.manifest.dt):.3g} "
                      f"s: {len(self.last_chains)} chains (>= {self.min_chain} disks)",
                      fontsize=9)
         return finish_figure(fig, path)

@@ -32,12 +32,12 @@ class AzimuthalProfile(FrameAnalysis):
         self.bins = int(bins)
 
     def _prepare(self) -> None:
-        sc = self.scene
-        if sc.get("domain", {}).get("shape") != "annulus":
-            raise AnalysisInputError("domain.shape", sc.get("domain", {}).get("shape"),
+        dom = self.scene.domain
+        if dom.shape != "annulus":
+            raise AnalysisInputError("domain.shape", dom.shape,
                                      "'annulus' (the profile is measured from the wheel)")
-        self.r_in, self.r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
-        self.omega = sc["walls"]["inner_omega"]
+        self.r_in, self.r_out = dom.inner_radius, dom.outer_radius
+        self.omega = self.scene.walls.inner_omega
         self.edges = np.linspace(self.r_in, self.r_out, self.bins + 1)
         self._d = None
 

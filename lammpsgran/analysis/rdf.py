@@ -108,15 +108,14 @@ class Window:
 
 def window_of(run) -> Window:
     """Where a run's free disks' centres can be: its domain shrunk by the largest free radius."""
-    sc = run.scene
-    dom = sc["domain"]
+    dom = run.scene.domain
     first = next(run.frames())
     roles = run.roles()
     free = np.array([roles.get(int(t)) == "free" for t in first.type])
     r = float(first.radius[free].max()) if free.any() else 0.0
-    if dom["shape"] == "annulus":
-        return Window.annulus(dom["inner_radius"] + r, dom["outer_radius"] - r)
-    return Window.rectangle(r, dom["width"] - r, r, dom["height"] - r)
+    if dom.shape == "annulus":
+        return Window.annulus(dom.inner_radius + r, dom.outer_radius - r)
+    return Window.rectangle(r, dom.width - r, r, dom.height - r)
 
 
 def pair_distances(x: np.ndarray, r_max: float):

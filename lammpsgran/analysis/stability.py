@@ -36,15 +36,16 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.rundir.format import iter_contacts, iter_frames, read_manifest, read_thermo
+from lammpsgran.rundir.format import iter_contacts, iter_frames, read_thermo
+from lammpsgran.rundir.manifest import read_manifest
 from lammpsgran.scene.model import load_scene
 
 ENERGY_GROWTH = 2.0     # unstable when the energy error exceeds this (in units of E_s)
 CLASSES = ("stable", "inaccurate", "unstable")
 
 
-def _roles(manifest: dict) -> dict[int, str]:
-    return {int(t["type"]): t["role"] for t in manifest.get("types", [])}
+def _roles(manifest) -> dict[int, str]:
+    return manifest.roles()
 
 
 def escapes(rundir) -> dict:
@@ -60,7 +61,7 @@ def escapes(rundir) -> dict:
     manifest = read_manifest(rundir)
     scene = load_scene(rundir / "scene.toml")
     roles = _roles(manifest)
-    n_free = int(manifest.get("n_free", 0))
+    n_free = int(manifest.n_free)
     from lammpsgran.setup.walls import beyond_walls
     outside = beyond_walls(scene)
     steps, count = [], []
@@ -138,9 +139,9 @@ def classify(rundir, plan, manifest: dict, accuracy: float) -> tuple[str, str, f
             n_pairs = len(pairs0.id1) if pairs0 is not None else 0
             scale = max(e0 + plan.law.energy_scale() * n_pairs, _ke0(rundir), 1e-30)
             err = float(np.max(np.abs(e - e0)) / scale)
-    status = manifest.get("status", "unknown")
+    status = manifest.status
     if status != "ok":
-        return "unstable", f"run stopped ({status}): {manifest.get('message', '')}", err, extras
+        return "unstable", f"run stopped ({status}): {manifest.message}", err, extras
     if len(e) == 0 or not np.all(np.isfinite(e)):
         return "unstable", "non-finite energy", err, extras
     if extras["escaped"]:

@@ -103,7 +103,7 @@ def summarize(run_or_path, start: float | None = None) -> dict:
               and first <= start <= last):
         raise AnalysisInputError("start", start, f"a time in [{first:.6g}, {last:.6g}] s "
                                  "(the run's first and last frames)")
-    annulus = run.scene.get("domain", {}).get("shape") == "annulus"
+    annulus = run.scene.domain.shape == "annulus"
     fields = CouetteProfiles(run) if annulus else CoarseGrainedFields(run)
     net = ContactNetwork(run)
     run_analyses([fields, net], t_start=float(start))

@@ -11,7 +11,7 @@ else its block error (``block``); and, when timestep evidence exists (``--eviden
 ``converge.json`` above RUNDIR, or the packaged ``lammpsgran/data/flow-dt.json``, when it
 measured the same flow: the same resolved scene but for dt, seed and run length),
 ``timestep``: the systematic error the run's dt contributes
-(:func:`lammpsgran.timestep.evidence.converge.timestep_error`) and ``timestep_source``.
+(:func:`lammpsgran.verify.budget.error_budget`) and ``timestep_source``.
 
 A collision scene (fewer free disks than a flow, :mod:`lammpsgran.scene.kind`) is about its
 collisions, not about averages over a packing: ``analyze`` then leads with the first binary
@@ -52,7 +52,9 @@ def register(sub) -> None:
 
 def cmd(args) -> int:
     from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.analysis.collision import collision_summary
     from lammpsgran.analysis.summary import OBSERVABLES, summarize
+    from lammpsgran.verify.budget import error_budget
     from lammpsgran.rundir.format import CONTACTS, TRAJ, dump_file
     path = Path(args.rundir)
     if not (path / "manifest.json").is_file():
@@ -98,31 +100,6 @@ def cmd(args) -> int:
     return EXIT_OK
 
 
-def collision_summary(path: Path) -> dict | None:
-    """For a collision scene, the first binary collision measured against the exact law of
-    the law the engine ran (``lammpsgran.testing.measure.run_law``: ciamarra in LAMMPS is the
-    plugin's exact law, or the fallback's mapping); None for a flow."""
-    from lammpsgran.analysis.collision import first_collision
-    from lammpsgran.rundir.reader import Run
-    from lammpsgran.scene.kind import is_flow
-    from lammpsgran.testing.measure import run_law
-    run = Run(path)
-    if is_flow(run.manifest.get("n_free", 0)):
-        return None
-    c = first_collision(run)
-    if isinstance(c, str):
-        return {"reason": c}
-    law = run_law(run)
-    out = {"measured": c.to_dict()}
-    if law.touching:
-        e, tc = law.collision(c.pair)
-        out["exact"] = {"restitution": e, "contact_time": tc, "law": law.summary()}
-        out["relative_error"] = {
-            "restitution": c.restitution / e - 1.0 if e else math.nan,
-            "contact_time": c.contact_time / tc - 1.0 if math.isfinite(tc) and tc else math.nan}
-    return out
-
-
 def collision_text(path: Path, coll: dict) -> str:
     """``analyze``'s lines for a collision scene."""
     if "reason" in coll:
@@ -153,80 +130,3 @@ def _clean(v):
     if isinstance(v, dict):
         return {k: _clean(x) for k, x in v.items()}
     return v
-
-
-def _replicas(rundir: Path, names) -> dict:
-    """The same point's runs in a sweep with seeds (RUNDIR's parent): per observable
-    ``{"replica_std", "replica_mean", "replicas"}``, from the sweep's results table."""
-    import tomllib
-    import numpy as np
-    from lammpsgran.sweep import RESULTS_CSV, SEED_KEY, SWEEP_FILE, read_table
-    sweepdir = rundir.resolve().parent
-    if not ((sweepdir / SWEEP_FILE).is_file() and (sweepdir / RESULTS_CSV).is_file()):
-        return {}
-    grid = list(tomllib.loads((sweepdir / SWEEP_FILE).read_text())["sweep"].get("grid", {}))
-    rows = read_table(sweepdir)
-    me = next((r for r in rows if r.get("run") == rundir.resolve().name), None)
-    if me is None or SEED_KEY not in me:
-        return {}
-    same = [r for r in rows if r.get("status") == "ok" and all(r.get(k) == me.get(k)
-                                                                 for k in grid)]
-    out = {}
-    for k in names:
-        vals = np.array([r[k] for r in same if isinstance(r.get(k), (int, float))
-                         and math.isfinite(r[k])], float)
-        if len(vals) > 1:
-            out[k] = {"replica_std": float(np.std(vals, ddof=1)),
-                      "replica_mean": float(np.mean(vals)), "replicas": len(vals)}
-    return out
-
-
-def _evidence(rundir: Path, given, scene: dict):
-    """The timestep evidence for this run: ``--evidence``, else a converge.json up to three
-    levels above RUNDIR, else the packaged one -- the last two only when they measured the
-    same flow (:func:`lammpsgran.timestep.evidence.converge.flow_identity`)."""
-    from importlib.resources import files
-    from lammpsgran.timestep.evidence.converge import EVIDENCE_FILE, flow_identity, load_evidence
-    if given:
-        return load_evidence(given), str(given)
-    me = flow_identity(scene)
-    for up in list(rundir.resolve().parents)[:3]:
-        if (up / EVIDENCE_FILE).is_file():
-            ev = load_evidence(up / EVIDENCE_FILE)
-            if ev.get("identity") == me:
-                return ev, str(up / EVIDENCE_FILE)
-    packaged = files("lammpsgran") / "data" / "flow-dt.json"
-    if packaged.is_file():
-        ev = json.loads(packaged.read_text())
-        if ev.get("identity") == me:
-            return ev, "lammpsgran/data/flow-dt.json"
-    return None, None
-
-
-def error_budget(rundir: Path, summary: dict, evidence=None) -> dict:
-    """Each observable's statistical error and, with evidence, the timestep's (module
-    docstring)."""
-    from lammpsgran.rundir.reader import Run
-    from lammpsgran.timestep.evidence.converge import timestep_error
-    names = [k for k in summary if f"{k}_err" in summary]
-    run = Run(rundir)
-    reps = _replicas(rundir, names)
-    ev, source = _evidence(rundir, evidence, run.scene)
-    dt = float(run.manifest.get("dt", 0.0))
-    out = {}
-    for k in names:
-        e = {"block": summary[f"{k}_err"]}
-        if k in reps:
-            e.update(reps[k], statistical=reps[k]["replica_std"],
-                     statistical_source=f"spread of {reps[k]['replicas']} replicas (seeds) "
-                                        "of this sweep point")
-        else:
-            e.update(statistical=summary[f"{k}_err"], statistical_source="block averages "
-                     "over time (they can understate the run-to-run spread: run replicas)")
-        if ev is not None:
-            ts = timestep_error(ev, k, dt)
-            if ts is not None:
-                e.update(timestep=ts["systematic"], timestep_rel=ts["systematic_rel"],
-                         timestep_source=source)
-        out[k] = e
-    return out

@@ -51,17 +51,17 @@ def warning(msg: str) -> None:
 
 def status_exit(manifest: dict, out: Path) -> int:
     """Print how a run ended and return its exit code."""
-    status = manifest["status"]
+    status = manifest.status
     if status == "ok":
-        ns = manifest.get("ns_per_atom_step")
+        ns = manifest.ns_per_atom_step
         cost = f" ({ns:.0f} ns per atom-step)" if ns else ""
-        print(f"done: {manifest['steps_done']} steps of {manifest['dt']:.4g} s in "
-              f"{manifest['wall_time']:.1f} s{cost} -> {out}")
+        print(f"done: {manifest.steps_done} steps of {manifest.dt:.4g} s in "
+              f"{manifest.wall_time:.1f} s{cost} -> {out}")
         return EXIT_OK
     if status == "interrupted":
-        error(manifest["message"])
-        return EXIT_SIGTERM if manifest.get("signal") == "SIGTERM" else EXIT_SIGINT
-    error(f"{status}: {manifest['message']} (files so far kept in {out})")
+        error(manifest.message)
+        return EXIT_SIGTERM if manifest.signal == "SIGTERM" else EXIT_SIGINT
+    error(f"{status}: {manifest.message} (files so far kept in {out})")
     return EXIT_UNSTABLE if status == "unstable" else EXIT_ERROR
 
 

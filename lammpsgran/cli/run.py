@@ -26,9 +26,10 @@ def warn_plan(plan) -> None:
     if not s.free.any():
         warning(f"the scene has no free disks ({s.n} wall or wheel disks): nothing will move "
                 "(particles.count, packing_fraction or list set the disks)")
-    fallback = (plan.notes.get("lammps_plugin") or {}).get("warning")
-    if fallback:
-        warning(fallback)
+    from lammpsgran.engines.lammps.plugins import PluginStatus
+    plugin = PluginStatus.of(plan.notes.get("lammps_plugin"))
+    if plugin is not None and plugin.warning:
+        warning(plugin.warning)
 
 
 def announce_ranks(plan, engine: str, np) -> None:

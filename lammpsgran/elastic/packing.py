@@ -65,7 +65,8 @@ def read_frame(rundir, frame: int = -1) -> PackingFrame:
     the same step, through the one run-directory reader (:class:`lammpsgran.rundir.reader.Run`,
     which keeps the complete frames of a dump cut short by a crash).
     """
-    from lammpsgran.rundir.format import CONTACTS, MANIFEST, SCENE, TRAJ, dump_file
+    from lammpsgran.rundir.format import CONTACTS, SCENE, TRAJ, dump_file
+    from lammpsgran.rundir.manifest import MANIFEST
     from lammpsgran.rundir.reader import Run
     rundir = Path(rundir)
     for name in (TRAJ, CONTACTS, SCENE, MANIFEST):
@@ -74,7 +75,7 @@ def read_frame(rundir, frame: int = -1) -> PackingFrame:
             raise ElasticInputError("RUNDIR", str(rundir), f"a run directory with {name}")
     run = Run(rundir)
     try:
-        thickness = float(run.scene["particles"]["thickness"])
+        thickness = float(run.scene.particles.thickness)
     except KeyError:
         raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
     # frame indices from the steps alone (no frame parsed), then only the one frame parsed

@@ -150,6 +150,13 @@ class Engine(ABC):
         return []
 
     @classmethod
+    def laws_run(cls, plan) -> tuple:
+        """The laws this engine integrates for ``plan`` (the grains', the walls'; None: the
+        grains'): the plan's, unless the engine must run a stand-in (LAMMPS without
+        lammpsgran's plugin).  The manifest records them (``law_run``)."""
+        return plan.law, plan.wall_law
+
+    @classmethod
     def runs_law(cls, law) -> bool:
         """Whether this engine runs ``law`` (a law LAMMPS has no rendering of runs on the
         NumPy engine only); :meth:`check_law` says why not."""

@@ -15,7 +15,6 @@ manifest); checkpoints go to ``checkpoint/`` (:mod:`lammpsgran.rundir.checkpoint
 
 from __future__ import annotations
 
-import json
 import platform
 import time
 from dataclasses import asdict
@@ -30,8 +29,9 @@ from lammpsgran.plan import Plan, make_plan
 from lammpsgran.progress import bar as progress_bar
 from lammpsgran.rundir import checkpoint as ckpt
 from lammpsgran.rundir import lifecycle
-from lammpsgran.rundir.format import SCENE, dump_summary, write_manifest
+from lammpsgran.rundir.format import SCENE, dump_summary
 from lammpsgran.rundir.lifecycle import RunDirError, read_manifest
+from lammpsgran.rundir.manifest import AtomType, Manifest, Segment, write_manifest
 from lammpsgran.scene.model import Scene, load_scene, parse_override
 from lammpsgran.setup.system import atom_types
 
@@ -58,7 +58,8 @@ class _Progress:
         self.bar.close()
 
 
-def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
+def base_manifest(plan: Plan, engine: str, nprocs: int) -> Manifest:
+    """The manifest of a run of ``plan`` on ``engine`` as it starts (status ``running``)."""
     import numpy
     s = plan.system
     _, table = atom_types(s)
@@ -67,18 +68,21 @@ def base_manifest(plan: Plan, engine: str, nprocs: int) -> dict:
         choices = style_of(plan.law).choices(plan.law, plan.wall_law)
     except ValueError:          # a law LAMMPS has no rendering of: no deck, no deck choices
         choices = []
-    return {
-        "engine": engine, "nprocs": nprocs, "status": "running", "message": "",
-        "scene": plan.scene.name, "seed": plan.scene.particles.seed,
-        "dt": plan.dt, "steps": plan.steps, "dump_every": plan.dump_every,
-        "duration": plan.duration, "gravity": list(plan.gravity),
-        "n_atoms": s.n, "n_free": int(s.free.sum()), "types": table,
-        "law": plan.law.to_dict(), "notes": plan.notes, "energy_limit": plan.energy_limit,
-        "choices": choices,
-        "versions": {"lammpsgran": __version__, "python": platform.python_version(),
-                     "numpy": numpy.__version__},
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
+    law_run, wall_run = engine_class(engine).laws_run(plan)
+    return Manifest(
+        engine=engine, nprocs=nprocs, status="running", message="",
+        scene=plan.scene.name, seed=plan.scene.particles.seed,
+        dt=plan.dt, steps=plan.steps, dump_every=plan.dump_every,
+        duration=plan.duration, gravity=tuple(plan.gravity),
+        n_atoms=s.n, n_free=int(s.free.sum()), types=tuple(AtomType(**t) for t in table),
+        law=plan.law.to_dict(),
+        wall_law=plan.wall_law.to_dict() if plan.wall_law is not None else None,
+        law_run=law_run.to_dict(),
+        wall_law_run=wall_run.to_dict() if wall_run is not None else None,
+        notes=plan.notes, energy_limit=plan.energy_limit, choices=choices,
+        versions={"lammpsgran": __version__, "python": platform.python_version(),
+                  "numpy": numpy.__version__},
+        started=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
 
 
 def prepare(scene, out, overrides=None, engine: str = DEFAULT_ENGINE,
@@ -196,7 +200,7 @@ def rank_choice(plan: Plan, engine: str, nprocs) -> tuple[int, dict | None]:
 
 
 def run_plan(plan: Plan, out: Path, *, engine: str = DEFAULT_ENGINE, nprocs=1,
-             progress: bool = True, resume=None, previous: dict | None = None) -> dict:
+             progress: bool = True, resume=None, previous: Manifest | None = None) -> Manifest:
     """Run a prepared ``plan`` (``out`` holds its scene.toml and the engine's inputs, see
     :func:`prepare`) on ``engine`` (a name of :data:`~lammpsgran.engines.ENGINE_NAMES`) with
     ``nprocs`` MPI ranks (or "auto"); writes and
@@ -217,17 +221,17 @@ def run_plan(plan: Plan, out: Path, *, engine: str = DEFAULT_ENGINE, nprocs=1,
         ckpt.clear(out)       # a fresh run never leaves an older run's checkpoints behind
     manifest = base_manifest(plan, runner.name, runner.nprocs)
     if ranks:
-        manifest["choices"].append(ranks)
+        manifest.choices.append(ranks)
     segments = []
     if previous is not None:
-        manifest["started"] = previous.get("started", manifest["started"])
-        segments = list(previous.get("segments", []))
-    manifest["checkpoint_every"] = runner.checkpoint_every
+        manifest.started = previous.started or manifest.started
+        segments = list(previous.segments)
+    manifest.checkpoint_every = runner.checkpoint_every
     started = time.time()
-    segment = {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "from_step": start,
-               "engine": runner.name, "nprocs": runner.nprocs}
-    manifest["segments"] = segments + [segment]
-    manifest["steps_done"] = start
+    segment = Segment(started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), from_step=start,
+                      engine=runner.name, nprocs=runner.nprocs)
+    manifest.segments = segments + [segment]
+    manifest.steps_done = start
     write_manifest(out, manifest)
     beat = lifecycle.Heartbeat(out, started, start)
     bar = _Progress(plan.steps, f"{plan.scene.name} [{engine}]", progress, start, beat)
@@ -247,27 +251,27 @@ def run_plan(plan: Plan, out: Path, *, engine: str = DEFAULT_ENGINE, nprocs=1,
     # the time loop alone: LAMMPS's own "Loop time" where there is one (under mpiexec the
     # process's wall time also holds MPI start, reading the deck and the setup)
     run_time = timings.get("loop_time", timings.get("run_time", wall))
-    earlier = sum(float(g.get("wall_time", 0.0)) for g in segments)
-    manifest["versions"].update(result.versions)
-    segment.update(to_step=done, wall_time=wall, status=result.status)
-    manifest.update(status=result.status, message=result.message, wall_time=earlier + wall,
-                    timings=timings, steps_done=done)
+    earlier = sum(float(g.wall_time or 0.0) for g in segments)
+    manifest.versions.update(result.versions)
+    segment.to_step, segment.wall_time, segment.status = done, wall, result.status
+    manifest.status, manifest.message = result.status, result.message
+    manifest.wall_time, manifest.timings, manifest.steps_done = earlier + wall, timings, done
     if done and result.status == "ok" and done > start:
-        manifest["ns_per_atom_step"] = 1e9 * run_time / ((done - start) * plan.system.n)
-    manifest["dump"] = {**asdict(plan.dump), **dump_summary(
+        manifest.ns_per_atom_step = 1e9 * run_time / ((done - start) * plan.system.n)
+    manifest.dump = {**asdict(plan.dump), **dump_summary(
         out, plan.system.n, (done or 0) // plan.dump_every + 1)}
     if result.status == "unstable":
         from lammpsgran.plan import conservative_dt
         suggestion = 0.5 * min(plan.dt, conservative_dt(plan.law, plan.system)[0])
-        manifest["suggested_dt"] = suggestion
-        manifest["message"] += f"; try run.dt = {suggestion:.3g} s"
+        manifest.suggested_dt = suggestion
+        manifest.message += f"; try run.dt = {suggestion:.3g} s"
     if result.status == "interrupted":
-        manifest["signal"] = signal_name
+        manifest.signal = signal_name
         last = ckpt.list_checkpoints(out, runner.checkpoint_parts)
         where = (f"from its checkpoint at step {last[-1].step}" if last
                  else "from the start (no checkpoint yet)")
-        manifest["message"] = (f"{lifecycle.completion(manifest)}; `lammpsgran resume {out}` "
-                               f"continues it {where}")
+        manifest.message = (f"{manifest.completion}; `lammpsgran resume {out}` "
+                            f"continues it {where}")
     write_manifest(out, manifest)
     lifecycle.remove_lock(out)
     ckpt.prune(out, runner.checkpoint_parts, keep=2)
@@ -275,7 +279,7 @@ def run_plan(plan: Plan, out: Path, *, engine: str = DEFAULT_ENGINE, nprocs=1,
 
 
 def execute(plan: Plan, out, *, engine: str = DEFAULT_ENGINE, nprocs=1,
-            progress: bool = False) -> dict:
+            progress: bool = False) -> Manifest:
     """Write ``plan``'s scene.toml and the engine's inputs into ``out`` and run it: the path
     for a plan a study changed (``dataclasses.replace(plan, ...)``) rather than one made from
     a scene."""
@@ -297,7 +301,7 @@ def _physics(scene_dict: dict) -> dict:
     return d
 
 
-def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) -> dict:
+def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) -> Manifest:
     """Continue the run in ``rundir`` from its newest checkpoint: an interrupted or killed run
     to its end, or a finished one to a new length (``overrides`` ``run.steps=N`` or
     ``run.duration=T``).  The dumps are cut back to the checkpoint's step and appended to,
@@ -305,31 +309,33 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
     running.  ``nprocs``: MPI ranks for LAMMPS (default: as before)."""
     rundir = Path(rundir)
     m = read_manifest(rundir)
-    status = m.get("status")
+    status = m.status
     # where the run stands is judged in one place, as `sweep` and `report` judge it
     state = lifecycle.run_state(rundir)
     if state.state == lifecycle.RUNNING:
         raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run is still going (pid "
                           f"{(lifecycle.read_lock(rundir) or {}).get('pid')}); nothing to resume")
     if state.state == lifecycle.FAILED or status == "unstable":
-        raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run ended {status} ({m.get('message')}); "
+        raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run ended {status} ({m.message}); "
                           "resuming would repeat that: change the scene and run it again")
     for item in overrides or []:
         key = ".".join(parse_override(item)[0])
         if key not in RESUMABLE_KEYS:
             raise RunDirError(f"--set {item}: a resume continues the same physics; only "
                               f"{', '.join(RESUMABLE_KEYS)} may change")
-    engine = m.get("engine", DEFAULT_ENGINE)
-    # dump_every and dt stay those of the run (dump_every 0 would follow the new length)
-    sc = load_scene(rundir / SCENE, [f"run.dump_every={int(m['dump_every'])}",
-                                     *(overrides or [])])
+    engine = m.engine or DEFAULT_ENGINE
+    # dump_every and dt stay those of the run (dump_every 0 would follow the new length);
+    # a scene.toml of lammpsgran 0.1 in today's schema (Run.scene)
+    from lammpsgran.rundir.reader import Run
+    sc = load_scene(Run(rundir).scene, [f"run.dump_every={int(m.dump_every)}",
+                                        *(overrides or [])])
     check_integrator(engine, sc.run.integrator)
     plan = make_plan(sc)
-    if plan.dt != m.get("dt") or plan.system.n != m.get("n_atoms"):
+    if plan.dt != m.dt or plan.system.n != m.n_atoms:
         raise RunDirError(f"RUNDIR = {str(rundir)!r}: scene.toml no longer resolves to this run "
-                          f"(dt {plan.dt!r} vs {m.get('dt')!r}, {plan.system.n} vs "
-                          f"{m.get('n_atoms')} atoms); was it edited, or lammpsgran changed?")
-    done = m.get("steps_done") or 0
+                          f"(dt {plan.dt!r} vs {m.dt!r}, {plan.system.n} vs "
+                          f"{m.n_atoms} atoms); was it edited, or lammpsgran changed?")
+    done = m.steps_done or 0
     if state.state == lifecycle.FINISHED and plan.steps <= done:
         raise RunDirError(f"RUNDIR = {str(rundir)!r}: the run is complete ({done} steps); give "
                           f"--set run.steps=N with N > {done} (or a longer run.duration) to "
@@ -339,7 +345,7 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
     except ValueError as exc:
         raise RunDirError(str(exc)) from None
     if nprocs is None:
-        nprocs = m.get("nprocs", 1)
+        nprocs = m.nprocs
     usable = [c for c in ckpt.list_checkpoints(rundir, runner_engine.checkpoint_parts)
               if c.step <= plan.steps]
     resume = None
@@ -359,7 +365,7 @@ def resume_run(rundir, *, overrides=None, nprocs=None, progress: bool = True) ->
 
 
 def run_scene(scene, out, *, engine=DEFAULT_ENGINE, overrides=None, nprocs=1, progress=True,
-              exist: str = "replace", on_plan=None) -> dict:
+              exist: str = "replace", on_plan=None) -> Manifest:
     """Run a scene into ``out``.  ``exist``: "refuse" (a non-empty ``out`` is an error),
     "force" (replace the run there), "replace" (the Python default: replace a run there,
     write into any other directory) or "resume" (continue or extend the run there if it is
@@ -373,7 +379,7 @@ def run_scene(scene, out, *, engine=DEFAULT_ENGINE, overrides=None, nprocs=1, pr
     return run_plan(plan, out, engine=engine, nprocs=nprocs, progress=progress)
 
 
-def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> dict:
+def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> Manifest:
     import tomllib
     sc = load_scene(scene, overrides)
     old = tomllib.loads((out / SCENE).read_text())
@@ -386,8 +392,8 @@ def _resume_scene(scene, out: Path, overrides, engine, nprocs, progress) -> dict
                           f"{', '.join(diff) or 'name/description'}); give --force to replace "
                           "it or another --out")
     m = read_manifest(out)
-    if m.get("engine") != engine:
-        raise RunDirError(f"--resume: {str(out)!r} was run with --engine {m.get('engine')}, "
+    if m.engine != engine:
+        raise RunDirError(f"--resume: {str(out)!r} was run with --engine {m.engine}, "
                           f"not {engine}")
     length = (f"run.steps={sc.run.steps}" if sc.run.steps else
               f"run.duration={sc.run.duration!r}")

@@ -64,7 +64,7 @@ def make_law(model: str, **params) -> ContactLaw:
 
 
 def law_of(record: dict | None) -> ContactLaw | None:
-    """The law a run's manifest records (``manifest["law"]``, :meth:`ContactLaw.to_dict`), or
+    """The law a run's manifest records (``Manifest.law``, :meth:`ContactLaw.to_dict`), or
     None for a record without a known model: so a report asks the law, not its name.  Keys
     the law does not take (the flat record of every law's parameters that manifests held
     before 0.2.0) are ignored."""

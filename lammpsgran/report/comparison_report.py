@@ -66,14 +66,13 @@ def stability_figure(sweeps: dict, path: Path) -> Path:
 
 
 def analytic_rows(plan) -> list[tuple]:
-    from lammpsgran.engines.lammps.deck import types_of
-    from lammpsgran.engines.lammps.styles import law_in_lammps
+    from lammpsgran.engines.lammps.runner import LammpsEngine
     from lammpsgran.plan import conservative_dt
     from lammpsgran.timestep import law_bound
     law, m = plan.law, plan.stiffest
     rows = [("stiffest pair m_eff", f"{m.m_eff:.4g} kg")]
     # the law itself, or a plugin's fallback
-    in_lammps = law_in_lammps(law, plan.wall_law, types_of(plan), plan.notes)
+    in_lammps = LammpsEngine.laws_run(plan)[0]
     if law.touching:
         exact = law.collision(m)
         rows += [("restitution e (exact law)", f"{exact[0]:.5f}"),
@@ -154,7 +153,8 @@ def collision_rows(res, law) -> tuple[list[str], list[tuple]] | None:
     law LAMMPS ran, when it ran a mapping; the NumPy engine's run of the exact law then has
     a column too).  In brackets: each run's difference from the law it ran, i.e. its
     timestep's error.  Row 0 describes the pair.  None when no run had one to measure."""
-    got = {k: v for k, v in res.collision.items() if isinstance(v, dict)}
+    # a run without a binary collision records only why ({"reason"})
+    got = {k: v for k, v in res.collision.items() if "reason" not in v}
     if not got or not law.touching:
         return None
     c = got.get("lammps") or next(iter(got.values()))
@@ -287,7 +287,8 @@ def collision_blocks(res, law) -> list[dict]:
     got = collision_rows(res, law)
     out = [blocks.heading("The collision")]
     if got is None:
-        why = "; ".join(f"{k}: {v}" for k, v in res.collision.items() if isinstance(v, str))
+        why = "; ".join(f"{k}: {v['reason']}" for k, v in res.collision.items()
+                        if "reason" in v)
         out.append(blocks.note("No binary collision to measure in the window"
                                + (f" ({why})." if why else ".")))
         return out

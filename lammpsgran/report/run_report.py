@@ -27,8 +27,8 @@ def frame_count(run: Run) -> int:
     """Frames in the run's dump: from the manifest of a finished run (steps done / dump
     interval + 1), else counted by reading the dump through once without parsing it."""
     m = run.manifest
-    done, every = m.get("steps_done"), m.get("dump_every")
-    if m.get("status") in ("ok", "unstable") and done is not None and every:
+    done, every = m.steps_done, m.dump_every
+    if m.status in ("ok", "unstable") and done is not None and every:
         return int(done) // int(every) + 1
     from lammpsgran.rundir.format import count_frames
     return count_frames(run.path)
@@ -44,13 +44,13 @@ def collision_picks(run: Run, n_frames: int) -> list[int] | None:
     the end -- evenly spaced frames of a short collision scene miss the contact (issue 25: the
     two-disk snapshots showed the disks apart in every panel).  None for a flow, or when no
     dumped frame caught the disks in contact (the figure then falls back to even spacing)."""
-    from lammpsgran.analysis.collision import first_collision
+    from lammpsgran.analysis.collision import NoCollision, first_collision
     from lammpsgran.scene.kind import is_flow
-    every = int(run.manifest.get("dump_every") or 0)
-    if is_flow(run.manifest.get("n_free", 0)) or every <= 0 or n_frames < 3:
+    every = int(run.manifest.dump_every or 0)
+    if is_flow(run.manifest.n_free) or every <= 0 or n_frames < 3:
         return None
     c = first_collision(run)
-    if isinstance(c, str):       # no contact dumped, several at once, or one never ended
+    if isinstance(c, NoCollision):   # no contact dumped, several at once, or one never ended
         return None
     k = int(round(c.first_frame_step / every))
     if not 0 < k < n_frames:
@@ -88,13 +88,13 @@ class SnapshotFrames(FrameAnalysis):
         run = self._run
         count = frame_count(run)
         self.picks = collision_picks(run, count) or _picks(count, n)
-        self.bars = int(run.manifest.get("n_atoms", 0)) <= BARS_MAX_DISKS
+        self.bars = int(run.manifest.n_atoms) <= BARS_MAX_DISKS
         self.window = {} if self.bars else {"frames": self.picks}
         self.done = False
 
     def _prepare(self) -> None:
         run = self._run
-        self.dt_frame = run.dt * run.manifest.get("dump_every", 1)
+        self.dt_frame = run.dt * run.manifest.dump_every
         self.free_types = np.array(sorted(t for t, r in run.roles().items() if r == "free"))
         self.shown, self.last = {}, None
         self.theta = self.prev = None
@@ -142,7 +142,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
         except AnalysisInputError:
             frames.shown = {}
     shown, bars = frames.shown, frames.bars
-    n_atoms = int(run.manifest.get("n_atoms", 0))
+    n_atoms = int(run.manifest.n_atoms)
     if not shown:
         raise FileNotFoundError(f"{run.path}: no complete frame in the trajectory dump")
     picks = sorted(shown)
@@ -196,7 +196,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
 def energy_figure(run: Run, path: Path) -> str:
     from lammpsgran.analysis import EnergySeries
     EnergySeries().compute(run).plot(path)
-    law = law_of(run.manifest.get("law"))
+    law = law_of(run.manifest.law)
     stored = ("" if law is not None and not law.touching else
               "; the elastic energy stored in the contacts is not tallied (LAMMPS's granular "
               "styles do not)")
@@ -210,7 +210,7 @@ def profile_analysis(run: Run):
     has no velocities."""
     from lammpsgran.analysis import AzimuthalProfile
     from lammpsgran.analysis.base import frame_times
-    if "vx" not in run.manifest.get("dump", {}).get("columns", ["vx"]):
+    if "vx" not in run.manifest.dump.get("columns", ["vx"]):
         return None
     first, last, n = frame_times(run)
     step = max(1, (n // 2) // PROFILE_FRAMES)
@@ -261,41 +261,48 @@ def _saving(choice: dict, costs: dict) -> str:
     return ""
 
 
+def _law_fact(run: Run) -> str:
+    """The scene's law, and what the engine integrated where that differs."""
+    asked = law_of(run.manifest.law)
+    if asked is None:
+        return str(run.manifest.law.get("model", "?"))
+    ran = run.law
+    return asked.summary() + ("" if ran == asked else f"; run as {ran.summary()}")
+
+
 def _facts(run: Run) -> list[tuple[str, str]]:
-    from lammpsgran.rundir.lifecycle import completion, run_state, simulated_time
+    from lammpsgran.engines.lammps.plugins import PluginStatus
+    from lammpsgran.rundir.lifecycle import run_state
     m = run.manifest
-    law = m.get("law", {})
-    sim = simulated_time(m)
-    wall = m.get("wall_time")
-    facts = [("engine", f"{m.get('engine')} ({m.get('nprocs', 1)} rank(s))"),
-             ("disks", f"{m.get('n_free')} free, {m.get('n_atoms', 0) - m.get('n_free', 0)} wall"),
-             ("contact law", law_of(law).summary() if law_of(law) else law.get("model", "?")),
-             ("dt", f"{m.get('dt', 0):.4g} s ({m.get('notes', {}).get('dt_rule', '')})"),
-             ("steps", completion(m)),
+    sim = m.simulated_time
+    wall = m.wall_time
+    facts = [("engine", f"{m.engine} ({m.nprocs} rank(s))"),
+             ("disks", f"{m.n_free} free, {m.n_atoms - m.n_free} wall"),
+             ("contact law", _law_fact(run)),
+             ("dt", f"{m.dt:.4g} s ({m.notes.get('dt_rule', '')})"),
+             ("steps", m.completion),
              # the judgment `resume` and `sweep` make: finished however many segments it took
              ("state", run_state(run.path).describe()),
              ("simulated time", "unknown" if sim is None else
-              f"{sim:.4g} s of {m.get('duration', 0):.4g} s"),
+              f"{sim:.4g} s of {m.duration or 0:.4g} s"),
              ("wall time", "unknown" if wall is None else f"{wall:.2f} s"
-              + (f" in {len(m['segments'])} segments (resumed)"
-                 if len(m.get("segments", [])) > 1 else ""))]
-    if m.get("ns_per_atom_step"):
-        facts.append(("cost", f"{m['ns_per_atom_step']:.0f} ns per atom-step"))
+              + (f" in {len(m.segments)} segments (resumed)"
+                 if len(m.segments) > 1 else ""))]
+    if m.ns_per_atom_step:
+        facts.append(("cost", f"{m.ns_per_atom_step:.0f} ns per atom-step"))
     costs = _costs()
-    for c in m.get("choices", []):
+    for c in m.choices:
         facts.append((f"choice: {c['choice']}", f"{c['reason']}{_saving(c, costs)}"))
     facts += start_facts(run)
     # the deck's pair style where the law needs lammpsgran's plugin (a LAMMPS run; a NumPy
     # run integrates the law itself either way)
-    plugin = m.get("notes", {}).get("lammps_plugin")
-    if plugin and plugin.get("available"):
-        facts.append(("LAMMPS pair style", f"{plugin['style']}: lammpsgran's "
-                      "plugin, the law exactly (built for LAMMPS "
-                      f"{plugin.get('lammps_version', '?')})"))
-    elif plugin:
-        facts.append(("WARNING: LAMMPS runs a fallback", plugin.get("warning") or
-                      plugin.get("reason", "")))
-    wall = law_of((m.get("notes") or {}).get("wall_law"))
+    plugin = PluginStatus.of(m.notes.get("lammps_plugin"))
+    if plugin is not None and plugin.available:
+        facts.append(("LAMMPS pair style", f"{plugin.style}: lammpsgran's plugin, the law "
+                      f"exactly (built for LAMMPS {plugin.lammps_version or '?'})"))
+    elif plugin is not None:
+        facts.append(("WARNING: LAMMPS runs a fallback", plugin.warning or plugin.reason))
+    wall = law_of(m.wall_law)
     if wall is not None:
         facts.append(("the walls' own contact ([walls.contact])", wall.summary()))
     return facts
@@ -327,11 +334,10 @@ def start_facts(run: Run) -> list[tuple[str, str]]:
     (:func:`lammpsgran.scene.kind.is_flow`), when it reached steady state
     (:mod:`lammpsgran.analysis.steady`), for granular runs with free disks."""
     m = run.manifest
-    if not m.get("n_free") or not _touching(m.get("law")):
+    if not m.n_free or not _touching(m.law):
         return []
-    st = m.get("notes", {}).get("settle")
-    d_min = 2 * min((t["radius"] for t in m.get("types", []) if t.get("role") == "free"),
-                    default=0.0)
+    st = m.notes.get("settle")
+    d_min = 2 * min((t.radius for t in m.types if t.role == "free"), default=0.0)
     ov = first_frame_overlap(run)
     ov_text = (f"; largest overlap of the first frame {ov / d_min:.2g} of the smallest "
                "diameter" if ov is not None and d_min > 0 else "")
@@ -346,7 +352,7 @@ def start_facts(run: Run) -> list[tuple[str, str]]:
     from lammpsgran.scene.kind import is_flow
     # a steady state is a flow's: a collision scene's kinetic energy is flat, then drops at
     # each collision, and its blocks say nothing (lammpsgran.scene.kind)
-    if len(run.thermo.get("time", [])) > 1 and is_flow(m.get("n_free", 0)):
+    if len(run.thermo.get("time", [])) > 1 and is_flow(m.n_free):
         from lammpsgran.analysis.steady import steady_state
         state = steady_state(run)
         facts.append(("steady state", state.describe()
@@ -359,7 +365,7 @@ def wheel_turns_hint(run: Run) -> str:
     run length of 3 turns (what the Couette study shears at least); "" without a wheel."""
     import math
     try:
-        omega = float(run.scene.get("walls", {}).get("inner_omega") or 0.0)
+        omega = float(run.scene.walls.inner_omega or 0.0)
         t_end = float(run.simulated_time or 0.0)
     except (TypeError, ValueError):
         return ""
@@ -387,7 +393,7 @@ def cut_short(run: Run) -> str | None:
     from lammpsgran.rundir.format import frame_steps
     m = run.manifest
     steps = frame_steps(run.path)
-    done, every = m.get("steps_done"), m.get("dump_every") or 1
+    done, every = m.steps_done, m.dump_every or 1
     if done is None or not (run.path / "traj.dump").exists():
         return None
     expected = (int(done) // int(every)) * int(every)
@@ -411,7 +417,7 @@ def _last_packing_frame(run: Run):
     from lammpsgran.elastic.packing import PackingFrame
     from lammpsgran.rundir.format import CONTACTS, frame_steps
     try:
-        thickness = float(run.scene["particles"]["thickness"])
+        thickness = float(run.scene.particles.thickness)
     except KeyError:
         raise ElasticInputError("scene.toml particles.thickness", None, "a thickness > 0 [m]")
     traj, con = frame_steps(run.path), frame_steps(run.path, CONTACTS)
@@ -482,14 +488,14 @@ def run_section(run: Run, fig_dir: Path, rel: Path, progress: bool = False) -> d
         p = fig_dir / f"{tag}-energy.png"
         figs.append({"src": str(rel / p.name), "caption": energy_figure(run, p)})
     profile = None
-    if has_frames and run.scene.get("domain", {}).get("shape") == "annulus" \
-            and run.scene.get("walls", {}).get("inner_omega"):
+    if has_frames and run.scene.domain.shape == "annulus" \
+            and run.scene.walls.inner_omega:
         # drawn after the granular pass, which computes it too (one read of the dumps)
         profile = {"path": fig_dir / f"{tag}-profile.png", "prepared": profile_analysis(run)}
         profile["fig"] = {"src": str(rel / profile["path"].name)}
         figs.append(profile["fig"])
     photo = None
-    if has_frames and run.manifest.get("n_free") and _touching(run.manifest.get("law")):
+    if has_frames and run.manifest.n_free and _touching(run.manifest.law):
         photo = {"src": str(rel / f"{tag}-photoelastic.png")}
         figs.append(photo)
     extra: list[dict] = []
@@ -512,13 +518,13 @@ def run_section(run: Run, fig_dir: Path, rel: Path, progress: bool = False) -> d
     for f in figs:
         f.setdefault("csv", None)
     m = run.manifest
-    message = m.get("message", "")
+    message = m.message
     short = cut_short(run)
     if short:
         message = f"{message} {short}".strip()
-    return {"name": m.get("scene", run.path.name), "engine": m.get("engine"),
-            "status": m.get("status"), "message": message,
-            "description": run.scene.get("description", ""),
+    return {"name": m.scene or run.path.name, "engine": m.engine,
+            "status": m.status, "message": message,
+            "description": run.scene.description,
             "facts": _facts(run), "figures": figs, "extra": extra}
 
 

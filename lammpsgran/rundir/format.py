@@ -3,7 +3,7 @@
 ::
 
     scene.toml      the fully resolved scene (every default filled in)
-    manifest.json   engine, versions, seed, dt, steps, wall time, status, timings
+    manifest.json   what ran and how it went (:class:`lammpsgran.rundir.manifest.Manifest`)
     traj.dump       LAMMPS text dump: id type x y z vx vy vz omegaz radius mass fx fy
     contacts.dump   LAMMPS dump local: id1 id2 dist fn fnx fny ftx fty
     thermo.csv      step,time,ke_trans,ke_rot,pe
@@ -30,16 +30,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
-TRAJ, CONTACTS, THERMO, MANIFEST, SCENE = (
-    "traj.dump", "contacts.dump", "thermo.csv", "manifest.json", "scene.toml")
+TRAJ, CONTACTS, THERMO, SCENE = ("traj.dump", "contacts.dump", "thermo.csv", "scene.toml")
 ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "radius", "mass",
                 "fx", "fy")
 CONTACT_COLUMNS = ("id1", "id2", "dist", "fn", "fnx", "fny", "ftx", "fty")
@@ -400,12 +397,13 @@ def _table(header, rows: bytes | None) -> dict[str, np.ndarray]:
 
 def _type_table(rundir) -> dict[str, dict[int, float]]:
     """Per-type radius and mass from the manifest (for dumps that leave those columns out)."""
+    from lammpsgran.rundir.manifest import read_manifest
     try:
-        types = read_manifest(rundir).get("types", [])
+        types = read_manifest(rundir).types
     except (FileNotFoundError, ValueError):
         return {}
-    return {"radius": {int(t["type"]): float(t["radius"]) for t in types},
-            "mass": {int(t["type"]): float(t["mass"]) for t in types}}
+    return {"radius": {t.type: float(t.radius) for t in types},
+            "mass": {t.type: float(t.mass) for t in types}}
 
 
 def _per_type(types: np.ndarray, table: dict[int, float]) -> np.ndarray | None:
@@ -541,32 +539,3 @@ def read_thermo(rundir) -> dict[str, np.ndarray]:
             for h, v in zip(header, vals):
                 cols.setdefault(h, []).append(v)
     return {k: np.asarray(v) for k, v in cols.items()}
-
-
-def write_manifest(rundir, manifest: dict) -> None:
-    path = Path(rundir) / MANIFEST
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True, default=_json_default) + "\n")
-    os.replace(tmp, path)
-
-
-def _json_default(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def read_manifest(rundir) -> dict:
-    """``manifest.json`` as written.  A run whose process was killed still says ``running``
-    here; :func:`lammpsgran.rundir.lifecycle.read_manifest` (what ``open_run`` and the
-    commands read) says ``incomplete`` with the step and wall time it reached."""
-    path = Path(rundir) / MANIFEST
-    if not path.exists():
-        raise FileNotFoundError(f"{rundir} is not a run directory: no {MANIFEST}")
-    return json.loads(path.read_text())

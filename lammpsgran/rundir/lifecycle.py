@@ -8,11 +8,12 @@ says ``running`` beside a lock whose process is gone is a run that was killed (S
 crash, a power cut); :func:`annotate` turns it into ``status: incomplete`` with the step the
 files reach and the wall time up to the last heartbeat, and every reader
 (:func:`read_manifest` here, which ``lammpsgran.rundir`` exports, ``open_run``, ``report``)
-sees that; only :func:`lammpsgran.rundir.format.read_manifest` gives the file as written.
+sees that; only :func:`lammpsgran.rundir.manifest.read_manifest` gives the file as written.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import socket
@@ -23,6 +24,8 @@ from pathlib import Path
 
 from lammpsgran.errors import MessageInputError
 from lammpsgran.rundir import format as _format
+from lammpsgran.rundir import manifest as _manifest
+from lammpsgran.rundir.manifest import MANIFEST, Manifest
 
 LOCK = "run.lock"
 HEARTBEAT_EVERY = 2.0        # s between heartbeat writes
@@ -103,58 +106,35 @@ def last_step_on_disk(rundir) -> int | None:
     return int(steps[-1]) if steps is not None and len(steps) else None
 
 
-def read_manifest(rundir) -> dict:
+def read_manifest(rundir) -> Manifest:
     """``manifest.json`` with what the run directory says beyond it (:func:`annotate`): a run
     killed outright reads as ``status: incomplete``, with the step and wall time it reached."""
-    return annotate(_format.read_manifest(rundir), rundir)
+    return annotate(_manifest.read_manifest(rundir), rundir)
 
 
-def annotate(manifest: dict, rundir) -> dict:
+def annotate(manifest: Manifest, rundir) -> Manifest:
     """``manifest`` with what the run directory says beyond it: a ``running`` manifest whose
     lock is dead becomes ``status: incomplete``, with ``steps_done`` the last step on disk,
     ``wall_time`` up to the last heartbeat and ``message`` saying where it stopped."""
-    m = dict(manifest)
-    if m.get("status") != "running":
+    m = manifest
+    if m.status != "running":
         return m
     lock = read_lock(rundir)
     if lock is not None and lock_alive(lock):
-        m["steps_done"] = max(int(lock.get("step", 0)), m.get("steps_done") or 0)
-        m["wall_time"] = _now() - float(lock.get("started", _now()))
-        return m
+        return dataclasses.replace(
+            m, steps_done=max(int(lock.get("step", 0)), m.steps_done or 0),
+            wall_time=_now() - float(lock.get("started", _now())))
     step = last_step_on_disk(rundir)
     if step is None and lock is not None:
         step = int(lock.get("step", 0))
-    m["status"] = "incomplete"
-    m["steps_done"] = step
+    m = dataclasses.replace(m, status="incomplete", steps_done=step)
     if lock is not None:
-        m["wall_time"] = float(lock.get("heartbeat", 0)) - float(lock.get("started", 0))
-        m["last_heartbeat"] = time.strftime("%Y-%m-%dT%H:%M:%S%z",
-                                            time.localtime(float(lock.get("heartbeat", 0))))
-    m["message"] = (f"{completion(m)}: the process (pid {lock.get('pid') if lock else '?'}) "
-                    f"was killed; `lammpsgran resume {Path(rundir)}` continues it")
+        m.wall_time = float(lock.get("heartbeat", 0)) - float(lock.get("started", 0))
+        m.last_heartbeat = time.strftime("%Y-%m-%dT%H:%M:%S%z",
+                                         time.localtime(float(lock.get("heartbeat", 0))))
+    m.message = (f"{m.completion}: the process (pid {lock.get('pid') if lock else '?'}) "
+                 f"was killed; `lammpsgran resume {Path(rundir)}` continues it")
     return m
-
-
-def completion(m: dict) -> str:
-    """One phrase for how far a run got: "complete (N steps)", "incomplete (stopped at step
-    N of M)", "interrupted by SIGINT at step N of M", ..."""
-    status, done, total = m.get("status"), m.get("steps_done"), m.get("steps")
-    of = f"step {done if done is not None else '?'} of {total}"
-    if status == "ok":
-        return f"complete ({done} steps)"
-    if status == "incomplete":
-        return f"incomplete (stopped at {of})"
-    if status == "interrupted":
-        return f"interrupted by {m.get('signal', 'a signal')} at {of}"
-    if status == "running":
-        return f"running (at {of})"
-    return f"{status} (stopped at {of})"
-
-
-def simulated_time(m: dict) -> float | None:
-    """Simulated time [s] the run actually covered: steps done x dt."""
-    done, dt = m.get("steps_done"), m.get("dt")
-    return None if done is None or dt is None else float(done) * float(dt)
 
 
 # ---------------------------------------------------------------- where a run stands
@@ -222,24 +202,24 @@ def run_state(rundir) -> RunState:
     if not rundir.is_dir() or not any(rundir.iterdir()):
         return RunState(NEW)
     from lammpsgran.rundir.checkpoint import list_checkpoints
-    if not (rundir / "manifest.json").is_file():
+    if not (rundir / MANIFEST).is_file():
         # killed before its first manifest (while packing): nothing to continue from
         return RunState(INTERRUPTED, message="no manifest.json: the run never started")
     try:
         m = read_manifest(rundir)
     except (OSError, ValueError) as exc:
         return RunState(FAILED, message=f"manifest.json cannot be read ({exc})")
-    status, steps, done = m.get("status"), m.get("steps"), m.get("steps_done")
-    segs = m.get("segments") or []
-    gaps = sum(1 for g in segs[:-1] if g.get("status") is None)
+    status, steps, done = m.status, m.steps, m.steps_done
+    segs = m.segments
+    gaps = sum(1 for g in segs[:-1] if g.status is None)
     cks = [c.step for c in list_checkpoints(rundir) if steps is None or c.step <= steps]
     common = dict(status=status, steps_done=done, steps=steps, segments=len(segs), gaps=gaps,
-                  checkpoint=cks[-1] if cks else None, message=m.get("message", ""))
+                  checkpoint=cks[-1] if cks else None, message=m.message)
     if status == "running":
         return RunState(RUNNING, **common)
     if status == "ok":
-        last = segs[-1] if segs else {"to_step": done, "status": "ok"}
-        if steps is not None and done == steps and last.get("to_step") == steps:
+        last_to = segs[-1].to_step if segs else done
+        if steps is not None and done == steps and last_to == steps:
             return RunState(FINISHED, **common)
         return RunState(INTERRUPTED, **common)    # ok but short: run.steps was raised
     if status == "unstable":
@@ -267,7 +247,7 @@ def _same_but_run(rundir, stored: dict, scene: dict, free=()) -> bool:
         if want_run.get("dump_every") != 0:
             return False
         try:
-            used = _format.read_manifest(rundir).get("dump_every")
+            used = _manifest.read_manifest(rundir).dump_every
         except (OSError, ValueError):
             return False
         if have_run.get("dump_every") != used:
@@ -312,7 +292,7 @@ class RunDirError(MessageInputError):
 #: what lammpsgran writes into a run directory whatever the engine; ``--force`` removes these,
 #: the files the engines write themselves (``Engine.artifacts``, which the orchestrator
 #: passes to :func:`claim`) and nothing else
-ARTIFACTS = ("scene.toml", "manifest.json", "traj.dump",
+ARTIFACTS = ("scene.toml", MANIFEST, "traj.dump",
              "contacts.dump", "traj.dump.gz", "contacts.dump.gz", "thermo.csv", LOCK,
              "report.html", "figures", "checkpoint", "photoelastic_*.png", "manifest.json.tmp",
              LOCK + ".tmp", "*.dump.gz.tmp")
@@ -320,7 +300,7 @@ ARTIFACTS = ("scene.toml", "manifest.json", "traj.dump",
 
 def is_run_dir(path) -> bool:
     p = Path(path)
-    return (p / "manifest.json").exists() or (p / "scene.toml").exists()
+    return (p / MANIFEST).exists() or (p / "scene.toml").exists()
 
 
 def describe(path) -> str:
@@ -329,7 +309,7 @@ def describe(path) -> str:
         m = read_manifest(path)
     except (OSError, ValueError):
         return "files of an earlier run"
-    return (f"a run of scene {m.get('scene')!r} ({m.get('engine')}, {completion(m)})")
+    return f"a run of scene {m.scene!r} ({m.engine}, {m.completion})"
 
 
 def clear_run(path, extra: tuple[str, ...] = ()) -> None:

@@ -24,54 +24,91 @@ from __future__ import annotations
 import tomllib
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lammpsgran.rundir import format as R
+from lammpsgran.rundir.manifest import MANIFEST, Manifest
+
+if TYPE_CHECKING:
+    from lammpsgran.laws.base import ContactLaw
+    from lammpsgran.scene.model import Scene
 
 
 class Run:
+    """A run directory: its :class:`~lammpsgran.rundir.manifest.Manifest`, its
+    :class:`~lammpsgran.scene.Scene`, the contact law that ran, and its frames, contacts and
+    thermo; ``universe()`` for MDAnalysis.  Directories lammpsgran 0.1 wrote (manifest
+    version 0) open too."""
+
     def __init__(self, path):
         self.path = Path(path)
-        if not (self.path / R.MANIFEST).exists():
-            raise FileNotFoundError(f"{self.path} is not a run directory (no {R.MANIFEST})")
+        if not (self.path / MANIFEST).exists():
+            raise FileNotFoundError(f"{self.path} is not a run directory (no {MANIFEST})")
 
     def __repr__(self) -> str:
         m = self.manifest
-        return (f"Run({str(self.path)!r}, scene={m.get('scene')!r}, engine={m.get('engine')!r}, "
-                f"status={m.get('status')!r}: {self.completion})")
+        return (f"Run({str(self.path)!r}, scene={m.scene!r}, engine={m.engine!r}, "
+                f"status={m.status!r}: {m.completion})")
 
     @cached_property
-    def manifest(self) -> dict:
+    def manifest(self) -> Manifest:
+        """What ran and how it went (a killed run reads ``incomplete``:
+        :func:`lammpsgran.rundir.lifecycle.read_manifest`)."""
         from lammpsgran.rundir.lifecycle import read_manifest
         return read_manifest(self.path)
 
     @cached_property
-    def scene(self) -> dict:
-        """The resolved scene as a dict (``scene.toml``)."""
+    def scene_data(self) -> dict:
+        """``scene.toml`` as written: the resolved scene as nested dicts."""
         return tomllib.loads((self.path / R.SCENE).read_text())
+
+    @cached_property
+    def scene(self) -> "Scene":
+        """The resolved scene the run ran, as a :class:`~lammpsgran.scene.Scene`."""
+        from lammpsgran.scene.model import scene_from_dict, upgrade_scene_data
+        return scene_from_dict(upgrade_scene_data(self.scene_data, self.manifest.version))
+
+    @cached_property
+    def law(self) -> "ContactLaw":
+        """The contact law the engine integrated (:attr:`Manifest.law_run`): the scene's,
+        except where an engine had to run a stand-in (LAMMPS without lammpsgran's plugin:
+        ciamarra as its gran/hooke mapping, which the manifest's ``notes`` derive)."""
+        from lammpsgran.laws import law_of
+        m = self.manifest
+        law = law_of(m.law_run or m.law)
+        if law is None:
+            raise ValueError(f"{self.path}: manifest.json records a law lammpsgran does not "
+                             f"know ({(m.law_run or m.law).get('model')!r})")
+        return law
+
+    @cached_property
+    def wall_law(self) -> "ContactLaw | None":
+        """The walls' own contact law as the engine integrated it (None: the grains')."""
+        from lammpsgran.laws import law_of
+        m = self.manifest
+        return law_of(m.wall_law_run or m.wall_law)
 
     @property
     def status(self) -> str:
         """"ok", "unstable", "error", "interrupted", "running", or "incomplete" (the process
         was killed: see :mod:`lammpsgran.rundir.lifecycle`)."""
-        return self.manifest.get("status", "unknown")
+        return self.manifest.status
 
     @property
     def completion(self) -> str:
         """How far the run got, e.g. "incomplete (stopped at step 1200 of 7651)"."""
-        from lammpsgran.rundir.lifecycle import completion
-        return completion(self.manifest)
+        return self.manifest.completion
 
     @property
     def steps_done(self) -> int | None:
-        return self.manifest.get("steps_done")
+        return self.manifest.steps_done
 
     @property
     def simulated_time(self) -> float | None:
         """Simulated time [s] the run covered (steps done x dt)."""
-        from lammpsgran.rundir.lifecycle import simulated_time
-        return simulated_time(self.manifest)
+        return self.manifest.simulated_time
 
     def frames(self, frames=None):
         """Iterator over :class:`lammpsgran.rundir.Frame` (sorted by atom id), one in memory
@@ -94,11 +131,11 @@ class Run:
 
     @property
     def dt(self) -> float:
-        return float(self.manifest["dt"])
+        return float(self.manifest.dt)
 
     def roles(self) -> dict[int, str]:
         """Atom type -> role ("free", "wall", "wheel")."""
-        return {int(t["type"]): t["role"] for t in self.manifest.get("types", [])}
+        return self.manifest.roles()
 
     def universe(self):
         """An MDAnalysis ``Universe`` of ``traj.dump`` in the scene's frame, real masses.
@@ -114,7 +151,7 @@ class Run:
         if first is None:
             raise FileNotFoundError(f"{path} holds no complete frame")
         u = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                         dt=self.dt * self.manifest.get("dump_every", 1))
+                         dt=self.dt * self.manifest.dump_every)
         xlo, _, ylo, _ = first.box
         zlo = -0.5
         u.trajectory.add_transformations(translate(np.array([xlo, ylo, zlo])),

@@ -3,10 +3,11 @@ engines write (for tests, benchmarks and analyses checked against known answers)
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
+
+from lammpsgran.rundir.manifest import AtomType, Manifest, write_manifest
 
 
 def write_rundir(path, x, radius, contacts, *, thickness, mass=None, step=0, dt=1e-5,
@@ -24,11 +25,16 @@ def write_rundir(path, x, radius, contacts, *, thickness, mass=None, step=0, dt=
     lo, hi = (x - radius[:, None]).min(0), (x + radius[:, None]).max(0)
     box = f"{lo[0]:.16e} {hi[0]:.16e}\n{lo[1]:.16e} {hi[1]:.16e}\n-5.0e-01 5.0e-01\n"
     (path / "scene.toml").write_text(f"[particles]\nthickness = {thickness!r}\n")
-    manifest = {"engine": "synthetic", "dt": dt, "steps": step}
-    if roles:
-        manifest["types"] = [{"type": int(k), "role": v} for k, v in roles.items()]
-    (path / "manifest.json").write_text(json.dumps(manifest))
     types = np.ones(n) if types is None else np.asarray(types, dtype=float)
+    table = []
+    for k, role in (roles or {}).items():
+        sel = types == int(k)
+        if sel.any():
+            table.append(AtomType(int(k), role, float(radius[sel][0]), float(mass[sel][0]),
+                                  int(sel.sum())))
+    free = sum(t.count for t in table if t.role == "free") if table else n
+    write_manifest(path, Manifest(engine="synthetic", dt=dt, steps=step, steps_done=step,
+                                  status="ok", n_atoms=n, n_free=free, types=tuple(table)))
     rows = np.c_[np.arange(1, n + 1), types, x, np.zeros((n, 4)), np.zeros(n), radius,
                  mass, np.zeros((n, 2))]
     with open(path / "traj.dump", "w") as fh:

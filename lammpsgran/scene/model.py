@@ -271,6 +271,24 @@ def scene_from_dict(data: dict) -> Scene:
     return s
 
 
+def upgrade_scene_data(data: dict, version: int) -> dict:
+    """A run directory's ``scene.toml`` (as dicts) in today's schema; ``version``: its
+    manifest's (:data:`lammpsgran.rundir.manifest.VERSION`).
+
+    Version 0 (lammpsgran 0.1) wrote the parameters of every law under ``[contact]`` (a
+    ciamarra scene's ``kt``, a hooke scene's ``epsilon``); today a key the law does not take
+    is an error, so those are dropped here: they never reached the law."""
+    if version >= 1 or not isinstance(data.get("contact"), dict):
+        return data
+    from lammpsgran.laws import REGISTRY
+    contact = dict(data["contact"])
+    cls = REGISTRY.get(contact.get("model"))
+    if cls is not None:
+        takes = {p.name for p in cls.parameters} | {"model"}
+        contact = {k: v for k, v in contact.items() if k in takes}
+    return {**data, "contact": contact}
+
+
 # ---------------------------------------------------------------------------- writing back
 def _chosen(group: S.Exclusive | None, obj: Any) -> str | None:
     if group is None:

@@ -428,18 +428,18 @@ def analyze_point(rundir) -> dict:
                          r["fit_window_d"])
     m = run.manifest
     scene = run.scene
-    rho_2d = float(scene["particles"]["density"]) * float(scene["particles"]["thickness"])
+    rho_2d = float(scene.particles.density) * float(scene.particles.thickness)
     out = {"rundir": str(run.path), "name": run.path.name,
-           "scene": scene.get("name", ""),
-           "phi_nominal": float(scene["particles"]["packing_fraction"]),
-           "omega": float(scene["walls"]["inner_omega"]),
-           "mu": float(scene["contact"]["mu"]), "seed": int(scene["particles"]["seed"]),
+           "scene": scene.name,
+           "phi_nominal": float(scene.particles.packing_fraction),
+           "omega": float(scene.walls.inner_omega),
+           "mu": float(scene.contact.mu), "seed": int(scene.particles.seed),
            "rho_2d": rho_2d,
-           "n_free": int(m.get("n_free", 0)), "n_atoms": int(m.get("n_atoms", 0)),
-           "wall_time": float(m.get("wall_time", 0.0)), "dt": float(m.get("dt", 0.0)),
-           "duration": float(m.get("duration", 0.0)), "steps": int(m.get("steps", 0)),
-           "settle": m.get("notes", {}).get("settle", {}),
-           "dt_rule": str(m.get("notes", {}).get("dt_rule", "")),
+           "n_free": int(m.n_free), "n_atoms": int(m.n_atoms),
+           "wall_time": float(m.wall_time or 0.0), "dt": float(m.dt),
+           "duration": float(m.duration or 0.0), "steps": int(m.steps or 0),
+           "settle": m.notes.get("settle", {}),
+           "dt_rule": str(m.notes.get("dt_rule", "")),
            "t_steady": st.t_steady, "steady_reached": bool(st.reached),
            "steady": st.describe(), "t_start": C.blocks.t_start, "t_end": C.blocks.t_end,
            "n_frames": C.blocks.n_frames, "blocks": C.blocks.describe(),
@@ -589,8 +589,8 @@ def extend_run(rundir, duration: float) -> dict:
     try:
         m = resume_run(rundir, overrides=[f"run.duration={float(duration)!r}"],
                        progress=False)
-        return {"rundir": str(rundir), "status": m.get("status"),
-                "message": m.get("message", "")}
+        return {"rundir": str(rundir), "status": m.status,
+                "message": m.message}
     except Exception as exc:  # noqa: BLE001 - reported on the page, the study goes on
         return {"rundir": str(rundir), "status": "error",
                 "message": f"{type(exc).__name__}: {exc}"}

@@ -203,8 +203,8 @@ def _kept_row(job: dict, row: dict | None) -> dict | None:
     except (OSError, ValueError):
         return None
     if any(row.get(k) != v for k, v in job["keys"].items()) or any(
-            row.get(k) != m.get(k) for k in MANIFEST_COLUMNS if k != "message") \
-            or (row.get("message") or "") != (m.get("message") or ""):
+            row.get(k) != getattr(m, k) for k in MANIFEST_COLUMNS if k != "message") \
+            or (row.get("message") or "") != (m.message or ""):
         return None
     return row
 

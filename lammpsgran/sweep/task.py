@@ -31,7 +31,7 @@ def _summary(rundir: Path) -> tuple[dict, str]:
         return {}, f"{type(exc).__name__}: {exc}"
 
 
-def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = "",
+def collect_row(job: dict, rundir, manifest=None, error: str = "",
                 summary: bool = True) -> dict:
     """The results-table row of one run: the point's keys, the manifest columns and the
     summary observables (or ``summary_error``; none at all with ``summary=False``)."""
@@ -43,11 +43,16 @@ def collect_row(job: dict, rundir, manifest: dict | None = None, error: str = ""
             manifest = read_manifest(rundir)   # a killed run reads "incomplete"
         except (OSError, ValueError):
             manifest = None
-    m = manifest or {}
-    status = "error" if error else m.get("status", "error")
-    row.update(status=status, message=error or m.get("message", ""),
-               wall_time=m.get("wall_time"), ns_per_atom_step=m.get("ns_per_atom_step"),
-               steps_done=m.get("steps_done"), steps=m.get("steps"), dt=m.get("dt"))
+    if manifest is None:
+        row.update(status="error", message=error or "no readable manifest.json",
+                   wall_time=None, ns_per_atom_step=None, steps_done=None, steps=None,
+                   dt=None)
+        return row
+    m = manifest
+    status = "error" if error else m.status
+    row.update(status=status, message=error or m.message,
+               wall_time=m.wall_time, ns_per_atom_step=m.ns_per_atom_step,
+               steps_done=m.steps_done, steps=m.steps, dt=m.dt)
     if status in ("ok", "unstable") and summary:
         values, err = _summary(rundir)
         row.update(values)

@@ -27,7 +27,7 @@ import os
 
 import numpy as np
 
-from lammpsgran.testing.measure import (collision_hint, describe, open_run, run_law,
+from lammpsgran.testing.measure import (collision_hint, describe, open_run,
                                         summary)
 from lammpsgran.testing.report import CheckFailed, failure, num, tolerance
 from lammpsgran.testing.runs import resolve, scene_hash, stopped, work_dir
@@ -71,9 +71,9 @@ def assert_engines_agree(scene, steps: int | None = None, tol_d: float = 1e-9, *
     if isinstance(both, str):
         raise CheckFailed(both)
     for name, m in (("LAMMPS", both.lammps_manifest), ("NumPy", both.numpy_manifest)):
-        if m["status"] != "ok":
-            raise CheckFailed(f"the {name} run of scene {sc.name!r} ended {m['status']!r}: "
-                              f"{m.get('message', '')} (run directories {both.lammps_dir.parent})")
+        if m.status != "ok":
+            raise CheckFailed(f"the {name} run of scene {sc.name!r} ended {m.status!r}: "
+                              f"{m.message} (run directories {both.lammps_dir.parent})")
     from lammpsgran.verify.crosscheck import divergence
     div = divergence(both.lammps_dir, both.numpy_dir, both.diameter)
     n_l = len(list(_steps(both.lammps_dir)))
@@ -108,7 +108,7 @@ def _disagreement(sc, both, div, tol_d) -> CheckFailed:
     from lammpsgran.rundir import format as rd
     bad = int(np.flatnonzero(div.position > tol_d)[0])
     step = int(div.steps[bad])
-    roles = {int(t["type"]): t["role"] for t in both.lammps_manifest.get("types", [])}
+    roles = both.lammps_manifest.roles()
     rows = []
     for fa, fb in zip(rd.iter_frames(both.lammps_dir), rd.iter_frames(both.numpy_dir)):
         if fa.step != step:
@@ -124,9 +124,8 @@ def _disagreement(sc, both, div, tol_d) -> CheckFailed:
     plan = both.plan
     until = div.agree_until(tol_d)
     w = int(np.argmax(div.position))
-    from lammpsgran.engines.lammps.deck import types_of
-    from lammpsgran.engines.lammps.styles import law_in_lammps
-    law_l = law_in_lammps(plan.law, plan.wall_law, types_of(plan), plan.notes)
+    from lammpsgran.engines.lammps.runner import LammpsEngine
+    law_l = LammpsEngine.laws_run(plan)[0]
     law_n = both.numpy_plan.law
     return failure(
         f"LAMMPS and NumPy disagree on scene {sc.name!r}: positions differ by "
@@ -151,26 +150,26 @@ def _disagreement(sc, both, div, tol_d) -> CheckFailed:
 def _default_rel(run) -> float:
     """The run's ``run.accuracy``: the relative error ``dt = "auto"`` guarantees for e and t_c
     of the stiffest head-on pair at the worst onset phase (other pairs are slower)."""
-    return float(run.scene.get("run", {}).get("accuracy", 0.01))
+    return float(run.scene.run.accuracy)
 
 
 def _collision_check(run, what, expected, rel):
     __tracebackhide__ = True
-    from lammpsgran.analysis.collision import first_collision
+    from lammpsgran.analysis.collision import NoCollision, first_collision
     run = open_run(run, need=("traj.dump", "contacts.dump"))
-    law = run_law(run)
+    law = run.law
     if not law.touching:
         raise CheckFailed(f"{what} needs a contact law with a collision (a touching law); "
                           f"run {str(run.path)!r} ran {law.summary()}")
     col = first_collision(run)
-    if isinstance(col, str):       # why there is no binary collision to measure
+    if isinstance(col, NoCollision):   # why there is no binary collision to measure
         raise CheckFailed(f"no binary collision to measure in run {str(run.path)!r}: {col}"
                           + collision_hint(run, law, col))
     e_th, tc_th = law.collision(col.pair)
     rel = _default_rel(run) if rel is None else tolerance("rel", rel, "a relative error")
     got = col.restitution if what == "restitution" else col.contact_time
     ref = (e_th if what == "restitution" else tc_th) if expected is None else float(expected)
-    source = f"analytic, {law.name} as run by {run.manifest.get('engine')}" \
+    source = f"analytic, {law.name} as run by {run.manifest.engine}" \
         if expected is None else "given"
     err = got / ref - 1.0 if ref else math.inf
     if math.isfinite(err) and abs(err) <= rel:
@@ -237,7 +236,7 @@ def assert_energy_conserved(run, rel: float = 1e-3):
     if steps.size < 2:
         raise CheckFailed(f"{str(run.path)!r}: thermo.csv has {steps.size} rows; energy "
                           "conservation needs at least two")
-    law = run_law(run)
+    law = run.law
     use = np.ones(steps.size, bool)
     skipped = ""
     if law.touching:
@@ -257,7 +256,7 @@ def assert_energy_conserved(run, rel: float = 1e-3):
     k = int(np.argmax(dev))
     if dev[k] <= rel:
         return float(dev[k])
-    dt = float(run.manifest["dt"])
+    dt = float(run.manifest.dt)
     worst = idx[k]
     first_bad = idx[int(np.flatnonzero(dev > rel)[0])]
     rows = [(f"first ({'t = 0' if idx[0] == 0 else 'first compared'})", int(steps[idx[0]]),
@@ -267,8 +266,8 @@ def assert_energy_conserved(run, rel: float = 1e-3):
     rows = [(a, b, num(c), num(d, 6), f"{f:+.3g}") for a, b, c, d, f in rows]
     dissip = [f"{p} = {getattr(law, p):g}" for p in ("gamma_n", "gamma_t", "mu")
               if law.touching and getattr(law, p, 0)]
-    acc = run.scene.get("run", {}).get("accuracy")
-    auto = run.scene.get("run", {}).get("dt") == "auto"
+    acc = run.scene.run.accuracy
+    auto = run.scene.run.dt == "auto"
     raise failure(
         f"energy not conserved in {str(run.path)!r}: the total changes by {dev[k]:+.3g} of "
         f"the energy in play, allowed {rel:g}{skipped}",

@@ -88,11 +88,11 @@ def measure(run, start: float | None = None) -> dict:
             "window": {"start": start, "t_start": s["t_start"], "t_end": s["t_end"],
                        "n_frames": s["n_frames"]},
             "scene_hash": hashlib.sha256(text.encode()).hexdigest()[:16],
-            "scene": run.scene,
-            "provenance": {"run": str(run.path.resolve()), "engine": m.get("engine"),
-                           "nprocs": m.get("nprocs"), "dt": m.get("dt"),
-                           "steps": m.get("steps_done"), "seed": m.get("seed"),
-                           "versions": m.get("versions", {}),
+            "scene": run.scene_data,
+            "provenance": {"run": str(run.path.resolve()), "engine": m.engine,
+                           "nprocs": m.nprocs, "dt": m.dt,
+                           "steps": m.steps_done, "seed": m.seed,
+                           "versions": m.versions,
                            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}}
 
 

@@ -1,5 +1,5 @@
 """What the checks read from a run directory: the run itself (complete, or why not), the law
-its engine integrated, what ran, and the ``analyze`` summary (once per run and window).  The
+its engine integrated (``Run.law``), what ran, and the ``analyze`` summary (once per run and window).  The
 first collision is measured by :func:`lammpsgran.analysis.collision.first_collision`.
 """
 
@@ -15,13 +15,14 @@ def open_run(run, need=("traj.dump", "contacts.dump", "thermo.csv"), status=("ok
     __tracebackhide__ = True
     from pathlib import Path
     from lammpsgran.rundir import format as rd
+    from lammpsgran.rundir.manifest import MANIFEST
     from lammpsgran.rundir.reader import Run
     if isinstance(run, Run):
         path = run.path
     else:
         path = Path(run)
-        if not (path / rd.MANIFEST).is_file():
-            raise CheckFailed(f"{str(path)!r} is not a run directory: no {rd.MANIFEST} (give a "
+        if not (path / MANIFEST).is_file():
+            raise CheckFailed(f"{str(path)!r} is not a run directory: no {MANIFEST} (give a "
                               "directory written by `lammpsgran run`, or the fixture's run)")
         run = Run(path)
     missing = [n for n in need
@@ -32,44 +33,26 @@ def open_run(run, need=("traj.dump", "contacts.dump", "thermo.csv"), status=("ok
                           f"{', '.join(missing)}{how}")
     if status and run.status not in status:
         raise CheckFailed(f"run directory {str(path)!r} did not finish: {run.completion}"
-                          + (f" -- {run.manifest.get('message')}"
-                             if run.manifest.get("message") else ""))
+                          + (f" -- {run.manifest.message}"
+                             if run.manifest.message else ""))
     return run
-
-
-def run_law(run):
-    """The contact law the run's engine integrated, rebuilt from ``manifest.json`` (ciamarra:
-    the law itself, in LAMMPS as the gran/ciamarra plugin -- or, where the plugin could not be
-    built, the gran/hooke mapping the deck fell back to, ``notes.lammps_plugin``)."""
-    from lammpsgran.engines import DEFAULT_ENGINE, engine_class
-    from lammpsgran.laws import law_of
-    m = run.manifest
-    law = law_of(m["law"])
-    engine = m.get("engine", DEFAULT_ENGINE)
-    if engine_class(engine).loads_plugins:
-        from lammpsgran.engines.lammps.styles import Types, law_in_lammps
-        notes = m.get("notes", {})
-        wall = law_of(notes.get("wall_law"))
-        return law_in_lammps(law, wall, Types.of(m.get("types", [])), notes)
-    return law
 
 
 def describe(run) -> str:
     """"hooke kn = ..., as run by lammps, velocity-verlet, dt = 1e-05 s": what ran."""
     from lammpsgran.laws import law_of
     m = run.manifest
-    from lammpsgran.integrators import DEFAULT
-    integ = run.scene.get("run", {}).get("integrator", DEFAULT)
-    law, ran = law_of(m["law"]), run_law(run)
-    what = ran.summary() if ran.name == law.name else f"{law.name}, run as {ran.summary()}"
-    return f"{what}; {m.get('engine')} engine, {integ}, dt = {float(m['dt']):.4g} s"
+    integ = run.scene.run.integrator
+    law, ran = law_of(m.law), run.law
+    what = ran.summary() if ran == law else f"{law.name}, run as {ran.summary()}"
+    return f"{what}; {m.engine} engine, {integ}, dt = {float(m.dt):.4g} s"
 
 
-def collision_hint(run, law, reason: str) -> str:
+def collision_hint(run, law, reason) -> str:
     """Why a collision may be missing: a contact that never ended because the law makes
     the pair stick (overdamped), or one that fell between frames."""
-    masses = [float(t.get("mass") or 0) for t in run.manifest.get("types", [])
-              if t.get("role") == "free"]
+    reason = str(reason)       # a NoCollision says why
+    masses = [float(t.mass or 0) for t in run.manifest.types if t.role == "free"]
     if not law.touching or not hasattr(law, "gamma_n") or not masses or min(masses) <= 0:
         return ""
     m_eff = min(masses) / 2          # the lightest free pair
@@ -82,9 +65,9 @@ def collision_hint(run, law, reason: str) -> str:
         return ""
     if "no contact" not in reason:
         return ""
-    dt = float(run.manifest["dt"])
+    dt = float(run.manifest.dt)
     tc = law.contact_time(m_eff)
-    every = int(run.manifest.get("dump_every", 1))
+    every = int(run.manifest.dump_every)
     if every * dt <= 0.5 * tc:
         return ""
     return (f"; a contact lasts ~{tc:.3g} s and frames are {every * dt:.3g} s apart, so one "

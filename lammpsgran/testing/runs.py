@@ -143,7 +143,7 @@ def run_scene(scene, engine: str = DEFAULT_ENGINE, *, overrides=None, np=None, e
     run = Run(outcome)
     if expect is not None and run.status != expect:
         raise CheckFailed(f"the {engine} run of scene {sc.name!r} ended {run.status!r}, not "
-                          f"{expect!r}: {run.manifest.get('message', '')} (run directory "
+                          f"{expect!r}: {run.manifest.message} (run directory "
                           f"{run.path})")
     return run
 
@@ -191,5 +191,5 @@ def _run(sc, engine: str, ranks, out: Path) -> Path | str:
 def stopped(manifest: dict) -> None:
     """A run stopped by Ctrl-C (or SIGTERM) ends ``interrupted`` rather than raising: the
     session must stop as the user asked, not go on to the next test."""
-    if manifest.get("status") == "interrupted":
-        raise KeyboardInterrupt(manifest.get("message", "interrupted"))
+    if manifest.status == "interrupted":
+        raise KeyboardInterrupt(manifest.message)

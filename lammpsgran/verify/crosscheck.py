@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.rundir import format as rd
+from lammpsgran.rundir.manifest import Manifest
 from lammpsgran.laws import ContactLaw
 from lammpsgran.plotting import write_json
 
@@ -142,7 +143,7 @@ class CompareResult:
             lines.append(f"  NumPy vs NumPy nudged by 1 ulp: within {TOLERANCE:g} up to step "
                          f"{self.perturbed.agree_until()}")
         for eng, c in self.collision.items():
-            if isinstance(c, dict):
+            if "reason" not in c:
                 lines.append(f"  first collision ({eng}): e = {c['restitution']:.5f}, t_c = "
                              f"{c['contact_time']:.5g} s")
         if self.exact:
@@ -186,9 +187,8 @@ def like_for_like(plan) -> tuple[ContactLaw, ContactLaw | None]:
     plan's, or, where a plugin style they need could not be built (``plan.notes
     ["lammps_plugin"]``), the stock styles the deck fell back to (ciamarra -> its gran/hooke
     mapping)."""
-    from lammpsgran.engines.lammps.deck import types_of
-    from lammpsgran.engines.lammps.styles import laws_in_lammps
-    return laws_in_lammps(plan.law, plan.wall_law, types_of(plan), plan.notes)
+    from lammpsgran.engines.lammps.runner import LammpsEngine
+    return LammpsEngine.laws_run(plan)
 
 
 @dataclass
@@ -199,8 +199,8 @@ class BothRuns:
     numpy_plan: object
     lammps_dir: Path
     numpy_dir: Path
-    lammps_manifest: dict
-    numpy_manifest: dict
+    lammps_manifest: Manifest
+    numpy_manifest: Manifest
     diameter: float     # the largest free diameter [m], the unit of position differences
 
 
@@ -300,13 +300,13 @@ def compare(scene, steps: int | None = None, out_dir="compare-out", *, overrides
                                                       if exact else [])
         for eng, d in runs:
             c = first_collision(d)
-            collision[eng] = c if isinstance(c, str) else c.to_dict()
+            collision[eng] = c.to_dict()
     res = CompareResult(scene=sc.name, steps=plan.steps, dt=plan.dt, law=law.to_dict(),
                         numpy_law=nplan.law.to_dict(), diameter=diameter,
                         engines=divergence(ldir, ndir, diameter), perturbed=perturbed,
                         contacts=contact_agreement(ldir, ndir), out_dir=out, exact=exact,
-                        lammps_status=f"{m_l['status']} {m_l.get('message', '')}".strip(),
-                        numpy_status=f"{m_n['status']} {m_n.get('message', '')}".strip(),
+                        lammps_status=f"{m_l.status} {m_l.message}".strip(),
+                        numpy_status=f"{m_n.status} {m_n.message}".strip(),
                         window=w, activity=contact_activity(ldir), collision=collision)
     write_json(out / "compare.json", res.to_dict(), indent=2)
     e = res.engines

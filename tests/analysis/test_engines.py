@@ -26,7 +26,7 @@ def pair(tmp_path_factory):
     for engine in ("lammps", "numpy"):
         m = lammpsgran.run("couette", root / engine, engine=engine, overrides=SCENE,
                            progress=False)
-        assert m["status"] == "ok"
+        assert m.status == "ok"
         out[engine] = root / engine
     return out
 

@@ -99,7 +99,7 @@ def test_run_frames_and_mdanalysis_misnormalise(tmp_path):
     m = lammpsgran.run("box", tmp_path / "box", engine="numpy", progress=False,
                        overrides=["run.steps=400", "run.dump_every=200",
                                   "run.gravity=[0.0, 0.0]", "particles.speed=0.0"])
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     run = lammpsgran.open_run(tmp_path / "box")
     rdf = RDF2D(run, r_max=0.05, bins=50).run()
     res = rdf.results

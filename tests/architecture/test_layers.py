@@ -4,13 +4,15 @@ outside the laws package asks a law which model it is.
 The layers, top to bottom (a module may import its own layer and those below):
 
     cli -> testing -> report -> studies -> verify -> timestep.evidence -> sweep -> analysis
-        -> engines -> plan, timestep -> elastic -> setup -> scene
+        -> engines -> plan, timestep -> elastic -> setup -> rundir.reader -> scene
         -> laws, integrators, rundir, converters, jinja, errors, progress, plotting
 
 (elastic sits below plan: material constants become Hooke constants through its force law.
 ``timestep.evidence`` is the part of the timestep package that runs simulations to show where
 each method breaks; the bounds themselves, ``timestep``, sit below the engines. Every page
-lives in ``report``, above what it shows; a study takes its page writer as an argument.)
+lives in ``report``, above what it shows; a study takes its page writer as an argument.  The
+run-directory reader, ``rundir.reader``, sits above the scene: ``Run.scene`` is a ``Scene``;
+the format, the manifest and the lifecycle are below everything.)
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
 RANK = {
     "cli": 10, "testing": 9, "report": 8, "studies": 7.5, "verify": 7, "timestep.evidence": 6.8,
     "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4, "elastic": 3,
-    "setup": 2, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
+    "setup": 2, "rundir.reader": 1.5, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
     "progress": 0, "plotting": 0, "data": 0, "_version": 0, "converters": 0,
     "__init__": 11, "__main__": 11,
 }

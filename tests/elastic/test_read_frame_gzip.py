@@ -16,7 +16,7 @@ def test_gzip_and_plain_runs_give_the_same_frames(tmp_path):
     for name, extra in (("plain", []), ("gz", ["run.dump.compress=gzip"])):
         m = lammpsgran.run("box", tmp_path / name, engine="numpy", progress=False,
                            overrides=over + extra)
-        assert m["status"] == "ok"
+        assert m.status == "ok"
     assert (tmp_path / "gz" / "traj.dump.gz").exists()
     for k in (0, 2, -1, -4):
         a, b = read_frame(tmp_path / "plain", k), read_frame(tmp_path / "gz", k)

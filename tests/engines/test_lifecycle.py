@@ -53,12 +53,12 @@ def test_signal_stops_the_run_cleanly(tmp_path, sig, code, engine):
     assert p.returncode == code, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     m = read_manifest(out)
-    assert m["status"] == "interrupted" and m["signal"] == signal.Signals(sig).name
-    assert 7000 <= m["steps_done"] < 60000
-    assert f"at step {m['steps_done']} of 60000" in err and "lammpsgran resume" in err
+    assert m.status == "interrupted" and m.signal == signal.Signals(sig).name
+    assert 7000 <= m.steps_done < 60000
+    assert f"at step {m.steps_done} of 60000" in err and "lammpsgran resume" in err
     # files flushed: every frame up to the stop is complete, thermo.csv as far
     steps = frame_steps(out)
-    assert steps == list(range(0, steps[-1] + 1, 1000)) and steps[-1] <= m["steps_done"]
+    assert steps == list(range(0, steps[-1] + 1, 1000)) and steps[-1] <= m.steps_done
     assert not (out / "run.lock").exists()
 
 
@@ -71,7 +71,7 @@ def test_sigint_under_mpiexec(tmp_path):
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
     m = read_manifest(out)
-    assert m["status"] == "interrupted" and m["nprocs"] == 2
+    assert m.status == "interrupted" and m.nprocs == 2
     # mpiexec and its ranks (all running in the run directory) are gone with it
     t0 = time.time()
     while _processes_in(out) and time.time() - t0 < 10:
@@ -109,10 +109,10 @@ def test_sigkill_leaves_a_run_every_reader_calls_incomplete(tmp_path, cli):
     raw = json.loads((out / "manifest.json").read_text())
     assert raw["status"] == "running"                 # what the killed process left
     m = read_manifest(out)
-    done = m["steps_done"]
-    assert m["status"] == "incomplete" and done == frame_steps(out)[-1]
-    assert f"incomplete (stopped at step {done} of {total})" in m["message"]
-    assert m["wall_time"] > 1.0
+    done = m.steps_done
+    assert m.status == "incomplete" and done == frame_steps(out)[-1]
+    assert f"incomplete (stopped at step {done} of {total})" in m.message
+    assert m.wall_time > 1.0
     run = lammpsgran.open_run(out)
     assert run.status == "incomplete" and "incomplete" in repr(run)
     assert run.simulated_time == pytest.approx(done * run.dt)
@@ -191,7 +191,7 @@ def test_mdanalysis_times_are_step_times_dt(tmp_path):
     m = lammpsgran.run("box", tmp_path / "u", progress=False,
                        overrides=["run.steps=1894", "run.dump_every=947"])
     u = lammpsgran.open_run(tmp_path / "u").universe()
-    dt = m["dt"]
+    dt = m.dt
     assert [ts.data["step"] for ts in u.trajectory] == [0, 947, 1894]
     assert u.trajectory[1].time == pytest.approx(947 * dt, rel=1e-15)
     assert u.trajectory.dt == pytest.approx(947 * dt)           # time between frames
@@ -230,7 +230,7 @@ def test_cut_short_dump_photoelastic_and_report(tmp_path, cli):
     assert "step 1500" in stdout
     assert cli("report", out)[0] == 0
     html = (out / "report.html").read_text()
-    assert "cut short" in html and "step 1500" in html and m["steps_done"] == 2000
+    assert "cut short" in html and "step 1500" in html and m.steps_done == 2000
 
 
 @pytest.mark.lammps

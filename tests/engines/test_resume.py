@@ -46,7 +46,7 @@ def _run(scene, out, steps, every, engine="lammps", ckpt=1000, extra=(), np_=1):
     m = lammpsgran.run(scene, out, engine=engine, np=np_, progress=False,
                        overrides=[f"run.steps={steps}", f"run.dump_every={every}",
                                   f"run.checkpoint_every={ckpt}", *extra])
-    assert m["status"] == "ok", m["message"]
+    assert m.status == "ok", m.message
     return m
 
 
@@ -130,9 +130,9 @@ def test_lammps_resume_is_bit_for_bit(tmp_path, scene, extra):
     r = lammpsgran.open_run(cut)
     assert r.status == "incomplete" and r.steps_done == 3500
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok" and m["steps_done"] == 4000
+    assert m.status == "ok" and m.steps_done == 4000
     _same_outputs(full, cut)
-    assert [s["from_step"] for s in m["segments"]] == [0, 3000]
+    assert [s.from_step for s in m.segments] == [0, 3000]
 
 
 @pytest.mark.parametrize("engine", [pytest.param("lammps", marks=pytest.mark.lammps), "numpy"])
@@ -154,8 +154,8 @@ def test_a_gzip_run_resumed_from_an_older_checkpoint_keeps_every_frame_once(tmp_
     assert _as_if_killed(full, cut, at) == ckpt_step
     assert frame_steps(cut)[-1] > ckpt_step          # frames past the checkpoint to cut back
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok", m["message"]
-    assert m["segments"][-1]["from_step"] == ckpt_step
+    assert m.status == "ok", m.message
+    assert m.segments[-1].from_step == ckpt_step
     _same_outputs(full, cut)
     _gzip_dumps_read_back(full, cut)
 
@@ -172,7 +172,7 @@ def test_a_gzip_run_resumed_without_a_checkpoint_starts_over_cleanly(tmp_path):
     _as_if_killed(full, cut, 3600)
     shutil.rmtree(cut / "checkpoint")
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok" and m["segments"][-1]["from_step"] == 0
+    assert m.status == "ok" and m.segments[-1].from_step == 0
     _same_outputs(full, cut)
     _gzip_dumps_read_back(full, cut)
 
@@ -184,7 +184,7 @@ def test_numpy_resume_is_bit_for_bit(tmp_path, scene):
     cut = tmp_path / "cut"
     assert _as_if_killed(full, cut, 1000) == 900
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     _same_outputs(full, cut)
 
 
@@ -199,7 +199,7 @@ def test_numpy_resume_keeps_the_integrators_own_state(tmp_path, integrator):
     cut = tmp_path / "cut"
     assert _as_if_killed(full, cut, 500) == 400
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok", m["message"]
+    assert m.status == "ok", m.message
     _same_outputs(full, cut)
 
 
@@ -211,10 +211,10 @@ def test_extending_a_finished_run_equals_the_longer_run(tmp_path):
     short = tmp_path / "short"
     _run("box", short, 2000, 250, extra=["particles.speed=0.5"])
     m = resume_run(short, overrides=["run.steps=4000"], progress=False)
-    assert m["status"] == "ok" and m["steps"] == 4000
+    assert m.status == "ok" and m.steps == 4000
     _same_outputs(tmp_path / "long", short)
     # scene.toml and in.lammps now describe the whole run
-    assert lammpsgran.open_run(short).scene["run"]["steps"] == 4000
+    assert lammpsgran.open_run(short).scene.run.steps == 4000
     assert "run             4000" in (short / "in.lammps").read_text()
 
 
@@ -231,7 +231,7 @@ def test_resume_without_a_checkpoint_starts_over(tmp_path):
     m = json.loads((cut / "manifest.json").read_text())
     m["status"] = "interrupted"
     (cut / "manifest.json").write_text(json.dumps(m))
-    assert resume_run(cut, progress=False)["status"] == "ok"
+    assert resume_run(cut, progress=False).status == "ok"
     _same_outputs(full, cut)
 
 
@@ -247,7 +247,7 @@ def test_a_truncated_checkpoint_falls_back_to_the_one_before(tmp_path):
     assert [c.step for c in ck.list_checkpoints(cut)] == [2000]
     m = resume_run(cut, progress=False)
     # no readable checkpoint left: started over, still the same result
-    assert m["segments"][-1]["from_step"] == 0
+    assert m.segments[-1].from_step == 0
     _same_outputs(full, cut)
 
 
@@ -288,7 +288,7 @@ def test_sigkill_half_way_then_resume_is_bit_for_bit(tmp_path, compress):
     p.wait()
     r = lammpsgran.open_run(cut)
     assert r.status == "incomplete" and "incomplete (stopped at step" in r.completion
-    assert r.manifest["wall_time"] > 0
+    assert r.manifest.wall_time > 0
     older = tmp_path / "older"
     shutil.copytree(cut, older)
     newest = ck.list_checkpoints(older)[-1]
@@ -303,7 +303,7 @@ def test_sigkill_half_way_then_resume_is_bit_for_bit(tmp_path, compress):
         assert np.array_equal(a.x, b.x)
         if compress == "gzip":
             _gzip_dumps_read_back(full, d)
-    assert lammpsgran.open_run(older).manifest["segments"][-1]["from_step"] == newest.step - 2000
+    assert lammpsgran.open_run(older).manifest.segments[-1].from_step == newest.step - 2000
 
 
 @pytest.mark.slow
@@ -315,7 +315,7 @@ def test_mpi_resume_continues_with_lammps_restart_semantics(tmp_path):
     cut = tmp_path / "cut"
     assert _as_if_killed(full, cut, 3600) == 3000
     m = resume_run(cut, progress=False)
-    assert m["status"] == "ok" and m["nprocs"] == 2
+    assert m.status == "ok" and m.nprocs == 2
     steps = frame_steps(cut)
     assert steps == list(range(0, 4001, 250))
     worst = max(float(np.abs(a.x - b.x).max()) for a, b in zip(iter_frames(full),
@@ -339,5 +339,5 @@ def test_a_plugin_law_resumes_from_its_checkpoint_in_a_new_process(tmp_path):
                           cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     m = lammpsgran.open_run(short).manifest
-    assert [(s["from_step"], s["to_step"]) for s in m["segments"]] == [(0, 2000), (2000, 4000)]
+    assert [(s.from_step, s.to_step) for s in m.segments] == [(0, 2000), (2000, 4000)]
     _same_outputs(tmp_path / "long", short)

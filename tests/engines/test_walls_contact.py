@@ -71,7 +71,7 @@ def test_a_disk_spinning_on_the_floor_keeps_its_spin_on_a_frictionless_floor(law
             d = tmp_path / f"{engine}-{wall_mu}"
             m = run_scene(spinning_disk(LAWS[law], wall_mu), d, engine=engine,
                           progress=False)
-            assert m["status"] == "ok", m["message"]
+            assert m.status == "ok", m.message
             last = list(iter_frames(d))[-1]
             free = last.id == 1
             out[engine, wall_mu] = (float(last.omega[free][0]), float(last.v[free][0, 0]))
@@ -100,7 +100,7 @@ def test_a_rough_wheel_shears_grains_that_slide_past_a_smooth_one(tmp_path):
         over = ["contact.mu=0.1", "run.duration=3.0", "run.dump_every=4000",
                 "particles.packing_fraction=0.80", *extra]
         m = run_scene("couette", tmp_path / name, overrides=over, progress=False)
-        assert m["status"] == "ok", m["message"]
+        assert m.status == "ok", m.message
         prof = CouetteProfiles(str(tmp_path / name)).run(start=-8)   # the last 8 frames
         slips[name] = prof.results["wheel_slip"]
     # measured: 0.996 and 0.834 (the first layer at 0.4% and 17% of the wheel's speed); the

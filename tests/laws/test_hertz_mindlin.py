@@ -146,7 +146,7 @@ def _two_disk(tmp_path, name, v, e, accuracy=0.01, engine="lammps"):
             "run": {"dt": "auto", "duration": 0.004 / v + 0.01, "dump_every": 20,
                     "accuracy": accuracy}}
     m = run_scene(data, tmp_path / name, engine=engine, progress=False)
-    assert m["status"] == "ok", m["message"]
+    assert m.status == "ok", m.message
     return tmp_path / name, m
 
 
@@ -154,13 +154,13 @@ def _two_disk(tmp_path, name, v, e, accuracy=0.01, engine="lammps"):
 def test_lammps_head_on_contact_time_is_hertz_and_scales_as_v_to_the_minus_fifth(tmp_path):
     """Real LAMMPS (pair granular), e = 1, three impact speeds a factor 4 apart: the measured
     contact time is Hertz's closed form to the asked accuracy, and falls as v^(-1/5)."""
-    from lammpsgran.analysis.collision import first_collision
+    from lammpsgran.analysis.collision import NoCollision, first_collision
     speeds, times = [0.05, 0.2, 0.8], []
     acc = 1e-3
     for v in speeds:
         rundir, m = _two_disk(tmp_path, f"v{v}", v, 1.0, accuracy=acc)
         c = first_collision(rundir)
-        assert not isinstance(c, str), c
+        assert not isinstance(c, NoCollision), c
         assert abs(c.v_in) == pytest.approx(v, rel=1e-9)
         want = hertz_contact_time(c.m_eff, c.r_eff, effective_modulus(4.0e6, 0.5), v)
         assert c.contact_time == pytest.approx(want, rel=acc)
@@ -176,12 +176,12 @@ def test_measured_restitution_is_the_laws_own_at_the_automatic_dt(tmp_path, engi
     """At dt = "auto" (run.accuracy = 1%) the restitution and contact time measured in a run
     are the law's own, within that accuracy, on each engine; and the law's own restitution
     is the material's."""
-    from lammpsgran.analysis.collision import first_collision
+    from lammpsgran.analysis.collision import NoCollision, first_collision
     rundir, m = _two_disk(tmp_path, engine, 0.4, 0.7, engine=engine)
     c = first_collision(rundir)
-    assert not isinstance(c, str), c
+    assert not isinstance(c, NoCollision), c
     e_law, tc_law = law(0.7, mu=0.0).collision(c.pair)
     assert e_law == pytest.approx(0.7, abs=1e-8)
     assert c.restitution == pytest.approx(e_law, rel=0.01)
     assert c.contact_time == pytest.approx(tc_law, rel=0.01)
-    assert m["notes"]["dt_auto"]["error_at_dt"] <= 0.01
+    assert m.notes["dt_auto"]["error_at_dt"] <= 0.01

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.engines.lammps import styles
+from lammpsgran.engines.lammps.plugins import PluginStatus
 from lammpsgran.laws import REGISTRY, Pair, SpringDashpot, law_of, make_law, models
 from lammpsgran.laws.base import ContactLaw
 from lammpsgran.laws.collision import ciamarra_collision, hooke_collision
@@ -132,13 +133,13 @@ TYPES = styles.Types("1*2", "3*4")
 def test_ciamarra_runs_in_lammps_as_the_plugin_and_falls_back_to_its_mapping():
     law = make_law("ciamarra", kn=KN, gamma_n=1e4, gamma_t=8e3, mu=0.28)
     notes = styles.style_of(law).notes(law, Pair(M_EFF))
-    built = {**notes, "lammps_plugin": {"available": True, "library": "/x/gran_ciamarra.so"}}
-    lines, ran, warning = styles.render(law, None, TYPES, built)
+    built = PluginStatus("gran/ciamarra", True, "/x/gran_ciamarra.so")
+    lines, ran, warning = styles.render(law, None, TYPES, built, Pair(M_EFF))
     assert ran == (law, None) and not warning
     assert lines.style.split() == ["gran/ciamarra", "3200.0", "10000.0", "8000.0", "0.28"]
     assert lines.coeffs == ["* *"] and lines.plugin == "gran/ciamarra"
-    failed = {**notes, "lammps_plugin": {"available": False, "reason": "no C++ compiler"}}
-    lines, (mapped, _), warning = styles.render(law, None, TYPES, failed)
+    failed = PluginStatus("gran/ciamarra", False, reason="no C++ compiler")
+    lines, (mapped, _), warning = styles.render(law, None, TYPES, failed, Pair(M_EFF))
     assert type(mapped) is Hooke and mapped.gamma_n < law.gamma_n
     assert mapped.restitution(M_EFF) == pytest.approx(law.restitution(M_EFF), rel=1e-12)
     assert notes["ciamarra_mapping"]["restitution"] == pytest.approx(law.restitution(M_EFF))
@@ -154,18 +155,18 @@ def test_a_wall_law_renders_as_per_type_pair_coefficients():
     """[walls.contact]: the free/ghost type pairs get the walls' law, the rest the grains'."""
     law = make_law("ciamarra", kn=KN, gamma_n=1e4, gamma_t=8e3, mu=0.1)
     wall = law.replace(mu=1.0)
-    ok = {"lammps_plugin": {"available": True}}
+    ok = PluginStatus("gran/ciamarra", True)
     lines, _, _ = styles.render(law, wall, TYPES, ok)
     assert lines.coeffs == ["* *", "1*2 3*4 3200.0 10000.0 8000.0 1.0"]
     hooke = make_law("hooke", kn=KN, gamma_n=1e3, gamma_t=500.0, mu=0.1)
-    plain, _, _ = styles.render(hooke, None, TYPES, {})
+    plain, _, _ = styles.render(hooke, None, TYPES)
     assert plain.style.startswith("gran/hooke ") and not plain.plugin   # as before
     typed, _, _ = styles.render(hooke, hooke.replace(mu=1.0), TYPES, ok)
     assert typed.style.startswith("gran/hooke/typed ") and typed.plugin == "gran/hooke/typed"
     assert typed.coeffs[1] == "1*2 3*4 3200.0 1000.0 500.0 1.0"
     hm = make_law("hertz-mindlin", youngs_modulus=4e6, poisson_ratio=0.5, restitution=0.9,
                   mu=0.3)
-    g, _, _ = styles.render(hm, hm.replace(mu=1.0), TYPES, {})
+    g, _, _ = styles.render(hm, hm.replace(mu=1.0), TYPES)
     assert g.style == "granular" and len(g.coeffs) == 2
     assert g.coeffs[0].startswith("* * hertz/material 4000000.0 0.9 0.5 damping "
                                   "coeff_restitution tangential mindlin NULL 1.0 0.3")
@@ -215,13 +216,13 @@ def test_heavy_damping_still_rebounds_without_cancellation():
 def test_cundall_strack_without_friction_drops_the_history():
     law = make_law("cundall-strack", kn=KN, kt=900.0, gamma_n=100.0, gamma_t=50.0, mu=0.0)
     style = styles.style_of(law)
-    lines = style.lines(law, None, TYPES, {})
+    lines = style.lines(law, None, TYPES)
     assert lines.style.startswith("gran/hooke ") and "history" not in lines.style
     assert not law.history and not lines.resume_setup
     keys = [c["key"] for c in style.choices(law, None)]
     assert keys == ["history", "rotation"]
     rough = law.replace(mu=0.3)
-    assert style.lines(rough, None, TYPES, {}).style.startswith("gran/hooke/history")
+    assert style.lines(rough, None, TYPES).style.startswith("gran/hooke/history")
     assert style.choices(rough, None) == []
 
 
@@ -281,8 +282,8 @@ def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
         runs = {eng: run_scene("two-disk", tmp_path / eng, engine=eng, overrides=over,
                                progress=False) for eng in ("lammps", "numpy")}
         for m in runs.values():
-            assert m["status"] == "ok", m["message"]
-            assert m["law"] == {"model": "restitution-spring", "kn": 3200.0,
+            assert m.status == "ok", m.message
+            assert m.law == {"model": "restitution-spring", "kn": 3200.0,
                                 "restitution": 0.6}      # only the law's own parameters
         frames = {eng: list(iter_frames(tmp_path / eng)) for eng in runs}
         assert len(frames["lammps"]) == len(frames["numpy"]) > 3

@@ -37,7 +37,7 @@ def test_a_report_shows_markup_in_a_scene_name_and_description_as_text(tmp_path)
     m = lammpsgran.run("two-disk", d, progress=False,
                        overrides=[f"name={NAME}", f"description={DESCRIPTION}",
                                   "run.steps=200"])
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     html = write_report([d]).read_text()
     assert "<script>" not in html and "<b>bold" not in html
     assert "a&lt;b &amp; &lt;script&gt;alert(1)&lt;/script&gt;" in html      # the name

@@ -23,7 +23,7 @@ def test_a_collision_scene_is_shown_before_and_in_its_contact(cli, tmp_path):
     assert SnapshotFrames(run).picks == picks
     assert picks != _picks(n, 4)           # even spacing would have missed the contact
     loaded = {c.step: c for c in run.contacts()}
-    every = run.manifest["dump_every"]
+    every = run.manifest.dump_every
     before, during = picks[1], picks[2]
     assert during == before + 1
     assert not np.any(loaded[before * every].fn != 0)      # apart, just before

@@ -9,10 +9,10 @@ def test_a_sheared_run_not_steady_is_told_how_long_to_run():
     from types import SimpleNamespace
 
     from lammpsgran.report.run_report import wheel_turns_hint
-    run = SimpleNamespace(scene={"walls": {"inner_omega": 2.0}}, simulated_time=3.0)
+    def scene(omega):
+        return SimpleNamespace(walls=SimpleNamespace(inner_omega=omega))
+    run = SimpleNamespace(scene=scene(2.0), simulated_time=3.0)
     hint = wheel_turns_hint(run)
     assert "turned 0.95 times" in hint and "run.duration=9.42" in hint
     assert "lammpsgran resume RUNDIR" in hint
-    assert wheel_turns_hint(SimpleNamespace(scene={"walls": {"inner_omega": 0.0}},
-                                            simulated_time=3.0)) == ""
-    assert wheel_turns_hint(SimpleNamespace(scene={}, simulated_time=3.0)) == ""
+    assert wheel_turns_hint(SimpleNamespace(scene=scene(0.0), simulated_time=3.0)) == ""

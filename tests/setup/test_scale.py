@@ -175,7 +175,7 @@ def test_gzip_and_reduced_dumps_read_back_equal_to_full_text_dumps(tmp_path, eng
                           progress=False)
     small = lammpsgran.run("box", tmp_path / "small", engine=engine, progress=False,
                            overrides=over + ["run.dump.compress=gzip", REDUCED])
-    assert full["status"] == small["status"] == "ok"
+    assert full.status == small.status == "ok"
     assert (tmp_path / "small" / "traj.dump.gz").exists()
     assert not (tmp_path / "small" / "traj.dump").exists()
     a, b = list(rd.iter_frames(tmp_path / "full")), list(rd.iter_frames(tmp_path / "small"))
@@ -187,7 +187,7 @@ def test_gzip_and_reduced_dumps_read_back_equal_to_full_text_dumps(tmp_path, eng
         assert fb.f is None                       # left out: None, never zeros
     for ca, cb in zip(rd.iter_contacts(tmp_path / "full"), rd.iter_contacts(tmp_path / "small")):
         assert np.array_equal(ca.fn_vec, cb.fn_vec) and np.array_equal(ca.ft_vec, cb.ft_vec)
-    fb, sb = full["dump"], small["dump"]
+    fb, sb = full.dump, small.dump
     assert fb["traj_bytes_per_atom_frame"] > 250             # 13 columns at %.16e
     assert sb["traj_bytes_per_atom_frame"] < 0.3 * fb["traj_bytes_per_atom_frame"]
     assert sb["compress"] == "gzip" and sb["columns"][-1] == "omegaz"

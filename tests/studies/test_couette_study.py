@@ -132,13 +132,13 @@ def test_a_run_not_steady_is_continued_and_kept(tmp_path):
     for p in longer:
         assert p["duration"] == pytest.approx(0.10, rel=1e-3)
         m = lifecycle.read_manifest(p["rundir"])
-        assert [s["status"] for s in m["segments"]] == ["ok", "ok"]
+        assert [s.status for s in m.segments] == ["ok", "ok"]
         run = open_run(p["rundir"])
         steps = np.array(run.frame_steps())
         assert np.all(np.diff(steps) > 0)                 # appended, no frame twice
         # frames run on past the first length, to within one dump interval of the new end
-        assert m["steps"] - m["dump_every"] < steps[-1] <= m["steps"]
-        assert steps[-1] > 1.5 * m["segments"][0]["to_step"]
+        assert m.steps - m.dump_every < steps[-1] <= m.steps
+        assert steps[-1] > 1.5 * m.segments[0].to_step
     ext = study["timing"]["extended"]
     assert len(ext) == len(longer) and all(e["status"] == "ok" for e in ext.values())
     page = (tmp_path / "report.html").read_text()

@@ -40,12 +40,12 @@ def test_restitution_and_contact_time_match_the_law_even_from_sparse_frames():
     run = two_disk()
     col = assert_restitution(run)
     assert_contact_time(run)
-    m = run.manifest["types"][0]["mass"]
+    m = run.manifest.types[0].mass
     e, tc = C.hooke_collision(3200.0, 2000.0, m / 2)
     assert col.m_eff == pytest.approx(m / 2)
     assert col.restitution == pytest.approx(e, rel=0.01)
     assert col.contact_time == pytest.approx(tc, rel=0.01)
-    interval = run.dt * run.manifest["dump_every"]
+    interval = run.dt * run.manifest.dump_every
     assert interval > 0.45 * tc                 # the frames are coarse indeed
 
 
@@ -212,7 +212,7 @@ def test_airy_on_a_chain_in_diametral_compression_and_on_a_disk_that_is_not(tmp_
 @pytest.mark.lammps
 def test_engines_agree_and_a_disagreement_names_frame_atom_and_law():
     both = assert_engines_agree("two-disk", steps=2000, tol_d=1e-9)
-    assert both.lammps_manifest["status"] == both.numpy_manifest["status"] == "ok"
+    assert both.lammps_manifest.status == both.numpy_manifest.status == "ok"
     # the Lennard-Jones gas is the most chaotic scene: rounding differences between the
     # engines (the order of force sums) pass 1e-9 d after ~1800 steps here (tests/verify/
     # test_crosscheck.py), a real disagreement of the kind a user meets

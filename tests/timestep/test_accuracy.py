@@ -117,7 +117,7 @@ def test_the_engines_meet_the_default_accuracy(tmp_path, engine, integrator, pha
         out = tmp_path / f"{k}"
         m = lammpsgran.run(pair_scene(gap, dt, engine, integrator), out, engine=engine,
                            progress=False)
-        assert m["status"] == "ok"
+        assert m.status == "ok"
         e, tc = collision_observables(out)
         errs.append((e / e_th - 1, tc / tc_th - 1))
     errs = np.array(errs)

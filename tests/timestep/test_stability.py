@@ -182,8 +182,8 @@ def test_gap_walls_let_disks_escape(tmp_path, engine):
     gap = lammpsgran.run("box", tmp_path / "gap", engine=engine, progress=False,
                          overrides=SHAKE + ["walls.spacing='gap'", "particles.speed=15"])
     esc = S.escapes(tmp_path / "gap")
-    assert gap["status"] == "unstable" and esc["escaped"].max() >= 1
-    assert esc["first_step"] <= gap["steps_done"]
+    assert gap.status == "unstable" and esc["escaped"].max() >= 1
+    assert esc["first_step"] <= gap.steps_done
     closed = lammpsgran.run("box", tmp_path / "tangent", engine=engine, progress=False,
                             overrides=SHAKE + ["walls.spacing='tangent'"])
-    assert closed["status"] == "ok" and S.escapes(tmp_path / "tangent")["escaped"].max() == 0
+    assert closed.status == "ok" and S.escapes(tmp_path / "tangent")["escaped"].max() == 0

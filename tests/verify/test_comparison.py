@@ -144,7 +144,7 @@ def test_every_builtin_scene_comparison_is_exercised(name, tmp_path):
     assert res.exercised, res.activity.describe()
     assert res.activity.contact_steps > 0 and res.activity.peak_force > 0
     c = res.collision.get("lammps")
-    if isinstance(c, dict):
+    if c is not None and "reason" not in c:
         # a measured collision (two-disk, bounce) is the law's within run.accuracy, plus
         # what gravity adds during the contact (bounce: 1.1% of the impact speed)
         from lammpsgran.plan import make_plan

@@ -142,8 +142,8 @@ def run_both(data, tmp_path):
     if data["run"].get("dt", "auto") == "auto":
         fixed_dt(data)
     both = crosscheck.run_both(load_scene(data), tmp_path)
-    assert both.lammps_manifest["status"] == "ok", both.lammps_manifest["message"]
-    assert both.numpy_manifest["status"] == "ok", both.numpy_manifest["message"]
+    assert both.lammps_manifest.status == "ok", both.lammps_manifest.message
+    assert both.numpy_manifest.status == "ok", both.numpy_manifest.message
     return both.plan, both.lammps_dir, both.numpy_dir, both.diameter
 
 

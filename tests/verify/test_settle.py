@@ -51,7 +51,7 @@ def couette_runs(tmp_path_factory):
     for name, settle in (("settled", "auto"), ("unsettled", "0")):
         m = lammpsgran.run("couette", out / name, overrides=common + [f"run.settle={settle}"],
                            progress=False)
-        assert m["status"] == "ok", m["message"]
+        assert m.status == "ok", m.message
         runs[name] = lammpsgran.open_run(out / name)
     return runs
 
@@ -59,9 +59,9 @@ def couette_runs(tmp_path_factory):
 @pytest.mark.lammps
 def test_settled_couette_starts_without_an_overlap_burst(couette_runs):
     settled, unsettled = couette_runs["settled"], couette_runs["unsettled"]
-    note = settled.manifest["notes"]["settle"]
+    note = settled.manifest.notes["settle"]
     assert note["chunks"] == SETTLE_AUTO_CHUNKS and note["steps"] == note["chunks"] * note["every"]
-    assert "settle" not in unsettled.manifest["notes"]
+    assert "settle" not in unsettled.manifest.notes
     ov_s, ov_u = first_frame_overlap(settled), first_frame_overlap(unsettled)
     sp_s, sp_u = spike(settled), spike(unsettled)
     print(f"first-frame overlap {ov_s:.2e} d settled, {ov_u:.2e} d not; KE spike "
@@ -70,10 +70,10 @@ def test_settled_couette_starts_without_an_overlap_burst(couette_runs):
     assert sp_s < SPIKE_FACTOR < sp_u
     # the measured run still starts at step 0 with the wheel turning from there
     assert settled.thermo["step"][0] == 0
-    assert settled.manifest["steps_done"] == settled.manifest["steps"]
+    assert settled.manifest.steps_done == settled.manifest.steps
     # the stage's cost is its own timing (the wall time the deck prints after it), not
     # LAMMPS setup: the parts add up to LAMMPS's wall time
-    t, tu = settled.manifest["timings"], unsettled.manifest["timings"]
+    t, tu = settled.manifest.timings, unsettled.manifest.timings
     assert t["settle_time"] > 0 and "settle_time" not in tu
     assert t["setup_time"] + t["settle_time"] + t["loop_time"] == pytest.approx(
         t["lammps_wall_time"], rel=1e-9)
@@ -106,8 +106,8 @@ def test_settled_annulus_agrees_between_engines(law, tmp_path):
             "run": {"dt": "auto", "steps": 2000, "dump_every": 50, "settle": "auto"}}
     data = lj_quarter_dt(fixed_dt(data))
     both = crosscheck.run_both(load_scene(data), tmp_path)
-    assert both.lammps_manifest["status"] == "ok", both.lammps_manifest["message"]
-    assert both.numpy_manifest["status"] == "ok", both.numpy_manifest["message"]
+    assert both.lammps_manifest.status == "ok", both.lammps_manifest.message
+    assert both.numpy_manifest.status == "ok", both.numpy_manifest.message
     assert both.plan.settle_steps == SETTLE_AUTO_CHUNKS * both.plan.settle_every > 0
     div = check_agreement(both.plan, both.lammps_dir, both.numpy_dir, both.diameter,
                           min_contacts=50)

@@ -14,13 +14,19 @@ interaction range.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lammpsgran.engines.lammps import styles
+from lammpsgran.laws import ContactLaw
 from lammpsgran.plan import Plan
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System, atom_types
+
+if TYPE_CHECKING:
+    from lammpsgran.engines.lammps.plugins import PluginStatus
 
 RUN_MARKER = "# --- run ---"
 DECK = "in.lammps"         # the deck in a run directory
@@ -46,24 +52,34 @@ def types_of(plan: Plan) -> styles.Types:
     return styles.Types.of(atom_types(plan.system)[1])
 
 
-def resolve_plugin(plan: Plan) -> dict | None:
+def resolve_plugin(plan: Plan) -> "PluginStatus | None":
     """The lammpsgran pair-style library the plan's LAMMPS lines need (:mod:`.styles`), built
     at first need: its status, also kept in ``plan.notes["lammps_plugin"]`` (the manifest),
     with ``warning`` when LAMMPS must run a stock fallback; None when stock LAMMPS has the
     law.  What LAMMPS can run instead is recorded too (``plan.notes``, e.g. ciamarra's
     mapping), whether or not it is needed."""
+    from lammpsgran.engines.lammps.plugins import PluginStatus
     style = styles.style_of(plan.law)
     plan.notes.update(style.notes(plan.law, plan.reference))
     name = styles.plugin_style(plan.law, plan.wall_law, types_of(plan))
     if not name:
         return None
-    if "lammps_plugin" not in plan.notes:
+    status = PluginStatus.of(plan.notes.get("lammps_plugin"))
+    if status is None:
         from lammpsgran.engines.lammps import plugins
-        status = plugins.ensure(name).to_dict()
-        plan.notes["lammps_plugin"] = status
-        status["warning"] = styles.render(plan.law, plan.wall_law, types_of(plan),
-                                          plan.notes)[2]
-    return plan.notes["lammps_plugin"]
+        status = plugins.ensure(name)
+        warning = styles.render(plan.law, plan.wall_law, types_of(plan), status,
+                                plan.reference)[2]
+        status = dataclasses.replace(status, warning=warning)
+        plan.notes["lammps_plugin"] = status.to_dict()
+    return status
+
+
+def laws_run(plan: Plan) -> tuple[ContactLaw, ContactLaw | None]:
+    """The laws LAMMPS integrates for ``plan`` (the grains', the walls'): the plan's, unless
+    the plugin style they need could not be built (ciamarra: its gran/hooke mapping)."""
+    return styles.render(plan.law, plan.wall_law, types_of(plan), resolve_plugin(plan),
+                         plan.reference)[1]
 
 
 def choices(plan: Plan) -> list[dict]:
@@ -170,7 +186,7 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
                    s.role[keep], s.box)
         # the walls' own law where [walls.contact] gives one; LAMMPS's fallback law where
         # the plugin style cannot be built (fix wall/gran knows the stock styles only)
-        ran, wran = styles.laws_in_lammps(law, plan.wall_law, types_of(plan), plan.notes)
+        ran, wran = laws_run(plan)
         wall = wran or ran
         style = styles.style_of(wall).wall_fix(wall)
         flat = {"style": style, "width": _f(scene.domain.width), "height": _f(scene.domain.height)}
@@ -216,16 +232,16 @@ def context(plan: Plan, flat_walls: bool = False, inline_atoms: bool = False) ->
             settle["wheel_vy"] = f"{_f(w)}*(x-({_f(cx)}))"
             settle["wheel_spin"] = f" omega 0.0 0.0 {_f(w)}" if sphere else ""
     plugin = resolve_plugin(plan)
-    pair, _ran, _warning = styles.render(law, plan.wall_law, types_of(plan), plan.notes)
+    pair, _ran, _warning = styles.render(law, plan.wall_law, types_of(plan), plugin,
+                                         plan.reference)
     pair_plugin = None
-    if plugin and plugin["available"]:
+    if plugin is not None and plugin.available:
         from lammpsgran.engines.lammps.plugins import build_instructions
-        lib = plugin["library"]
+        lib = plugin.library
         # LAMMPS splits commands at whitespace: a path with a space must be quoted
         pair_plugin = {"library": f'"{lib}"' if any(c.isspace() for c in lib) else lib,
-                       "style": plugin["style"],
-                       "version": plugin["lammps_version"], "hash": plugin["source_hash"],
-                       "how": build_instructions(plugin["style"])}
+                       "style": plugin.style, "version": plugin.lammps_version,
+                       "hash": plugin.source_hash, "how": build_instructions(plugin.style)}
     radius_expr = "+".join(f"(type=={t['type']})*{_f(t['radius'])}" for t in table)
     return {
         "name": scene.name, "description": scene.description, "version": __version__,

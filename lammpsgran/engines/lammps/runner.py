@@ -455,6 +455,14 @@ class LammpsEngine(Engine):
         return [DECK, DATA_FILE]
 
     @classmethod
+    def laws_run(cls, plan) -> tuple:
+        """The plan's laws, or the stock stand-in where the plugin style they need cannot be
+        built (ciamarra: its gran/hooke mapping; :func:`lammpsgran.engines.lammps.deck.
+        laws_run`)."""
+        from lammpsgran.engines.lammps.deck import laws_run
+        return laws_run(plan)
+
+    @classmethod
     def runs_law(cls, law) -> bool:
         from lammpsgran.engines.lammps.styles import runs_in_lammps
         return runs_in_lammps(law)

@@ -42,7 +42,8 @@ lennard-jones      ``lj/cut``                     (walls take the law's own cont
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 from lammpsgran.laws import ContactLaw, Pair
 from lammpsgran.laws.ciamarra import Ciamarra
@@ -51,6 +52,9 @@ from lammpsgran.laws.cundall_strack import CundallStrack, CundallStrackGranular
 from lammpsgran.laws.hertz_mindlin import HertzMindlin
 from lammpsgran.laws.hooke import Hooke
 from lammpsgran.laws.lennard_jones import LennardJones
+
+if TYPE_CHECKING:
+    from lammpsgran.engines.lammps.plugins import PluginStatus
 
 
 def _f(x: float) -> str:
@@ -94,7 +98,7 @@ class Types:
 class Style:
     """How LAMMPS runs one law class."""
 
-    def lines(self, law, wall_law, types: Types, notes: dict) -> PairLines:
+    def lines(self, law, wall_law, types: Types) -> PairLines:
         raise NotImplementedError
 
     def wall_fix(self, law) -> str:
@@ -106,16 +110,18 @@ class Style:
         """Cheaper forms the deck uses where the physics is the same, and why."""
         return []
 
-    def fallback(self, law, wall_law, types: Types, notes: dict, reason: str
+    def fallback(self, law, wall_law, types: Types, reference: Pair | None, reason: str
                  ) -> tuple[PairLines, ContactLaw, ContactLaw | None, str]:
         """What LAMMPS runs when the plugin style of :meth:`lines` cannot be built
-        (``reason``): the lines, the laws it integrates then (the grains', the walls'), and
-        the warning that says what that costs."""
+        (``reason``) for a scene whose typical pair is ``reference``: the lines, the laws it
+        integrates then (the grains', the walls'), and the warning that says what that
+        costs."""
         raise NotImplementedError
 
     def notes(self, law, reference: Pair) -> dict:
         """What the manifest should record about how LAMMPS can run ``law`` for a scene whose
-        typical pair is ``reference`` (ciamarra: the mapping its fallback would run)."""
+        typical pair is ``reference`` (ciamarra: the mapping its fallback would run), as
+        JSON-ready records."""
         return {}
 
 
@@ -197,7 +203,7 @@ class HookeStyle(Style):
     """``gran/hooke``; with a wall law ``gran/hooke/typed`` (lammpsgran's plugin: the same
     law, the same doubles, per-type-pair coefficients)."""
 
-    def lines(self, law, wall_law, types, notes):
+    def lines(self, law, wall_law, types):
         if wall_law is None:
             return PairLines(f"gran/hooke {_f(law.kn)} NULL {_f(law.gamma_n)} "
                              f"{_f(law.gamma_t)} {_f(law.mu)} 1", ["* *"],
@@ -214,7 +220,7 @@ class HookeStyle(Style):
     def wall_fix(self, law):
         return f"hooke {_f(law.kn)} NULL {_f(law.gamma_n)} {_f(law.gamma_t)} {_f(law.mu)} 1"
 
-    def fallback(self, law, wall_law, types, notes, reason):
+    def fallback(self, law, wall_law, types, reference, reason):
         lines = _granular_lines(law, wall_law, types, "nohistory",
                                 "# FALLBACK: gran/hooke/typed could not be built ("
                                 + _short(reason) + "),\n# so pair granular runs the same "
@@ -254,7 +260,7 @@ class CundallStrackStyle(Style):
     middle of the overlap, and a history turned into the tangent plane with its length kept
     (gran/hooke/history projects it); 3.6e-8 m apart over a 200-step oblique collision."""
 
-    def lines(self, law, wall_law, types, notes):
+    def lines(self, law, wall_law, types):
         if wall_law is not None or isinstance(law, CundallStrackGranular):
             return _granular_lines(law, wall_law, types, "history",
                                    "# Cundall-Strack as pair granular computes it (every pair: "
@@ -297,41 +303,56 @@ STYLES[CundallStrackGranular] = STYLES[CundallStrack]
 
 
 # ----------------------------------------------------------------------------- ciamarra
-def ciamarra_to_hooke(kn: float, gamma_n: float, m_eff: float) -> dict:
-    """Map the loading-only Ciamarra damping onto ``gran/hooke`` for a reference ``m_eff``:
-    the fallback where lammpsgran's ``gran/ciamarra`` cannot be built.
+@dataclass(frozen=True)
+class CiamarraMapping:
+    """The ``gran/hooke`` law with Ciamarra's restitution for one reference pair: what LAMMPS
+    runs where lammpsgran's ``gran/ciamarra`` cannot be built (:func:`ciamarra_to_hooke`).
 
-    Returns a dict for the manifest: the reference ``m_eff``, the exact law's restitution and
-    contact time, the equivalent ``gamma_n`` and the Hooke contact time it implies.
-    """
+    ``restitution`` and ``ciamarra_contact_time`` are the exact law's for ``reference_m_eff``,
+    ``hooke_gamma_n`` the gran/hooke damping with that restitution, ``hooke_restitution``
+    (equal to it) and ``hooke_contact_time`` what that damping gives."""
+
+    reference_m_eff: float
+    ciamarra_gamma_n: float
+    restitution: float
+    ciamarra_contact_time: float
+    hooke_gamma_n: float
+    hooke_restitution: float
+    hooke_contact_time: float
+
+    DERIVATION = (
+        "Exact law: damping only while approaching; e = w0*delta_max/v0 from the loading "
+        "phase (see lammpsgran.laws.collision.ciamarra_collision). gran/hooke damps both "
+        "phases: e = exp(-pi*g/(2*w_d)), so g = 2*w0*L/sqrt(pi^2+L^2), L = -ln(e), "
+        "w0 = sqrt(kn/m_eff), for the reference pair m_eff. Other pairs (other masses, "
+        "wall contacts with m_eff = m) get a slightly different restitution.")
+
+    @property
+    def contact_time_error(self) -> float:
+        """How much longer the mapping's contact is than the law's (relative)."""
+        return self.hooke_contact_time / self.ciamarra_contact_time - 1.0
+
+    def to_dict(self) -> dict:
+        """The manifest's record (``notes["ciamarra_mapping"]``), with its derivation."""
+        return {**asdict(self), "derivation": self.DERIVATION}
+
+
+def ciamarra_to_hooke(kn: float, gamma_n: float, m_eff: float) -> CiamarraMapping:
+    """Map the loading-only Ciamarra damping onto ``gran/hooke`` for a reference ``m_eff``:
+    the fallback where lammpsgran's ``gran/ciamarra`` cannot be built."""
     from lammpsgran.laws.collision import ciamarra_collision
     e, tc = ciamarra_collision(kn, gamma_n, m_eff)
     g = hooke_gamma_for_restitution(kn, m_eff, e)
     e_h, tc_h = hooke_collision(kn, g, m_eff)
-    return {
-        "reference_m_eff": m_eff,
-        "ciamarra_gamma_n": gamma_n,
-        "restitution": e,
-        "ciamarra_contact_time": tc,
-        "hooke_gamma_n": g,
-        "hooke_restitution": e_h,
-        "hooke_contact_time": tc_h,
-        "derivation": (
-            "Exact law: damping only while approaching; e = w0*delta_max/v0 from the loading "
-            "phase (see lammpsgran.laws.collision.ciamarra_collision). gran/hooke damps both "
-            "phases: e = exp(-pi*g/(2*w_d)), so g = 2*w0*L/sqrt(pi^2+L^2), L = -ln(e), "
-            "w0 = sqrt(kn/m_eff), for the reference pair m_eff. Other pairs (other masses, "
-            "wall contacts with m_eff = m) get a slightly different restitution."
-        ),
-    }
+    return CiamarraMapping(m_eff, gamma_n, e, tc, g, e_h, tc_h)
 
 
-def mapped(law: Ciamarra, reference: Pair | float) -> tuple[Hooke, dict]:
+def mapped(law: Ciamarra, reference: Pair | float) -> tuple[Hooke, CiamarraMapping]:
     """The ``gran/hooke`` law LAMMPS runs in place of ``law`` when ``gran/ciamarra`` cannot be
-    built, and the mapping's record (:func:`ciamarra_to_hooke` for the reference pair)."""
+    built, and the mapping (:func:`ciamarra_to_hooke` for the reference pair)."""
     m = reference.m_eff if isinstance(reference, Pair) else float(reference)
     mapping = ciamarra_to_hooke(law.kn, law.gamma_n, m)
-    return Hooke(kn=law.kn, gamma_n=mapping["hooke_gamma_n"], gamma_t=law.gamma_t,
+    return Hooke(kn=law.kn, gamma_n=mapping.hooke_gamma_n, gamma_t=law.gamma_t,
                  mu=law.mu), mapping
 
 
@@ -342,7 +363,7 @@ class CiamarraStyle(Style):
     for the scene's typical pair (:func:`mapped`: a different contact time, 24% longer for the
     seed constants)."""
 
-    def lines(self, law, wall_law, types, notes):
+    def lines(self, law, wall_law, types):
         coeffs = ["* *"]
         if wall_law is not None and types.walls():
             coeffs.append(f"{types.walls()} {_viscous(wall_law)}")
@@ -354,30 +375,29 @@ class CiamarraStyle(Style):
                          plugin="gran/ciamarra")
 
     def notes(self, law, reference):
-        return {"ciamarra_mapping": mapped(law, reference)[1]}
+        return {"ciamarra_mapping": mapped(law, reference)[1].to_dict()}
 
-    def fallback(self, law, wall_law, types, notes, reason):
-        hooke, m = mapped(law, notes["ciamarra_mapping"]["reference_m_eff"])
+    def fallback(self, law, wall_law, types, reference, reason):
+        hooke, m = mapped(law, reference)
         why = (f"# FALLBACK: the gran/ciamarra plugin could not be built ({_short(reason)}),\n"
                "# so gran/hooke runs with the normal damping that gives the same restitution\n"
-               f"# e = {m['restitution']:.6g} for m_eff = {m['reference_m_eff']:.6g} kg "
+               f"# e = {m.restitution:.6g} for m_eff = {m.reference_m_eff:.6g} kg "
                f"(gamma_n {law.gamma_n:g} -> {hooke.gamma_n:.6g} 1/s), but a contact\n"
-               f"# time of {m['hooke_contact_time'] * 1e3:.4g} ms instead of the law's "
-               f"{m['ciamarra_contact_time'] * 1e3:.4g} ms. Shear: viscous, capped by Coulomb.")
+               f"# time of {m.hooke_contact_time * 1e3:.4g} ms instead of the law's "
+               f"{m.ciamarra_contact_time * 1e3:.4g} ms. Shear: viscous, capped by Coulomb.")
         whooke = None
         if wall_law is None:
-            lines = HookeStyle().lines(hooke, None, types, notes)
+            lines = HookeStyle().lines(hooke, None, types)
             lines = PairLines(lines.style, lines.coeffs, why)
         else:
-            whooke, _ = mapped(wall_law, m["reference_m_eff"])
+            whooke, _ = mapped(wall_law, m.reference_m_eff)
             lines = _granular_lines(hooke, whooke, types, "nohistory", why)
-        err = m["hooke_contact_time"] / m["ciamarra_contact_time"] - 1.0
         warning = (f"the gran/ciamarra plugin is unavailable ({_first(reason)}): LAMMPS runs "
                    f"the gran/hooke mapping instead, with the same restitution "
-                   f"{m['restitution']:.4g} but a contact time "
-                   f"{m['hooke_contact_time'] * 1e3:.4g} ms instead of "
-                   f"{m['ciamarra_contact_time'] * 1e3:.4g} ms ({err:+.0%}) for m_eff = "
-                   f"{m['reference_m_eff']:.4g} kg; install a C++ compiler and run "
+                   f"{m.restitution:.4g} but a contact time "
+                   f"{m.hooke_contact_time * 1e3:.4g} ms instead of "
+                   f"{m.ciamarra_contact_time * 1e3:.4g} ms ({m.contact_time_error:+.0%}) for "
+                   f"m_eff = {m.reference_m_eff:.4g} kg; install a C++ compiler and run "
                    "`lammpsgran plugin build`, or use --engine numpy")
         return lines, hooke, whooke, warning
 
@@ -410,7 +430,7 @@ class HertzMindlinStyle(Style):
     ``mindlin`` with its ``k_t`` from E and nu.  At ``mu = 0`` no tangential force exists and
     no history is kept (``linear_nohistory 0 0``)."""
 
-    def lines(self, law, wall_law, types, notes):
+    def lines(self, law, wall_law, types):
         coeffs = [f"* * {_hertz(law)}"]
         if wall_law is not None and types.walls():
             coeffs.append(f"{types.walls()} {_hertz(wall_law)}")
@@ -450,48 +470,33 @@ class HertzMindlinStyle(Style):
 class LennardJonesStyle(Style):
     """``lj/cut`` (seed eq. 8-9), unshifted; ``atom_style atomic`` (no torque can arise)."""
 
-    def lines(self, law, wall_law, types, notes):
+    def lines(self, law, wall_law, types):
         return PairLines(f"lj/cut {_f(law.cutoff)}", [f"* * {_f(law.epsilon)} {_f(law.sigma)}"],
                          "# Lennard-Jones, seed eq. 8-9: U = 4 eps ((sigma/r)^12 - "
                          "(sigma/r)^6), unshifted, r < cutoff.")
 
 
-def render(law, wall_law, types: Types, notes: dict
+def render(law, wall_law, types: Types, plugin: "PluginStatus | None" = None,
+           reference: Pair | None = None
            ) -> tuple[PairLines, tuple[ContactLaw, ContactLaw | None], str]:
     """The pair lines LAMMPS runs for ``law`` (and ``wall_law``), the laws it integrates then
     (the grains', the walls') and the warning when that is a fallback ("" otherwise).
-    ``notes`` are the plan's, with ``notes["lammps_plugin"]`` (the plugin's status) when the
-    lines need a plugin style."""
+    ``plugin``: the status of the plugin style the lines need
+    (:class:`~lammpsgran.engines.lammps.plugins.PluginStatus`; None: not built, so the
+    fallback), ``reference`` the scene's typical pair (what a fallback is tuned for)."""
     style = style_of(law)
-    lines = style.lines(law, wall_law, types, notes)
-    if not lines.plugin:
+    lines = style.lines(law, wall_law, types)
+    if not lines.plugin or (plugin is not None and plugin.available):
         return lines, (law, wall_law), ""
-    status = notes.get("lammps_plugin") or {}
-    if status.get("available"):
-        return lines, (law, wall_law), ""
-    fb, runs, wruns, warning = style.fallback(law, wall_law, types, notes,
-                                              status.get("reason", ""))
+    fb, runs, wruns, warning = style.fallback(law, wall_law, types, reference,
+                                              plugin.reason if plugin is not None else "")
     return fb, (runs, wruns), warning
 
 
 def plugin_style(law, wall_law, types: Types) -> str:
     """The lammpsgran plugin style the LAMMPS lines of ``law`` need ("" for none)."""
-    return style_of(law).lines(law, wall_law, types, {}).plugin
-
-
-def laws_in_lammps(law, wall_law, types: Types, notes: dict
-                   ) -> tuple[ContactLaw, ContactLaw | None]:
-    """The laws LAMMPS integrates for a plan with these notes (the grains', the walls'): the
-    plan's, unless the plugin style they need could not be built (``notes["lammps_plugin"]``;
-    ciamarra: the gran/hooke mapping, :func:`mapped`)."""
-    return render(law, wall_law, types, notes)[1]
-
-
-def law_in_lammps(law, wall_law, types: Types, notes: dict) -> ContactLaw:
-    """The grains' law of :func:`laws_in_lammps`."""
-    return laws_in_lammps(law, wall_law, types, notes)[0]
+    return style_of(law).lines(law, wall_law, types).plugin
 
 
 __all__ = ["PairLines", "Style", "STYLES", "Types", "renders", "style_of", "render",
-           "runs_in_lammps", "plugin_style", "law_in_lammps", "laws_in_lammps",
-           "ciamarra_to_hooke", "mapped"]
+           "runs_in_lammps", "plugin_style", "CiamarraMapping", "ciamarra_to_hooke", "mapped"]

@@ -96,7 +96,7 @@ def run_cost(rundir) -> float | None:
     settling stage (``manifest.json`` timings), not the setup or the packing generation
     (cached after the first dt of a packing)."""
     m = _manifest(rundir)
-    t = m.get("timings") or {}
+    t = m.timings if m is not None else {}
     if not _finite(t.get("loop_time")):
         return None
     return float(t["loop_time"]) + float(t.get("settle_time") or 0.0)
@@ -105,9 +105,9 @@ def run_cost(rundir) -> float | None:
 def run_steps(rundir) -> int | None:
     """Steps of one run, the settling stage's included."""
     m = _manifest(rundir)
-    if not m.get("steps"):
+    if m is None or not m.steps:
         return None
-    return int(m["steps"]) + int(((m.get("notes") or {}).get("settle") or {}).get("steps", 0))
+    return int(m.steps) + int((m.notes.get("settle") or {}).get("steps", 0))
 
 
 def law_as_run(rundir) -> str | None:
@@ -117,26 +117,29 @@ def law_as_run(rundir) -> str | None:
     gran/hooke mapping); None without a manifest.  Evidence measured with a fallback is
     evidence about the fallback."""
     m = _manifest(rundir)
-    model = (m.get("law") or {}).get("model")
+    model = m.law.get("model") if m is not None else None
     if not model:
         return None
-    from lammpsgran.engines import DEFAULT_ENGINE, ENGINE_NAMES, engine_class
-    engine = m.get("engine", DEFAULT_ENGINE)
-    plugin = (m.get("notes") or {}).get("lammps_plugin")
-    if not plugin or engine not in ENGINE_NAMES or not engine_class(engine).loads_plugins:
+    from lammpsgran.engines import ENGINE_NAMES, engine_class
+    from lammpsgran.engines.lammps.plugins import PluginStatus
+    engine = m.engine
+    plugin = PluginStatus.of(m.notes.get("lammps_plugin"))
+    if plugin is None or engine not in ENGINE_NAMES or not engine_class(engine).loads_plugins:
         return f"{model}, as the {engine} engine runs it"
-    if plugin.get("available"):
-        return f"{model}, exactly (LAMMPS pair style {plugin.get('style')}, the plugin)"
-    why = (plugin.get("warning") or "").split("; install")[0] or \
-        f"the {plugin.get('style')} plugin is unavailable: LAMMPS runs its stock fallback"
+    if plugin.available:
+        return f"{model}, exactly (LAMMPS pair style {plugin.style}, the plugin)"
+    why = plugin.warning.split("; install")[0] or \
+        f"the {plugin.style} plugin is unavailable: LAMMPS runs its stock fallback"
     return f"{model} run by LAMMPS through its fallback ({' '.join(why.split())})"
 
 
-def _manifest(rundir) -> dict:
+def _manifest(rundir):
+    """The run's manifest as written, or None (no readable manifest.json)."""
+    from lammpsgran.rundir.manifest import read_manifest
     try:
-        return json.loads((Path(rundir) / "manifest.json").read_text())
-    except (OSError, ValueError):
-        return {}
+        return read_manifest(rundir)
+    except (OSError, ValueError, TypeError):
+        return None
 
 
 def _finite(x) -> bool:

@@ -269,8 +269,8 @@ def run_case(scene: Scene, dt: float, out, *, engine: str = DEFAULT_ENGINE,
     manifest = run_plan(plan, out, engine=engine, progress=False)
     cls, reason, err, extras = classify(out, plan, manifest, sc.run.accuracy)
     return Case(dt=float(dt), cls=cls, reason=reason, energy_error=err,
-                status=manifest["status"], steps=plan.steps,
-                steps_done=manifest.get("steps_done"), **extras), plan
+                status=manifest.status, steps=plan.steps,
+                steps_done=manifest.steps_done, **extras), plan
 
 
 # ---------------------------------------------------------------------------- sweep
@@ -497,7 +497,7 @@ def lj_head_on(speed: float, dt: float, out, *, engine: str = DEFAULT_ENGINE,
     xs = [f.x[:, 0] for f in iter_frames(out) if len(f.x) == 2]
     sep = np.array([x[1] - x[0] for x in xs])
     finite = sep[np.isfinite(sep)]
-    return {"status": manifest["status"], "message": manifest.get("message", ""),
+    return {"status": manifest.status, "message": manifest.message,
             "swapped": bool(np.any(finite < 0)),
             "min_separation": float(np.min(np.abs(finite)) / diameter) if len(finite) else None,
             "peak_force": peak_forces(out)["overall"], "frames": len(xs), "steps": steps}

@@ -155,8 +155,8 @@ def _timed(data, engine, out: Path, dt: float, steps: int,
     best = math.inf
     for _ in range(TIMING_REPEATS):
         m, _plan = _run(data, engine, out, dt, steps, steps, integrator)
-        timings = m.get("timings", {})
-        t = timings.get("loop_time", timings.get("run_time", m["wall_time"]))
+        timings = m.timings
+        t = timings.get("loop_time", timings.get("run_time", m.wall_time))
         best = min(best, t)
     return best
 
@@ -243,9 +243,9 @@ def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=N
                         tag = root / f"{law}-{engine}-{integ}-{frac:.5f}"
                         m, plan = _run(data, engine, tag, dt, steps,
                                        1 if collision else steps, integ)
-                        if m["status"] != "ok":
+                        if m.status != "ok":
                             points.append(Point(law, engine, dt, frac, math.nan, "unstable",
-                                                math.nan, math.nan, m["status"], integ))
+                                                math.nan, math.nan, m.status, integ))
                             if progress:
                                 progress(points[-1])
                             continue
@@ -259,7 +259,7 @@ def sweep(scene, *, laws=LAWS, engines=ENGINES, fractions=FRACTIONS, overrides=N
                         points.append(Point(law, engine, dt, frac, err, kind,
                                             run_time / (steps * dt),
                                             1e9 * run_time / (steps * plan.system.n),
-                                            m["status"], integ))
+                                            m.status, integ))
                         if progress:
                             progress(points[-1])
     finally:

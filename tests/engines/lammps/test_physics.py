@@ -30,7 +30,7 @@ def test_bounce_rebounds_to_restitution_height(tmp_path):
     e, tc = C.hooke_collision(scene.contact.kn, scene.contact.gamma_n, mass)
     m = lammpsgran.run("bounce", tmp_path, overrides=[f"run.dt={tc / 200}", "run.dump_every=20"],
                        progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     frames = list(iter_frames(tmp_path))
     y = np.array([f.x[0, 1] for f in frames])
     vy = np.array([f.v[0, 1] for f in frames])
@@ -74,7 +74,7 @@ def test_head_on_hooke_restitution_and_contact_time(tmp_path, gamma_n):
     e_th, tc_th = C.hooke_collision(3200.0, gamma_n, m_eff)
     dt = tc_th / 400
     m = lammpsgran.run(_pair_scene("hooke", gamma_n, dt), tmp_path, progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     col = assert_restitution(tmp_path, rel=0.01)
     assert_contact_time(tmp_path, rel=0.01)
     assert col.m_eff == pytest.approx(m_eff) and col.restitution == pytest.approx(e_th, rel=0.01)
@@ -91,7 +91,7 @@ def test_closed_walls_hold_a_vigorously_shaken_box(tmp_path, spacing):
     no disk centre ever leaves the box."""
     m = lammpsgran.run("box", tmp_path, overrides=SHAKE + [f"walls.spacing='{spacing}'"],
                        progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     run = lammpsgran.open_run(tmp_path)
     worst = 0
     for fr in run.frames():
@@ -121,7 +121,7 @@ def test_annulus_inner_ring_moves_at_omega_r(tmp_path):
     advances by inner_omega * t."""
     m = lammpsgran.run("couette", tmp_path, overrides=["run.duration=0.02", "run.dump_every=500"],
                        progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     roles = lammpsgran.open_run(tmp_path).roles()
     frames = list(iter_frames(tmp_path))
     omega = 2.0
@@ -132,7 +132,7 @@ def test_annulus_inner_ring_moves_at_omega_r(tmp_path):
     np.testing.assert_allclose(speed, omega * r, rtol=1e-9)
     a0 = np.arctan2(f0.x[wheel, 1], f0.x[wheel, 0])
     a1 = np.arctan2(f1.x[wheel, 1], f1.x[wheel, 0])
-    t = (f1.step - f0.step) * m["dt"]
+    t = (f1.step - f0.step) * m.dt
     np.testing.assert_allclose(np.angle(np.exp(1j * (a1 - a0))), omega * t, atol=1e-9)
     outer = np.array([roles[int(t)] == "wall" for t in f1.type])
     np.testing.assert_array_equal(f1.x[outer], f0.x[outer])
@@ -149,7 +149,7 @@ def test_plain_lmp_runs_the_deck_unchanged_and_matches(cli, tmp_path):
     run_subprocess(plain / "in.lammps", plain, steps=0, nprocs=0)
     ours = tmp_path / "ours"
     m = lammpsgran.run("couette", ours, overrides=["run.duration=0.01"], progress=False)
-    assert m["status"] == "ok"
+    assert m.status == "ok"
     assert (plain / "traj.dump").read_text() == (ours / "traj.dump").read_text()
     assert (plain / "contacts.dump").read_text() == (ours / "contacts.dump").read_text()
 
@@ -160,7 +160,7 @@ def test_two_mpi_ranks_agree_with_one(tmp_path):
     over = ["run.steps=1000", "run.dump_every=250", "particles.speed=0.5"]
     m1 = lammpsgran.run("box", tmp_path / "one", overrides=over, progress=False)
     m2 = lammpsgran.run("box", tmp_path / "two", overrides=over, np=2, progress=False)
-    assert m1["status"] == m2["status"] == "ok"
+    assert m1.status == m2.status == "ok"
     for a, b in zip(iter_frames(tmp_path / "one"), iter_frames(tmp_path / "two")):
         assert np.max(np.abs(a.x - b.x)) < 1e-9 * 0.0074
 

@@ -22,6 +22,8 @@ import math
 import numpy as np
 import pytest
 
+import lammpsgran
+
 from lammpsgran.engines.lammps import plugins
 from lammpsgran.engines.orchestrator import run_scene
 from lammpsgran.laws import make_law
@@ -69,8 +71,8 @@ def run_head_on(tmp_path, gamma_n, dt, nprocs=1):
     data, m_eff = head_on(gamma_n, dt)
     m = run_scene(load_scene(data), tmp_path / f"g{gamma_n:g}-{dt}-{nprocs}", nprocs=nprocs,
                   progress=False)
-    assert m["status"] == "ok", m["message"]
-    assert m["notes"]["lammps_plugin"]["available"], m["notes"]["lammps_plugin"]["reason"]
+    assert m.status == "ok", m.message
+    assert m.notes["lammps_plugin"]["available"], m.notes["lammps_plugin"]["reason"]
     assert "gran/ciamarra" in (tmp_path / f"g{gamma_n:g}-{dt}-{nprocs}" / "in.lammps").read_text()
     return m, m_eff
 
@@ -92,20 +94,20 @@ def test_head_on_collision_is_the_loading_only_law_at_dt_1e_6(tmp_path, gamma_n)
 @pytest.mark.parametrize("gamma_n", [1e4, 3e4])
 def test_head_on_collision_meets_the_stated_accuracy_at_the_auto_dt(tmp_path, gamma_n):
     m, m_eff = run_head_on(tmp_path, gamma_n, "auto")
-    acc = m["notes"]["dt_auto"]["accuracy"]
+    acc = m.notes["dt_auto"]["accuracy"]
     e_th, tc_th = ciamarra_collision(KN, gamma_n, m_eff)
-    e, tc = measured(tmp_path / f"g{gamma_n:g}-auto-1", m["dt"])
-    print(f"gamma_n {gamma_n:g} at dt {m['dt']:.3g} s: e {e / e_th - 1:+.2e}, "
+    e, tc = measured(tmp_path / f"g{gamma_n:g}-auto-1", m.dt)
+    print(f"gamma_n {gamma_n:g} at dt {m.dt:.3g} s: e {e / e_th - 1:+.2e}, "
           f"t_c {tc / tc_th - 1:+.2e} (accuracy {acc})")
     assert abs(e / e_th - 1) <= acc and abs(tc / tc_th - 1) <= acc
     # the rule timed the exact law, not the gran/hooke mapping
-    assert m["notes"]["dt_auto"]["time_unit"] == pytest.approx(tc_th, rel=1e-12)
+    assert m.notes["dt_auto"]["time_unit"] == pytest.approx(tc_th, rel=1e-12)
 
 
 def test_head_on_collision_under_mpiexec_2_ranks(tmp_path):
     m1, m_eff = run_head_on(tmp_path, 1e4, 1e-6)
     m2, _ = run_head_on(tmp_path, 1e4, 1e-6, nprocs=2)
-    assert m2["nprocs"] == 2
+    assert m2.nprocs == 2
     a = measured(tmp_path / "g10000-1e-06-1", 1e-6)
     b = measured(tmp_path / "g10000-1e-06-2", 1e-6)
     # one pair: the same operations on the same numbers whatever rank owns which disk
@@ -122,10 +124,10 @@ def test_short_couette_agrees_with_the_numpy_engine(tmp_path):
     data = load_scene("couette", ["run.steps=1000", "run.dump_every=250", "run.settle=0"])
     from lammpsgran.scene.model import scene_data
     plan, ldir, ndir, d = run_both(scene_data(data), tmp_path)
-    from lammpsgran.engines.lammps.deck import types_of
-    from lammpsgran.engines.lammps.styles import law_in_lammps
-    # the exact law in LAMMPS
-    assert law_in_lammps(plan.law, None, types_of(plan), plan.notes) is plan.law
+    from lammpsgran.engines.lammps.runner import LammpsEngine
+    # the exact law in LAMMPS, and the manifest says so
+    assert LammpsEngine.laws_run(plan)[0] is plan.law
+    assert lammpsgran.open_run(ldir).law == plan.law
     div = check_agreement(plan, ldir, ndir, d, min_contacts=500)
     print(f"couette: max position difference {div.position.max():.2e} d over {plan.steps} "
           "steps")
@@ -178,6 +180,9 @@ def test_without_a_compiler_the_run_falls_back_and_says_so(tmp_path, monkeypatch
     status = m["notes"]["lammps_plugin"]
     assert not status["available"] and "contact time" in status["warning"]
     assert "gran/hooke " in (out / "in.lammps").read_text()
+    # the law that ran, as the run directory says: the mapping, not the scene's law
+    run = lammpsgran.open_run(out)
+    assert run.law.name == "hooke" and run.law.gamma_n < run.scene.contact.gamma_n
     # and it is the mapping that ran: the restitution is the law's, the contact longer
     e, tc = measured(out, 1e-6)
     e_th, tc_th = ciamarra_collision(KN, 1e4, m_eff)

@@ -140,15 +140,15 @@ def test_ciamarra_mapping_same_restitution_and_contact_time_difference():
     m_eff = m / 2
     mapping = ciamarra_to_hooke(KN, 1e4, m_eff)
     exact = make_law("ciamarra", kn=KN, gamma_n=1e4)
-    mapped = make_law("hooke", kn=KN, gamma_n=mapping["hooke_gamma_n"])
+    mapped = make_law("hooke", kn=KN, gamma_n=mapping.hooke_gamma_n)
     e_x, tc_x, _, _ = head_on(exact, m, m)
     e_h, tc_h, _, _ = head_on(mapped, m, m)
     assert e_h == pytest.approx(e_x, rel=5e-3)
-    assert e_x == pytest.approx(mapping["restitution"], rel=5e-3)
+    assert e_x == pytest.approx(mapping.restitution, rel=5e-3)
     rel_dt = (tc_h - tc_x) / tc_x
-    rel_th = (mapping["hooke_contact_time"] - mapping["ciamarra_contact_time"]) / \
-        mapping["ciamarra_contact_time"]
-    print(f"mapping: e = {e_x:.5f} (exact) vs {e_h:.5f} (hooke, gamma {mapping['hooke_gamma_n']:.1f})"
+    rel_th = (mapping.hooke_contact_time - mapping.ciamarra_contact_time) / \
+        mapping.ciamarra_contact_time
+    print(f"mapping: e = {e_x:.5f} (exact) vs {e_h:.5f} (hooke, gamma {mapping.hooke_gamma_n:.1f})"
           f"; t_c = {tc_x:.4e} s (exact) vs {tc_h:.4e} s (hooke): {100 * rel_dt:+.2f}% "
           f"(closed forms {100 * rel_th:+.2f}%)")
     assert rel_dt == pytest.approx(rel_th, abs=5e-3)

@@ -55,10 +55,12 @@ class PluginBuildError(RuntimeError):
     """The plugin could not be built; ``str(exc)`` says why (and what to do)."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class PluginStatus:
     """What the deck can use for one style: ``library`` (absolute path) when ``available``,
-    else ``reason`` says why not."""
+    else ``reason`` says why not; ``warning`` what the fallback LAMMPS runs then costs (set
+    by the deck for its plan).  The manifest records it as ``notes["lammps_plugin"]``
+    (:meth:`to_dict`, :meth:`of`)."""
 
     style: str
     available: bool
@@ -67,9 +69,18 @@ class PluginStatus:
     lammps_version: str = ""
     source_hash: str = ""
     built: bool = False      # compiled by this call (False: found in the cache)
+    warning: str = ""
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def of(cls, record: dict | None) -> "PluginStatus | None":
+        """The status a manifest records (None: the run needed no plugin)."""
+        if not record:
+            return None
+        names = cls.__dataclass_fields__
+        return cls(**{k: v for k, v in record.items() if k in names})
 
 
 def _style(style: str) -> tuple[str, tuple[str, ...]]:
