@@ -33,13 +33,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import lammpsgran  # noqa: E402
-from lammpsgran.analysis import (CoarseGrainedFields, ContactNetwork,  # noqa: E402
-                                 FrameAnalysis, run_analyses)
+from lammpsgran.analysis import (Analysis, CoarseGrainedFields, ContactNetwork,  # noqa: E402
+                                 run_analyses)
 
 PHI = 0.8
 
 
-class ReadOnly(FrameAnalysis):
+class ReadOnly(Analysis):
     """The frame loop with the contact geometry, nothing else."""
     needs_contacts = True
 

@@ -39,7 +39,7 @@ def loop_time(d: Path) -> float:
 
 def observe(run_dir: Path) -> dict:
     r = Run(run_dir)
-    e = EnergySeries().compute(r)
+    e = EnergySeries(r).run().results
     half = len(e.time) // 2
     prof = AzimuthalProfile(r).run(**second_half(r)).results.normalised
     frames = list(r.contacts())

@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_photoelastic.py [RUNDIR] [--frame N] [--repeat K]
 
 Without RUNDIR it builds a synthetic 2,000-disk packing with contact forces (a jittered
-triangular lattice of bidisperse disks, ~5,600 contacts; lammpsgran.elastic.packing.
+triangular lattice of bidisperse disks, ~5,600 contacts; lammpsgran.elastic.run_stress.
 synthetic_packing) in a temporary run directory.  It times (a) point-load contacts (closed-form
 Flamant fields; the series carries only the degree-3 remainder) at several image sizes, and
 (b) Gaussian contacts of width 7 / modes at several mode counts, and prints a table of seconds
@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from lammpsgran.elastic.packing import (read_frame, solve_packing,  # noqa: E402
+from lammpsgran.elastic.run_stress import (read_frame, solve_packing,  # noqa: E402
                                         synthetic_packing, write_rundir)
 from lammpsgran.elastic.photoelastic import render  # noqa: E402
 
@@ -89,7 +89,7 @@ def main(argv=None):
     print(f"\n(a') point loads, every disk at once against disk by disk "
           f"({args.mode_pixels} px, side by side)")
     from lammpsgran.elastic.disk import solve_disk
-    from lammpsgran.elastic.packing import contact_loads
+    from lammpsgran.elastic.run_stress import contact_loads
 
     def one_by_one():
         return [solve_disk(R_, lds, balance="inertial") if lds else None

@@ -1,7 +1,7 @@
 """The one base class of invalid input: :class:`InputError` (``key``, ``value``, ``allowed``).
 
 Every error that means "the user asked for something that cannot be" derives from it -- a
-bad scene key (:class:`~lammpsgran.scene.schema.SceneError`), a bad sweep grid, an
+bad scene key (:class:`~lammpsgran.errors.SceneError`), a bad sweep grid, an
 analysis parameter out of range, a run directory that cannot be used, an unknown integrator
 -- so the command line turns them all into exit status 2 with one ``except`` and the message
 always names the key, the value and what is allowed.  The lowest layer: it imports nothing of

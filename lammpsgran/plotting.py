@@ -29,11 +29,34 @@ def pyplot():
     return plt
 
 
-def save_figure(fig, path, dpi: int = 110) -> str:
-    """Write ``fig`` to ``path`` (tight bounding box) and close it; returns the file name."""
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+def save_figure(fig, path, dpi: int = 110, *, tight: bool = True, **savefig) -> str:
+    """Write ``fig`` to ``path`` and close it; returns the file name.  The one figure saver
+    of the package: ``tight`` crops to the drawn area (``bbox_inches="tight"``), ``savefig``
+    passes on (``facecolor=`` ...)."""
+    if tight:
+        savefig.setdefault("bbox_inches", "tight")
+    fig.savefig(path, dpi=dpi, **savefig)
     pyplot().close(fig)
     return Path(path).name
+
+
+def axes_for(path_or_ax, figsize=(6.4, 4.0)):
+    """(fig, ax, path): a new figure when given a path or None, else the given Axes (an
+    analysis's ``plot(path_or_ax)`` draws into a notebook's axes or writes a file)."""
+    plt = pyplot()
+    if path_or_ax is None or isinstance(path_or_ax, (str, Path)):
+        fig, ax = plt.subplots(figsize=figsize)
+        return fig, ax, path_or_ax
+    return path_or_ax.figure, path_or_ax, None
+
+
+def finish_figure(fig, path):
+    """What ``plot(path_or_ax)`` returns: the file written (:func:`save_figure`) when it was
+    given a path, else the figure (left open, to show)."""
+    if path is not None:
+        save_figure(fig, path)
+        return Path(path)
+    return fig
 
 
 def _cell(v) -> str:
@@ -76,4 +99,5 @@ def write_json(path, data, indent: int = 1) -> str:
     return path.name
 
 
-__all__ = ["pyplot", "save_figure", "write_columns_csv", "write_json"]
+__all__ = ["pyplot", "save_figure", "axes_for", "finish_figure", "write_columns_csv",
+           "write_json"]

@@ -2,18 +2,19 @@
 fields, Couette profiles, the contact network, G^2, and the stability diagnostics of one run
 (:mod:`lammpsgran.analysis.stability`: stable, inaccurate or unstable, from its energy series).
 
-Frame analyses follow MDAnalysis: construct with the run (a Run or a path) and parameters,
-``.run(start=, stop=, step=, frames=, verbose=)`` (or ``t_start=``/``t_stop=`` in seconds)
-loops over the frames and returns ``self``; results are in ``.results`` (an
-``MDAnalysis.analysis.results.Results``) with ``<name>_err`` block errors and ``units``;
-``.plot(path_or_ax)``.  ``run_analyses([a, b, ...], t_start=...)`` drives several through
-one pass.  Analyses that are not a frame loop follow freud: ``compute(...)`` returns
-``self``.  Reading results before running says what to call.
-``summary.summarize(rundir)`` gives one sweep-table row.
+Every analysis follows MDAnalysis (:class:`~.base.Analysis`, one base): construct with the
+run (a Run or a path) and parameters, ``.run(start=, stop=, step=, frames=, verbose=)`` (or
+``t_start=``/``t_stop=`` in seconds) loops over the frames and returns ``self``; results are
+in ``.results`` (an ``MDAnalysis.analysis.results.Results``) with ``<name>_err`` block errors
+and ``units``; ``.plot(path_or_ax)``.  ``run_analyses([a, b, ...], t_start=...)`` drives
+several through one pass.  Reading results before running says what to call.
+``summary.summarize(rundir)`` gives one sweep-table row; ``collision.collision_summary`` a
+collision scene's first collision against the exact law.
 """
 
-from .base import (Analysis, AnalysisInputError, FrameAnalysis, NotComputedError,  # noqa: F401
-                   run_analyses)
+from .errors import AnalysisInputError, NotComputedError  # noqa: F401
+from .base import Analysis  # noqa: F401
+from .frames import run_analyses, run_windows  # noqa: F401
 from .profiles import AzimuthalProfile  # noqa: F401
 from .energy import EnergySeries  # noqa: F401
 from .fields import CoarseGrainedFields  # noqa: F401

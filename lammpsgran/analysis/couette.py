@@ -38,7 +38,11 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, axes_for, block_error, cross, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .blocks import block_error
+from .contacts import cross
+from .errors import AnalysisInputError
 from .fields import CUTOFF, CoarseGrainedFields
 from .geometry import polar_basis
 

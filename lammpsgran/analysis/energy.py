@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Analysis, as_run, axes_for, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .frames import check_time_window
 
 
 class EnergySeries(Analysis):
@@ -12,50 +15,49 @@ class EnergySeries(Analysis):
     against time [s].  ``pe`` is the pair energy (Lennard-Jones) plus gravity; the Hooke
     family's springs store energy LAMMPS does not tally, so it is not in ``pe``.
 
-    A time series of ``thermo.csv``, not a loop over frames: ``compute(run)`` (or ``run(run)``,
-    the frame analyses' name) returns ``self``."""
+    ``EnergySeries(run).run(t_start=, t_stop=)`` as every analysis; its rows are those of
+    ``thermo.csv`` (one per dumped frame and more), read in one go rather than frame by
+    frame.  ``results``: ``time`` [s], ``ke_trans``, ``ke_rot``, ``pe``, ``kinetic`` and
+    ``total`` [J], each an array over the rows in the window."""
 
-    def compute(self, run) -> "EnergySeries":
-        t = as_run(run).thermo
-        self._time, self._ke_t, self._ke_r, self._pe = (np.asarray(t[k]) for k in
-                                                        ("time", "ke_trans", "ke_rot", "pe"))
+    units = {"time": "s", "ke_trans": "J", "ke_rot": "J", "pe": "J", "kinetic": "J",
+             "total": "J"}
+
+    def run(self, t_start=None, t_stop=None, verbose=None) -> "EnergySeries":
+        """Read the rows of ``thermo.csv`` with ``t_start <= time <= t_stop`` [s] (None:
+        from the first, to the last).  Returns ``self``."""
+        from MDAnalysis.analysis.results import Results
+        check_time_window(t_start, t_stop)
+        t = self._run.thermo
+        time = np.asarray(t["time"], dtype=float)
+        keep = np.ones(time.size, bool)
+        if t_start is not None:
+            keep &= time >= t_start
+        if t_stop is not None:
+            keep &= time <= t_stop
+        res = self._results = Results(time=time[keep])
+        for k in ("ke_trans", "ke_rot", "pe"):
+            res[k] = np.asarray(t[k], dtype=float)[keep]
+        res["kinetic"] = res.ke_trans + res.ke_rot
+        res["total"] = res.kinetic + res.pe
+        self.n_frames = int(keep.sum())
         self._computed = True
         return self
 
-    run = compute
-
-    @property
-    def time(self):
-        self._require()
-        return self._time
-
-    @property
-    def kinetic(self):
-        self._require()
-        return self._ke_t + self._ke_r
-
-    @property
-    def total(self):
-        self._require()
-        return self._ke_t + self._ke_r + self._pe
-
-    @property
-    def parts(self) -> dict:
-        self._require()
-        return {"kinetic (translation)": self._ke_t, "kinetic (rotation)": self._ke_r,
-                "potential": self._pe, "total": self.total}
-
     def relative_drift(self) -> float:
         """max |E(t) - E(0)| / max(|E(0)|, max KE): energy conservation error."""
-        e = self.total
-        scale = max(abs(e[0]), float(np.max(np.abs(self.kinetic))), 1e-300)
+        r = self.results
+        e = r.total
+        scale = max(abs(e[0]), float(np.max(np.abs(r.kinetic))), 1e-300)
         return float(np.max(np.abs(e - e[0])) / scale)
 
     def plot(self, path_or_ax=None):
         """Each part of the energy against time."""
+        r = self.results
         fig, ax, path = axes_for(path_or_ax, figsize=(7, 3.6))
-        for label, y in self.parts.items():
-            ax.plot(self.time, y, label=label, lw=1.4 if label == "total" else 1.0)
+        for label, y in (("kinetic (translation)", r.ke_trans), ("kinetic (rotation)", r.ke_rot),
+                         ("potential", r.pe), ("total", r.total)):
+            ax.plot(r.time, y, label=label, lw=1.4 if label == "total" else 1.0)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("energy of the free disks [J]")
         ax.legend(fontsize=8)

@@ -62,7 +62,11 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, cross, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .contacts import cross
+from .errors import AnalysisInputError
 from .geometry import domain_info, polar_basis
 
 CUTOFF = 3.0          # kernel truncation, in standard deviations
@@ -162,7 +166,7 @@ def _units(polar: bool) -> dict:
     return u
 
 
-class CoarseGrainedFields(FrameAnalysis):
+class CoarseGrainedFields(Analysis):
     """Coarse-grained fields of the free disks (module docstring), time-averaged with block
     errors.
 
@@ -210,7 +214,7 @@ class CoarseGrainedFields(FrameAnalysis):
         first = next(self._run.frames(), None)
         if first is None:
             raise AnalysisInputError("traj.dump", str(self._run.path), "at least one frame")
-        from .base import Snapshot
+        from .contacts import Snapshot
         snap0 = Snapshot(first, None, 0, 0.0, self._run.roles())
         self.domain = dom = domain_info(self._run, first, snap0.free)
         polar = self.geometry_param == "polar" or (self.geometry_param == "auto"
@@ -366,7 +370,7 @@ class CoarseGrainedFields(FrameAnalysis):
                                      "m (set max_width= when constructing)")
         res = self._derive(self._acc.mean, width)
         blocks = [self._derive(b, width) for b in self._acc.block_means]
-        from .base import block_error
+        from .blocks import block_error
         for k in list(res):
             if k in ("r", "x", "y"):
                 continue

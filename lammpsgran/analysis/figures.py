@@ -22,7 +22,9 @@ from lammpsgran.plotting import save_figure, write_columns_csv
 from lammpsgran.laws import law_of
 from lammpsgran.scene.kind import FLOW_MIN_DISKS
 
-from .base import plt_module, run_analyses
+from lammpsgran.plotting import pyplot
+
+from .frames import run_analyses
 
 G2_FRAMES = 4        # frames rendered for the G^2 calibration (each costs a full solve)
 # fewer free disks make no network or continuum (a two-disk collision): the rule by which
@@ -47,7 +49,7 @@ def _window_note(a) -> str:
 
 # ------------------------------------------------------------------------ annulus figures
 def _couette_figures(C, out: Path, tag: str) -> list[dict]:
-    plt = plt_module()
+    plt = pyplot()
     dom = C.domain
     x = C.results.distance_d
     xmax = (dom.r_out - dom.r_in) / dom.d_mean
@@ -201,7 +203,7 @@ def _couette_figures(C, out: Path, tag: str) -> list[dict]:
 
 
 def _box_figures(F, out: Path, tag: str) -> list[dict]:
-    plt = plt_module()
+    plt = pyplot()
     res = F.results
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     ext = (F.x[0], F.x[-1], F.y[0], F.y[-1])
@@ -233,7 +235,7 @@ def _box_figures(F, out: Path, tag: str) -> list[dict]:
 
 # ------------------------------------------------------------------------ network figures
 def _network_figures(N, out: Path, tag: str) -> list[dict]:
-    plt = plt_module()
+    plt = pyplot()
     figs = []
     note = _window_note(N)
     r = N.results
@@ -318,7 +320,7 @@ def _network_figures(N, out: Path, tag: str) -> list[dict]:
 
 def _g2_window(run, start: float) -> dict:
     """The frames the G^2 calibration renders: ``G2_FRAMES`` or so, evenly from ``start``."""
-    from .base import frame_times
+    from .frames import frame_times
     first, last, n = frame_times(run)
     k0 = int(math.ceil((start - first) / max(last - first, 1e-300) * (n - 1)))
     # ceil: (n - k0) // G2_FRAMES rendered G2_FRAMES + 1 frames whenever it divided evenly
@@ -330,7 +332,7 @@ def _g2_figure(G, out: Path, tag: str) -> list[dict]:
     r = G.results
     if not r["disk_g2"].size or not math.isfinite(r["slope"]):
         return []
-    plt = plt_module()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
     G.plot(a1)
     a2.errorbar(r["image_pressure"], r["image_g2"], fmt="o", ms=4)
@@ -364,15 +366,15 @@ def granular_figures(run, out_dir, *, start: float | None = None, tag: str | Non
     with fewer than 2 frames or fewer than ``MIN_DISKS`` free disks.  ``start`` [s]: the averaging window's start (default
     :func:`.summary.default_start`); ``tag``: file-name prefix (default the run directory's name);
     ``gsquared``: also render photoelastic images for the G^2 calibration; ``also``: more
-    ``(analyses, window)`` groups (:func:`.base.run_windows`) to run in the same pass over
+    ``(analyses, window)`` groups (:func:`.frames.run_windows`) to run in the same pass over
     the dumps (the report's velocity profile), run on their own when no figure is drawn;
-    ``progress``: a bar over the frames of that pass (:func:`.base.run_windows`)."""
-    from .base import as_run
+    ``progress``: a bar over the frames of that pass (:func:`.frames.run_windows`)."""
+    from .frames import as_run
     from .couette import CouetteProfiles
     from .fields import CoarseGrainedFields
     from .network import ContactNetwork
-    from .base import frame_times
-    from .base import run_windows
+    from .frames import frame_times
+    from .frames import run_windows
     run = as_run(run)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

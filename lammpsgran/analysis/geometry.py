@@ -2,7 +2,7 @@
 
 ``scene.toml`` gives the domain (``box``: ``[0, W] x [0, H]``; ``annulus``: centred at the
 origin between ``R_in`` and ``R_out``; ``open``: ``[0, W] x [0, H]``).  A hand-made run
-directory may carry no domain (``lammpsgran.elastic.packing.write_rundir`` writes only
+directory may carry no domain (``lammpsgran.rundir.synthetic.write_rundir`` writes only
 ``particles.thickness``): then the domain is the box of the first frame's atoms.
 """
 

@@ -42,7 +42,10 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .errors import AnalysisInputError
 from .geometry import domain_info
 
 
@@ -53,7 +56,7 @@ def _solutions(snap, thickness: float):
     """(solutions of every atom's disk, extent) as
     :func:`lammpsgran.elastic.photoelastic.render_rundir` has them: every atom's bounding box
     padded by 1% of its larger side."""
-    from lammpsgran.elastic.packing import PackingFrame, solve_packing
+    from lammpsgran.elastic.run_stress import PackingFrame, solve_packing
     fr, cf = snap.frame, snap.contacts
     con = {"id1": cf.id1, "id2": cf.id2, "dist": cf.dist, "fn": cf.fn,
            "fnx": cf.fn_vec[:, 0], "fny": cf.fn_vec[:, 1], "ftx": cf.ft_vec[:, 0],
@@ -238,7 +241,7 @@ def line_fit(x, y):
     return float(a), float(b), a_err, b_err, r, n
 
 
-class GSquared(FrameAnalysis):
+class GSquared(Analysis):
     """G^2 per disk and per image, and the G^2-force calibration line (module docstring).
 
     Parameters: ``pixels_per_radius`` (image resolution: pixels across a mean disk radius,
@@ -285,7 +288,7 @@ class GSquared(FrameAnalysis):
         self.fringes, self.brightfield, self.interior = float(fringes), brightfield, interior
 
     def _prepare(self) -> None:
-        from .base import Snapshot
+        from .contacts import Snapshot
         first = next(self._run.frames(), None)
         if first is None:
             raise AnalysisInputError("traj.dump", str(self._run.path), "at least one frame")

@@ -42,7 +42,10 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .errors import AnalysisInputError
 from .geometry import domain_info, polar_basis
 
 RATTLER_BELOW = 2
@@ -67,7 +70,7 @@ def rattlers(i: np.ndarray, j: np.ndarray, j_free: np.ndarray, n: int,
         rat |= new
 
 
-class ContactNetwork(FrameAnalysis):
+class ContactNetwork(Analysis):
     """Coordination, force distribution, fabric and force chains (module docstring).
 
     Parameters: ``force_bins`` (edges of f/<f>), ``tail_from``, ``tail_to`` (the window of
@@ -118,7 +121,7 @@ class ContactNetwork(FrameAnalysis):
         first = next(self._run.frames(), None)
         if first is None:
             raise AnalysisInputError("traj.dump", str(self._run.path), "at least one frame")
-        from .base import Snapshot
+        from .contacts import Snapshot
         self.domain = domain_info(self._run, first, Snapshot(first, None, 0, 0.0,
                                                              self._run.roles()).free)
         self.polar = self.domain.is_annulus

@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .errors import AnalysisInputError
 
 
-class AzimuthalProfile(FrameAnalysis):
+class AzimuthalProfile(Analysis):
     """Time-averaged azimuthal velocity of the free disks in radial bins.
 
     ``AzimuthalProfile(run, bins=12).run(t_start=...)``.  Results: ``distance`` [m] from the
@@ -76,6 +79,6 @@ class AzimuthalProfile(FrameAnalysis):
 def second_half(run) -> dict:
     """The window ``{"t_start": ...}`` [s] of the second half of ``run``'s frames (a Run or a
     path), for ``AzimuthalProfile(run).run(**second_half(run))``."""
-    from .base import as_run, frame_times
+    from .frames import as_run, frame_times
     first, last, _ = frame_times(as_run(run))
     return {"t_start": first + 0.5 * (last - first)}

@@ -30,11 +30,13 @@ from __future__ import annotations
 
 import math
 import numbers
-import warnings
 
 import numpy as np
 
-from .base import AnalysisInputError, BlockAccumulator, FrameAnalysis, as_run
+from .base import Analysis
+from .blocks import BlockAccumulator
+from .errors import AnalysisInputError
+from .frames import as_run
 
 
 class Window:
@@ -130,20 +132,17 @@ def pair_distances(x: np.ndarray, r_max: float):
     return i, j, d[:, 0], d[:, 1], np.hypot(d[:, 0], d[:, 1])
 
 
-class RDF2D(FrameAnalysis):
+class RDF2D(Analysis):
     """g(r) of disk centres in a 2D window, edge-corrected (see the module docstring).
 
     ``RDF2D(run, r_max, bins=100, window=None).run(start=, stop=, step=, ...)`` averages
     g over the run's frames (free disks only; ``run`` a Run or a path; the frame loop and
-    its windows are those of every :class:`~.base.FrameAnalysis`).  ``r_max`` [m] (at most
+    its windows are those of every :class:`~.base.Analysis`).  ``r_max`` [m] (at most
     the window's smaller side), ``bins`` equal bins from 0, ``window`` (default
     :func:`window_of`).  ``RDF2D(r_max=...).compute_positions(x, window)`` takes one (N, 2)
     array [m] instead (calls add up).  Results: ``r`` (bin centres [m]), ``g`` with
     ``g_err`` (block errors over time), the ``density`` N/A [1/m^2] and ``counts`` (raw pair
     counts per bin, each pair once, summed over the frames).
-
-    ``RDF2D(r_max, bins).compute(run, start, stop, step)``, the earlier form, still works
-    and warns (DeprecationWarning).
     """
 
     units = {"r": "m", "g": "1", "density": "1/m^2", "counts": "1"}
@@ -152,13 +151,9 @@ class RDF2D(FrameAnalysis):
     def __init__(self, run=None, r_max: float | None = None, bins: int = 100,
                  window: Window | None = None, *, blocks: int = 8, verbose: bool = False):
         if isinstance(run, numbers.Real) and not isinstance(run, bool):
-            if r_max is not None:
-                raise TypeError("RDF2D(run, r_max, ...): the run comes first")
-            warnings.warn("RDF2D(r_max, ...) without a run is deprecated: "
-                          "RDF2D(run, r_max=...).run() for a run, RDF2D(r_max=...)"
-                          ".compute_positions(x, window) for positions",
-                          DeprecationWarning, stacklevel=2)
-            run, r_max = None, run
+            raise TypeError(f"RDF2D({run!r}, ...): the run comes first, as in MDAnalysis: "
+                            "RDF2D(run, r_max=...).run() for a run, RDF2D(r_max=...)"
+                            ".compute_positions(x, window) for positions")
         super().__init__(run, blocks=blocks, verbose=verbose)
         if r_max is None or not (r_max > 0 and math.isfinite(r_max)):
             raise AnalysisInputError("r_max", r_max, "a finite length > 0 [m]")
@@ -231,12 +226,3 @@ class RDF2D(FrameAnalysis):
         self.n_frames = acc.n
         self._computed = True
         return self
-
-    def compute(self, run=None, start=None, stop=None, step=None) -> "RDF2D":
-        """Deprecated: ``RDF2D(run, r_max=...).run(start=, stop=, step=)``."""
-        warnings.warn("RDF2D.compute(run, start, stop, step) is deprecated: use "
-                      "RDF2D(run, r_max=...).run(start=, stop=, step=) and read "
-                      "rdf.results.g", DeprecationWarning, stacklevel=2)
-        if run is not None:
-            self._run = as_run(run)
-        return self.run(start=start, stop=stop, step=step)

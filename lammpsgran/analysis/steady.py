@@ -82,14 +82,14 @@ class SteadyState:
 
 def steady_state(run) -> SteadyState:
     """The steady-state start of a run (module docstring): a Run or a run-directory path."""
-    from .base import as_run
+    from .frames import as_run
     run = as_run(run)
     th = run.thermo
     t = np.asarray(th.get("time", []), dtype=float)
     e = np.asarray(th.get("ke_trans", []), dtype=float) + np.asarray(th.get("ke_rot", []),
                                                                       dtype=float)
     if t.size == 0:
-        from .base import frame_times
+        from .frames import frame_times
         first, last, _ = frame_times(run)
         t, e = np.array([first, last]), np.zeros(2)
     return steady_from_series(t, e)

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 
-from .base import AnalysisInputError, as_run, frame_times, run_analyses  # noqa: F401
+from .errors import AnalysisInputError  # noqa: F401
+from .frames import as_run, frame_times, run_analyses  # noqa: F401
 
 #: name -> (unit, one-line meaning) of every summary observable: the one table ``analyze``,
 #: the sweep report and its tables read ("1": dimensionless; "d": mean disk diameters)

@@ -51,7 +51,7 @@ def register(sub) -> None:
 
 
 def cmd(args) -> int:
-    from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.analysis import AnalysisInputError
     from lammpsgran.analysis.collision import collision_summary
     from lammpsgran.analysis.summary import OBSERVABLES, summarize
     from lammpsgran.verify.budget import error_budget

@@ -52,7 +52,7 @@ def register(sub) -> None:
 
 def cmd(args) -> int:
     """Handler of ``lammpsgran photoelastic``."""
-    from lammpsgran.elastic.photoelastic import render_rundir, save_figure, save_png
+    from lammpsgran.elastic.photoelastic import render_rundir, save_png, write_scaled_image
     try:
         rundir = Path(args.rundir)
         if not rundir.is_dir():
@@ -65,7 +65,7 @@ def cmd(args) -> int:
         if args.raw:
             save_png(img, out)
         else:
-            save_figure(img, _extent, info, out)
+            write_scaled_image(img, _extent, info, out)
     except ElasticInputError as err:
         return _fail(err)
     print(f"wrote {out} ({img.shape[1]}x{img.shape[0]} px, step {info['step']}, "

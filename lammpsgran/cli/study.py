@@ -90,7 +90,7 @@ def register(sub) -> None:
 
 
 def cmd(args) -> int:
-    from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.analysis import AnalysisInputError
     from lammpsgran.studies.couette_study import define, run_study
     if args.report_only:
         from lammpsgran.report.couette_study_report import rewrite_report

@@ -114,8 +114,8 @@ def cluster_options(args) -> dict:
 
 def sweep_main(args) -> int:
     from lammpsgran.scene import SceneError
-    from lammpsgran.sweep import (SweepError, SweepInterrupted, define, exit_status,
-                                          jobqueue_cluster, sweep)
+    from lammpsgran.sweep.clusters import jobqueue_cluster
+    from lammpsgran.sweep import SweepError, SweepInterrupted, define, exit_status, sweep
     # the one --np parser; in a sweep the parallelism is the workers', so auto is 1 per run
     args.np = 1 if args.np == "auto" else args.np
     if not (args.cluster or args.scheduler or args.job_script):   # ranks on this machine

@@ -15,7 +15,7 @@ from .disk import (DiskSolution, Load, solve_disk, solve_disk_displacement,  # n
                    solve_disk_traction)
 from lammpsgran.elastic.errors import ElasticInputError  # noqa: F401
 from lammpsgran.elastic.forcelaw import disk_approach, hertz_line_approach, hooke_from_material  # noqa: F401
-from lammpsgran.elastic.packing import contact_loads, read_frame, solve_packing  # noqa: F401
+from lammpsgran.elastic.run_stress import contact_loads, read_frame, solve_packing  # noqa: F401
 from lammpsgran.elastic.photoelastic import intensity, render, render_rundir, save_png  # noqa: F401
 
 __all__ = ["Load", "solve_disk", "solve_disk_traction", "solve_disk_displacement",

@@ -8,6 +8,7 @@ import numpy as np
 
 from lammpsgran.elastic.disk import Load, solve_disk
 from lammpsgran.elastic.errors import ElasticInputError, in_range, one_of, positive
+from lammpsgran.plotting import save_figure
 
 CASES = ("diametral", "single", "three-disk", "loads")
 
@@ -59,8 +60,7 @@ def stress_figure(centres, radii, solutions, path, *, pixels=400, title="", clip
         fig.colorbar(im, ax=ax, shrink=0.85)
     if title:
         fig.suptitle(title)
-    fig.savefig(str(path), dpi=80)
-    plt.close(fig)
+    save_figure(fig, path, dpi=80, tight=False)
     return path
 
 

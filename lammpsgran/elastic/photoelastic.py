@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from lammpsgran.elastic.errors import ElasticInputError, positive, positive_int
+from lammpsgran.plotting import save_figure
 
 WAVELENGTH = 550e-9       # m
 STRESS_OPTIC = 1.1e-9     # 1/Pa
@@ -82,7 +83,7 @@ def render(centres, radii, solutions, *, pixels=800, extent=None, thickness,
     1]), or "dsigma" (sigma_1 - sigma_2 [Pa], NaN outside disks).  Returns (image (H, W) with
     row 0 at ``ylo``, extent).
     """
-    from lammpsgran.elastic.packing import PackingSolutions
+    from lammpsgran.elastic.run_stress import PackingSolutions
     pixels = positive_int("pixels", pixels, 8, MAX_PIXELS)
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float)
@@ -160,7 +161,7 @@ def render_rundir(rundir, frame=-1, *, pixels=800, width=None, modes=None,
     fiction.  A run without free disks is an error (there is nothing to image).
     Returns (image, extent, info dict).
     """
-    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.elastic.run_stress import read_frame
     fr = read_frame(rundir, _frame_index(rundir, frame))
     return render_frame(fr, pixels=pixels, width=width, modes=modes, stress_optic=stress_optic,
                         wavelength=wavelength, thickness=thickness, brightfield=brightfield,
@@ -171,9 +172,9 @@ def render_frame(fr, *, pixels=800, width=None, modes=None, stress_optic="auto",
                  wavelength=WAVELENGTH, thickness=None, brightfield=False, walls=False,
                  where="RUNDIR"):
     """:func:`render_rundir` of a frame already read (a
-    :class:`~lammpsgran.elastic.packing.PackingFrame`), same arguments; ``where`` names the
+    :class:`~lammpsgran.elastic.run_stress.PackingFrame`), same arguments; ``where`` names the
     run in errors."""
-    from lammpsgran.elastic.packing import solve_packing
+    from lammpsgran.elastic.run_stress import solve_packing
     if fr.wall.all():
         raise ElasticInputError("RUNDIR", where, f"a run with free disks: this one has "
                                 f"none ({int(fr.wall.sum())} wall disks), so no disk carries a "
@@ -226,7 +227,7 @@ def save_png(image, path, *, dpi_scale=1):
     return path
 
 
-def save_figure(image, extent, info: dict, path, *, fringes: float = 3.0):
+def write_scaled_image(image, extent, info: dict, path, *, fringes: float = 3.0):
     """The image with its fringe scale: a strip below it showing the intensity the
     polariscope gives for ``sigma_1 - sigma_2`` from 0 to ``fringes`` fringes, labelled in
     the stress unit (MPa ... mPa) that keeps its numbers readable (one fringe = ``lambda / (C
@@ -267,6 +268,6 @@ def save_figure(image, extent, info: dict, path, *, fringes: float = 3.0):
     top.set_xticks(np.arange(0, fringes + 0.01, 1.0))
     top.tick_params(labelsize=8)
     top.set_xlabel("fringe order", fontsize=8, labelpad=1)
-    fig.savefig(path, dpi=max(80, int(len(img[0]) / (0.96 * width))), facecolor="white")
-    plt.close(fig)
+    save_figure(fig, path, dpi=max(80, int(len(img[0]) / (0.96 * width))), tight=False,
+                facecolor="white")
     return path

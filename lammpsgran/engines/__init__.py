@@ -63,10 +63,10 @@ def engine_for(name: str, nprocs: int = 1) -> Engine:
 
 def check_integrator(engine: str, integrator: str) -> str:
     """``integrator`` if ``engine`` runs it, else a
-    :class:`~lammpsgran.scene.schema.SceneError` naming the engines that do (raised before
+    :class:`~lammpsgran.errors.SceneError` naming the engines that do (raised before
     anything is planned or run)."""
     from lammpsgran import integrators
-    from lammpsgran.scene.schema import SceneError
+    from lammpsgran.errors import SceneError
     cls = engine_class(engine)
     integrators.integrator(integrator)         # unknown: lists the registered ones
     if cls.runs(integrator):

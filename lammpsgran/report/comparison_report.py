@@ -30,6 +30,7 @@ import numpy as np
 
 from lammpsgran.laws import law_of
 from lammpsgran.report import blocks
+from lammpsgran.plotting import save_figure
 
 
 
@@ -60,8 +61,7 @@ def stability_figure(sweeps: dict, path: Path) -> Path:
     ax.set_ylabel("energy error (in units of the energy in play)")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -221,8 +221,7 @@ def collision_figure(res, path: Path) -> Path | None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110, tight=False)
     return path
 
 

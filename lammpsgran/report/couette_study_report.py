@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.analysis.base import plt_module
+from lammpsgran.plotting import pyplot as plt_module
 from lammpsgran.plotting import save_figure, write_columns_csv, write_json
 
 HOWELL_PHI_C = 0.776

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.laws import law_of
-from lammpsgran.analysis.base import FrameAnalysis
+from lammpsgran.analysis.base import Analysis
 from lammpsgran.rundir.reader import Run
+from lammpsgran.plotting import save_figure
 
 SNAPSHOTS = 4
 
@@ -71,9 +72,9 @@ def _disks(ax, x: np.ndarray, radius: np.ndarray, colors: np.ndarray, edges: boo
                                         linewidths=0.2 if edges else 0.0))
 
 
-class SnapshotFrames(FrameAnalysis):
+class SnapshotFrames(Analysis):
     """The frames the snapshot figure shows, gathered as an analysis of the report's one pass
-    over the dumps (:func:`lammpsgran.analysis.base.run_windows`: a 10^5-disk gzip run
+    over the dumps (:func:`lammpsgran.analysis.frames.run_windows`: a 10^5-disk gzip run
     decompressed its dumps once for the snapshots and again for the granular figures).
 
     ``window`` is every frame for runs of up to ``BARS_MAX_DISKS`` disks (their spins are
@@ -135,7 +136,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
     plt = _plt()
     from matplotlib.collections import LineCollection
     if frames is None or not frames.done:
-        from lammpsgran.analysis.base import AnalysisInputError, run_windows
+        from lammpsgran.analysis import AnalysisInputError, run_windows
         frames = frames or SnapshotFrames(run, n)
         try:
             run_windows([([frames], frames.window)], verbose=progress)
@@ -185,8 +186,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
         lo, hi = s["x"].min(0) - pad, s["x"].max(0) + pad
         draw_disks(ax, s["x"], s["radius"], colors, extent=(lo[0], hi[0], lo[1], hi[1]),
                    dpi=dpi)
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, dpi=dpi)
     bar_text = ("the bar in each disk shows its rotation since t = 0 (seed figures 1-4)."
                 if bars else f"({n_atoms:,} atoms: no rotation bars at this size).")
     return ("Snapshots: disks coloured by the sum of their contact-force magnitudes (walls "
@@ -195,7 +195,7 @@ def snapshot_figure(run: Run, path: Path, n: int = SNAPSHOTS,
 
 def energy_figure(run: Run, path: Path) -> str:
     from lammpsgran.analysis import EnergySeries
-    EnergySeries().compute(run).plot(path)
+    EnergySeries(run).run().plot(path)
     law = law_of(run.manifest.law)
     stored = ("" if law is not None and not law.touching else
               "; the elastic energy stored in the contacts is not tallied (LAMMPS's granular "
@@ -209,7 +209,7 @@ def profile_analysis(run: Run):
     profile: at most :data:`PROFILE_FRAMES` frames of the second half; None when the dump
     has no velocities."""
     from lammpsgran.analysis import AzimuthalProfile
-    from lammpsgran.analysis.base import frame_times
+    from lammpsgran.analysis.frames import frame_times
     if "vx" not in run.manifest.dump.get("columns", ["vx"]):
         return None
     first, last, n = frame_times(run)
@@ -229,8 +229,7 @@ def profile_figure(run: Run, path: Path, prepared=None) -> str:
         fig, ax = plt.subplots(figsize=(6, 3.6))
         ax.text(0.5, 0.5, "no velocities in the dump (run.dump.columns)", ha="center",
                 transform=ax.transAxes)
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        save_figure(fig, path, dpi=110)
         return "No azimuthal velocity profile: run.dump.columns left out vx and vy."
     p, window = prepared
     if not p._computed:
@@ -410,11 +409,11 @@ _LAST_PAIR: dict = {}     # run path -> (Frame, ContactFrame) of the last snapsh
 
 def _last_packing_frame(run: Run):
     """The last frame present in both dumps as a
-    :class:`lammpsgran.elastic.packing.PackingFrame`, parsing only that frame of each dump
-    (``elastic.packing.read_frame`` parses every frame before it: a minute for a 10^5-disk
+    :class:`lammpsgran.elastic.run_stress.PackingFrame`, parsing only that frame of each dump
+    (``elastic.run_stress.read_frame`` parses every frame before it: a minute for a 10^5-disk
     gzip run); None when the dumps share no step."""
     from lammpsgran.elastic.errors import ElasticInputError
-    from lammpsgran.elastic.packing import PackingFrame
+    from lammpsgran.elastic.run_stress import PackingFrame
     from lammpsgran.rundir.format import CONTACTS, frame_steps
     try:
         thickness = float(run.scene.particles.thickness)
@@ -456,7 +455,7 @@ def photoelastic_figure(run: Run, path: Path) -> str | None:
     """The photoelastic image of the last frame (auto exposure, with its fringe scale), or
     None when there is nothing to show (no free disks, no contact forces, not granular)."""
     from lammpsgran.elastic.errors import ElasticInputError
-    from lammpsgran.elastic.photoelastic import save_figure
+    from lammpsgran.elastic.photoelastic import write_scaled_image
     try:
         got = _render_last(run, pixels=500)
     except ElasticInputError:
@@ -466,7 +465,7 @@ def photoelastic_figure(run: Run, path: Path) -> str | None:
     img, extent, info = got
     if not info["contacts"]:
         return None          # no contact force in the last frame: the image would be black
-    save_figure(img, extent, info, path)
+    write_scaled_image(img, extent, info, path)
     return (f"Photoelastic image of the last frame (step {info['step']}): dark-field circular "
             f"polariscope, I = sin²(π C t (σ₁ − σ₂)/λ) from each disk's elastic solution under "
             f"its contact loads; exposure C = {info['stress_optic']:.3g} 1/Pa chosen so a "

@@ -29,6 +29,7 @@ from pathlib import Path
 
 from lammpsgran.sweep import RESULTS_CSV, SWEEP_FILE, read_means, read_table
 from lammpsgran.sweep.means import COST, MEANS_CSV, cost, replica_key
+from lammpsgran.plotting import save_figure
 
 HEAT_MIN = 5           # both keys with more than 4 values: a heat map
 COST_LABEL = "wall time per simulated second [s/s]"
@@ -205,8 +206,7 @@ def line_figure(rows: list[dict], means: list[dict], name: str, lay: dict, path:
     ax.grid(alpha=0.3)
     if colour and len(combos) > 1:
         ax.legend(fontsize=7, title=None)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
     if bars == {"replicas"}:
         return "error bars: standard error of the mean across replicas"
     if bars == {"blocks"}:
@@ -236,8 +236,7 @@ def heat_figure(means: list[dict], name: str, lay: dict, path: Path, *, label: s
     ax.set_ylabel(key_label(lay["y"]))
     ax.set_title(_wrap(title), fontsize=8.5, loc="left")
     fig.colorbar(im, ax=ax).set_label(label)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
     return "colour: the mean over replicas; the points table gives its errors"
 
 

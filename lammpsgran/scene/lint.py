@@ -2,13 +2,14 @@
 
 :func:`scene_warnings` never raises: a scene that loads is runnable, and these are advice the
 command line prints (``lammpsgran: warning: ...``) before it runs.  Invalid input is a
-:class:`~lammpsgran.scene.schema.SceneError` instead (:mod:`.model`).
+:class:`~lammpsgran.errors.SceneError` instead (:mod:`.model`).
 """
 
 from __future__ import annotations
 
 import math
 
+from lammpsgran.converters import fmt
 from lammpsgran.scene import schema as S
 
 # Packing generation (lammpsgran.setup.packing) relaxes overlaps with numpy over all disks,
@@ -34,7 +35,7 @@ def scene_warnings(scene) -> list[str]:
     elif n == 0:
         key = "particles.packing_fraction" if p.packing_fraction else "particles.count"
         val = p.packing_fraction if p.packing_fraction else p.count
-        out.append(f"{key} = {S.fmt(val)} gives no free disks: the run moves only the walls")
+        out.append(f"{key} = {fmt(val)} gives no free disks: the run moves only the walls")
     if n > LARGE_PACKING and not p.list:
         out.append(f"particles: {n} disks to pack, which takes roughly "
                    f"{n * PACKING_S_PER_DISK / 60:.0f} min before the run starts "

@@ -23,9 +23,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from lammpsgran.errors import SceneError
 from lammpsgran.scene import schema as S
-from lammpsgran.scene.schema import (  # noqa: F401 - re-exported, the package's public names
-    HEX_PACKING, SHAPES, SPACINGS, WALL_KINDS, SceneError)
+from lammpsgran.scene.schema.limits import SPACINGS
 
 
 # ---------------------------------------------------------------------------- methods

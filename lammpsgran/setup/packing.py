@@ -20,7 +20,9 @@ import math
 
 import numpy as np
 
-from lammpsgran.scene.model import HEX_PACKING, Scene, SceneError
+from lammpsgran.errors import SceneError
+from lammpsgran.scene.model import Scene
+from lammpsgran.scene.schema.limits import HEX_PACKING
 from lammpsgran.setup.walls import box_wall, ring, simulation_box
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 

@@ -71,7 +71,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.analysis.base import AnalysisInputError
+from lammpsgran.analysis import AnalysisInputError
 from lammpsgran.engines import ENGINE_NAMES
 from lammpsgran.plotting import write_json
 from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
@@ -514,7 +514,7 @@ def g2_point(rundir, stress_optic: float, frames: int = G2_FRAMES) -> dict:
     """G^2 of the synthetic photoelastic images of ``frames`` frames of the steady part of
     one run (one ``stress_optic`` [1/Pa] for the whole study): per image the mean G^2 over
     the disks' interiors [1/px^2] and the frame's contact pressure [N/m]."""
-    from lammpsgran.analysis.base import frame_times
+    from lammpsgran.analysis.frames import frame_times
     from lammpsgran.analysis.gsquared import GSquared
     from lammpsgran.analysis.summary import default_start
     run = _run(rundir)

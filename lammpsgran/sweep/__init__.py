@@ -30,8 +30,9 @@ the run directories.  The sweep directory must be on a file system every worker 
 The API: :func:`define` (validate a sweep), :func:`sweep` (run it, blocking, returning the
 table) and :class:`SweepExecutor` (submit it to a Dask client you own).
 
-Which file holds what (every name is re-exported here, so ``lammpsgran.sweep.define``
-and the like keep working), in import order -- a file imports only files listed before it:
+Which file holds what, in import order -- a file imports only files listed before it (the
+public names, those the API above needs, are re-exported here; the others are imported from
+their file):
 
 - ``errors.py``: ``SweepError``, ``PointError``, ``SweepInterrupted``.
 - ``grid.py``: ``--grid`` values (``parse_grid_item``, ``parse_values``, ``toml_value``).
@@ -48,14 +49,8 @@ and the like keep working), in import order -- a file imports only files listed 
 """
 
 from .errors import PointError, SweepError, SweepInterrupted  # noqa: F401
-from .grid import parse_grid_item, parse_values, toml_value  # noqa: F401
-from .definition import (FORMAT, SEED_KEY, SWEEP_FILE, Point, SweepSpec, builtins_zip,  # noqa: F401
-                         define, load_spec)
-from .table import (EXIT_FAILED, EXIT_OK, EXIT_UNSTABLE, MANIFEST_COLUMNS, RESULTS_CSV,  # noqa: F401
-                    RESULTS_PARQUET, as_table, exit_status, parse_cell, read_means, read_table,
-                    write_table)
-from .directory import CHANGED, Plan, prepare, run_state  # noqa: F401
-from .task import collect_row, run_point  # noqa: F401
-from .executor import DEFAULT_RETRIES, SweepExecutor, SweepJob  # noqa: F401
-from .clusters import CLUSTERS, jobqueue_cluster, local_workers, start_session  # noqa: F401
+from .definition import SEED_KEY, SWEEP_FILE, Point, SweepSpec, define, load_spec  # noqa: F401
+from .table import RESULTS_CSV, exit_status, read_means, read_table  # noqa: F401
+from .executor import DEFAULT_RETRIES, SweepExecutor  # noqa: F401
+from .clusters import CLUSTERS, start_session  # noqa: F401
 from .run import sweep  # noqa: F401

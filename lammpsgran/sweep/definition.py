@@ -59,11 +59,6 @@ class SweepSpec:
         """The columns that identify a point: the grid keys, then the seed when seeded."""
         return list(self.grid) + ([SEED_KEY] if self.seeds > 1 else [])
 
-    @property
-    def group_keys(self) -> list[str]:
-        """The keys whose values make one point of an ensemble (the seed excluded)."""
-        return list(self.grid)
-
     def definition(self) -> dict:
         """What must match for a sweep directory to be resumed (execution options such as
         the number of workers or the scheduler may change)."""

@@ -81,7 +81,7 @@ def summary(run, start=None) -> dict:
     """:func:`lammpsgran.analysis.summary.summarize` of a run, once per run and window."""
     __tracebackhide__ = True
     import os
-    from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.analysis import AnalysisInputError
     from lammpsgran.analysis.summary import summarize
     from lammpsgran.rundir.format import TRAJ, dump_file
     key = (str(run.path.resolve()), os.stat(dump_file(run.path, TRAJ)).st_mtime_ns, start)

@@ -34,7 +34,7 @@ import numpy as np
 from lammpsgran.rundir import format as rd
 from lammpsgran.rundir.manifest import Manifest
 from lammpsgran.laws import ContactLaw
-from lammpsgran.plotting import write_json
+from lammpsgran.plotting import save_figure, write_json
 
 # the frame-by-frame difference of two runs has its own module (the window's chaos baseline
 # uses it too); its names are this module's as well
@@ -380,6 +380,5 @@ def plot(res: CompareResult, path: Path) -> Path:
     ax.set_xlabel("step")
     ax.set_title(f"{res.scene}: LAMMPS vs NumPy ({res.numpy_law['model']})")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110, tight=False)
     return path

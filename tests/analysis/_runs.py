@@ -55,7 +55,7 @@ def radial_chains(path: Path, n: int = 12, m: int = 6, force: float = 0.3):
     """A hand-made annulus: ``n`` radial chains wheel disk - ``m`` free disks - wall disk,
     each compressed by ``force`` [N] (static: every free disk balanced).  Returns (path,
     geometry dict)."""
-    from lammpsgran.elastic.packing import write_rundir
+    from lammpsgran.rundir.synthetic import write_rundir
     R, r_in = 4e-3, 0.05
     th = 2 * np.pi * (np.arange(n) + 0.5) / n
     e = np.c_[np.cos(th), np.sin(th)]

@@ -8,10 +8,10 @@ import pytest
 
 from MDAnalysis.analysis.results import Results
 
-from lammpsgran.analysis import (AnalysisInputError, AzimuthalProfile, ContactNetwork,
-                                 CouetteProfiles, EnergySeries, FrameAnalysis,
-                                 NotComputedError, run_analyses)
-from lammpsgran.analysis.base import BlockAccumulator, block_error, run_windows
+from lammpsgran.analysis import (AnalysisInputError, Analysis, AzimuthalProfile,
+                                 ContactNetwork, CouetteProfiles, EnergySeries,
+                                 NotComputedError, run_analyses, run_windows)
+from lammpsgran.analysis.blocks import BlockAccumulator, block_error
 from lammpsgran.analysis.profiles import second_half
 from lammpsgran.rundir.reader import Run
 
@@ -42,7 +42,7 @@ def _rundir(tmp_path, frames=20, dt=1e-3, every=10):
     return d
 
 
-class Speed(FrameAnalysis):
+class Speed(Analysis):
     """Mean speed of the free disks [m/s] and the frames seen."""
     units = {"speed": "m/s", "seen": "1"}
 
@@ -186,7 +186,7 @@ def test_one_pass_gives_what_separate_runs_give_and_takes_one_run(tmp_path):
 def test_energy_series_is_thermo_csv_and_the_dumped_frames_kinetic_energy():
     import lammpsgran
     run = couette_run()
-    e = EnergySeries().compute(run)
+    e = EnergySeries(run).run().results
     assert e.time.size == e.total.size > 10
     # the series is thermo.csv's, and its energies are the free disks' of the dumped frames
     # (a disc's moment of inertia m r^2 / 2)
@@ -222,12 +222,19 @@ def test_a_dump_cut_short_ends_the_pass_at_its_last_complete_frame(tmp_path):
 
 def test_energy_series_reads_thermo_csv(tmp_path):
     d = _rundir(tmp_path)
-    e = EnergySeries().compute(d)
+    series = EnergySeries(d).run()
+    e = series.results
     k = np.arange(20)
     np.testing.assert_allclose(e.time, k * 10 * 1e-3)
     np.testing.assert_allclose(e.kinetic, 1.5e-4 * k * k)
-    np.testing.assert_allclose(EnergySeries().run(Run(d)).total, e.total)
-    assert e.relative_drift() == pytest.approx(1.0)          # all of it kinetic, from 0
+    np.testing.assert_allclose(EnergySeries(Run(d)).run().results.total, e.total)
+    assert series.relative_drift() == pytest.approx(1.0)     # all of it kinetic, from 0
+    late = EnergySeries(d).run(t_start=0.1).results          # the same window as the frames'
+    np.testing.assert_allclose(late.time, k[10:] * 10 * 1e-3)
+    with pytest.raises(AnalysisInputError, match="t_stop"):
+        EnergySeries(d).run(t_start=0.1, t_stop=0.05)
+    with pytest.raises(NotComputedError, match=r"\.run\(\)"):
+        EnergySeries(d).results
 
 
 @pytest.mark.lammps

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.analysis import AnalysisInputError, CoarseGrainedFields, CouetteProfiles
-from lammpsgran.elastic.packing import write_rundir
+from lammpsgran.rundir.synthetic import write_rundir
 
 from ._runs import box_run, couette_analyses, couette_run, radial_chains
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.analysis import AnalysisInputError, GSquared
-from lammpsgran.analysis.base import Snapshot
+from lammpsgran.analysis.contacts import Snapshot
 from lammpsgran.analysis.gsquared import gsquare_m, gsquared_image, render_snapshot
 
 from ._runs import COUETTE_START, box_run, couette_run

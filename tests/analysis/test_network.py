@@ -8,7 +8,8 @@ import pytest
 
 from lammpsgran.analysis import AnalysisInputError, ContactNetwork
 from lammpsgran.analysis.network import rattlers
-from lammpsgran.elastic.packing import synthetic_packing, write_rundir
+from lammpsgran.elastic.run_stress import synthetic_packing
+from lammpsgran.rundir.synthetic import write_rundir
 
 from ._runs import couette_analyses, couette_run
 

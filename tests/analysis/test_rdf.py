@@ -93,8 +93,7 @@ def test_rejects_r_max_beyond_the_window():
 def test_run_frames_and_mdanalysis_misnormalise(tmp_path):
     """On a real (NumPy-engine) box run: RDF2D sees contact at one diameter and g -> 1 far
     off; MDAnalysis's InterRDF on the same universe is off by the 3D normalisation.  The
-    run goes in as a Run or as a path, and the earlier ``RDF2D(r_max).compute(path)`` gives
-    the same g with a DeprecationWarning."""
+    run goes in as a Run or as a path; a length where the run goes says so."""
     import lammpsgran
     m = lammpsgran.run("box", tmp_path / "box", engine="numpy", progress=False,
                        overrides=["run.steps=400", "run.dump_every=200",
@@ -113,10 +112,8 @@ def test_run_frames_and_mdanalysis_misnormalise(tmp_path):
     # a str path as well (issue 18: a path raised ImportError)
     assert list(RDF2D(str(tmp_path / "box"), r_max=0.05, bins=50).run(start=-2).frames) == [1, 2]
     assert list(by_path.frames) == [1, 2]
-    with pytest.warns(DeprecationWarning, match="RDF2D"):
-        old = RDF2D(0.05, bins=50).compute(str(tmp_path / "box"), start=1)
-    np.testing.assert_array_equal(old.results.g, by_path.results.g)
-    np.testing.assert_array_equal(old.results.counts, by_path.results.counts)
+    with pytest.raises(TypeError, match="the run comes first"):
+        RDF2D(0.05, bins=50)
     from MDAnalysis.analysis.rdf import InterRDF
     u = run.universe()
     mda = InterRDF(u.atoms, u.atoms, nbins=50, range=(0.0, 0.05), exclusion_block=(1, 1)).run()

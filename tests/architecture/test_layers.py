@@ -158,9 +158,6 @@ NAME_COMPARISON = re.compile(
     r"""|choices\s*=\s*\(\s*["']lammps""")
 #: the default integrator spelt as a value (its home: lammpsgran/integrators/)
 DEFAULT_LITERAL = re.compile(r"""["']velocity-verlet["']""")
-#: laws/ciamarra.py's as_run_by still takes the engine's name: the law, below the engines,
-#: cannot ask an engine class (left to the change that gives ciamarra a LAMMPS pair style)
-NAME_COMPARISON_PENDING = {"laws/ciamarra.py"}
 
 
 def _package_files():
@@ -173,8 +170,6 @@ def test_code_asks_engines_and_integrators_their_capabilities(path):
     the engine class (``engine_class(name).runs(integrator)``, ``.mpi``, ``.checkpoint_kind``)
     or out of the integrator's file (``integrators.integrator(name).law_bound``...)."""
     rel = str(path.relative_to(PKG))
-    if rel in NAME_COMPARISON_PENDING:
-        return
     hits = [f"{rel}:{k}: {line.strip()}"
             for k, line in enumerate(path.read_text().splitlines(), 1)
             if NAME_COMPARISON.search(line)]

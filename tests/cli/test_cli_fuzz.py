@@ -105,6 +105,7 @@ set_strings = st.one_of(
 @pytest.fixture(autouse=True)
 def small_limits(monkeypatch):
     import lammpsgran.plan as plan
+    from lammpsgran.converters import nonnegative_int
     from lammpsgran.scene import schema as S
     from lammpsgran.scene.schema import rules        # the rules read the limits they check
     monkeypatch.setattr(rules, "MAX_DISKS", 300)      # the packing-fraction rule's limit
@@ -112,7 +113,7 @@ def small_limits(monkeypatch):
     # particles.count's converter holds its limit: a test-sized one in its place
     count = S.field_of("particles.count")
     old_check = count.check
-    object.__setattr__(count, "check", S.nonnegative_int(300).with_unit(count.unit))
+    object.__setattr__(count, "check", nonnegative_int(300).with_unit(count.unit))
     # an overdamped contact (disks that stick) makes dt = "auto" walk its search down for
     # 3-7 s per case between 1x and the 10x critical damping it accepts
     monkeypatch.setattr(plan, "MAX_AUTO_DAMPING", 1.0)

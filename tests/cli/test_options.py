@@ -72,7 +72,7 @@ def test_debug_shows_the_traceback_with_the_same_exit_status(cli):
 def test_every_input_error_exits_2():
     """The six kinds of invalid input share one base class, so the command line maps all of
     them, and any new one, to exit status 2."""
-    from lammpsgran.analysis.base import AnalysisInputError
+    from lammpsgran.analysis import AnalysisInputError
     from lammpsgran.elastic.errors import ElasticInputError
     from lammpsgran.rundir.lifecycle import RunDirError
     from lammpsgran.scene import SceneError

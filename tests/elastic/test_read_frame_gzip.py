@@ -1,4 +1,4 @@
-"""``elastic.packing.read_frame`` (behind ``lammpsgran photoelastic`` and ``stress``) reads
+"""``elastic.run_stress.read_frame`` (behind ``lammpsgran photoelastic`` and ``stress``) reads
 gzipped dumps as it reads plain ones, parsing only the frame asked for."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 import lammpsgran
 from lammpsgran.elastic.errors import ElasticInputError
-from lammpsgran.elastic.packing import read_frame
+from lammpsgran.elastic.run_stress import read_frame
 
 
 def test_gzip_and_plain_runs_give_the_same_frames(tmp_path):

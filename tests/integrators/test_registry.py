@@ -19,6 +19,7 @@ from lammpsgran.laws import Pair
 from lammpsgran.engines import check_integrator, engine_class
 from lammpsgran.scene import SceneError, load_scene
 from lammpsgran.scene import schema as S
+from lammpsgran.scene.schema.readme import markdown
 from tests.engines.numpy.test_integrators import M_EFF, V_REL, engine_velocities, law
 
 README = Path(__file__).resolve().parents[2] / "README.md"
@@ -74,7 +75,7 @@ def test_engines_report_the_integrators_they_run():
 def test_an_integrator_registered_in_a_test_is_known_everywhere(forward_euler, tmp_path):
     # the scene schema: allowed, and listed where the allowed values are listed
     assert load_scene("two-disk", [f"run.integrator={NAME}"]).run.integrator == NAME
-    assert f'"{NAME}"' in S.markdown()
+    assert f'"{NAME}"' in markdown()
     # the engines' capabilities: the NumPy engine runs it, LAMMPS has no fix for it
     assert engine_class("numpy").runs(NAME) and not engine_class("lammps").runs(NAME)
     with pytest.raises(SceneError, match=f"'{NAME}' runs on --engine numpy"):

@@ -259,6 +259,7 @@ def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
     from lammpsgran.engines.orchestrator import run_scene
     from lammpsgran.rundir import iter_frames
     from lammpsgran.scene import SceneError, load_scene, schema
+    from lammpsgran.scene.schema import readme as schema_readme
     from lammpsgran.timestep.evidence.tradeoff import LAWS
 
     assert "restitution-spring" not in REGISTRY
@@ -268,7 +269,7 @@ def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
         assert cls.__mro__[1] is ContactLaw and "restitution-spring" in tuple(LAWS)
         field = schema.field_of("contact.restitution")
         assert field is not None and field.unit == "" and "restitution-spring" in field.when[0].values
-        assert "`restitution`" in schema.markdown()
+        assert "`restitution`" in schema_readme.markdown()
         with pytest.raises(SceneError, match="contact.restitution = 1.5: must be in"):
             load_scene("two-disk", ["contact.model=restitution-spring",
                                     "contact.restitution=1.5"])

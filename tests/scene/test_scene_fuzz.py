@@ -24,6 +24,8 @@ from hypothesis import strategies as st
 
 from lammpsgran.scene import (Scene, SceneError, builtin_names, load_scene, scene_data,
                               scene_warnings)
+from lammpsgran import converters as C
+from lammpsgran.errors import safe_repr
 from lammpsgran.scene import schema as S
 
 # the counts are per process: keep the module on one xdist worker (make test: --dist loadgroup)
@@ -100,7 +102,7 @@ raw_values = st.one_of(values.map(_toml_literal), texts,
                                         "[1, 2, 3]", "{youngs_modulus=4e6}", "'''x'''", "1 # c",
                                         "1\nv = 2", "\"a\" \"b\"", "[[1]]", "inf", "-nan"]))
 NUMERIC_KEYS = [f.key for f in S.FIELDS if f.key in KNOWN_KEYS
-                and isinstance(f.check, (S.Real, S.Integer, S.Either))]
+                and isinstance(f.check, (C.Real, C.Integer, C.Either))]
 plausible = st.one_of(st.floats(0, 2), st.floats(1e-4, 1e4), st.integers(0, 3000),
                       st.sampled_from(EXTREME_FLOATS + EXTREME_INTS)).map(_toml_literal)
 set_strings = st.one_of(st.builds(lambda k, v: f"{k}={v}", keys, raw_values), texts,
@@ -190,7 +192,7 @@ def test_toml_files_give_a_scene_or_a_scene_error(fuzz_dir, data, junk):
     try:
         text = tomli_w.dumps(data)
     except Exception:   # noqa: BLE001 - not writable as TOML (nan, None, ...): write junk
-        text = S.safe_repr(data)
+        text = safe_repr(data)
     path.write_text(text + junk, encoding="utf-8", errors="surrogatepass")
     COUNTS["scenes"] += 1
     COUNTS[f"toml files: {check(path)}"] += 1

@@ -11,10 +11,14 @@ from pathlib import Path
 
 import pytest
 
-from lammpsgran.scene import (Particle, Scene, SceneError, builtin_names, load_scene, replace,
+from lammpsgran.scene import (Scene, SceneError, builtin_names, load_scene, replace,
                               scene_warnings)
+from lammpsgran.scene.model import Particle
 from lammpsgran.scene import model as M
+from lammpsgran import converters as C
 from lammpsgran.scene import schema as S
+from lammpsgran.scene.schema import cli as schema_cli
+from lammpsgran.scene.schema import readme as R
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
@@ -22,13 +26,13 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 # ------------------------------------------------------------------------- the README
 def test_readme_holds_exactly_the_rendered_schema():
     """Regenerate with `python -m lammpsgran.scene --write README.md`."""
-    block = S.readme_block(README.read_text())
-    assert block is not None, f"README.md lacks {S.BEGIN} ... {S.END}"
-    assert block == S.markdown()
+    block = R.readme_block(README.read_text())
+    assert block is not None, f"README.md lacks {R.BEGIN} ... {R.END}"
+    assert block == R.markdown()
 
 
 def test_rendering_has_one_row_per_key_and_every_section():
-    md = S.markdown()
+    md = R.markdown()
     for f in S.FIELDS:
         assert f"| `{f.name}` |" in md, f.key
     for sec in S.SECTIONS:
@@ -39,20 +43,20 @@ def test_rendering_has_one_row_per_key_and_every_section():
 
 def test_check_command_reports_a_stale_block(tmp_path, capsys):
     good = tmp_path / "README.md"
-    good.write_text("intro\n" + S.markdown() + "outro\n")
-    assert S.main(["--check", str(good)]) == 0
+    good.write_text("intro\n" + R.markdown() + "outro\n")
+    assert schema_cli.main(["--check", str(good)]) == 0
     stale = tmp_path / "stale.md"
-    stale.write_text(f"intro\n{S.BEGIN}\nold\n{S.END}\n")
-    assert S.main(["--check", str(stale)]) == 1
-    S.main(["--write", str(stale)])
-    assert S.readme_block(stale.read_text()) == S.markdown()
+    stale.write_text(f"intro\n{R.BEGIN}\nold\n{R.END}\n")
+    assert schema_cli.main(["--check", str(stale)]) == 1
+    schema_cli.main(["--write", str(stale)])
+    assert R.readme_block(stale.read_text()) == R.markdown()
     assert stale.read_text().startswith("intro\n")
 
 
 # ------------------------------------------------------------------------- the table
 def _reals(conv):
     """Every Real converter inside ``conv`` (lists, vectors, either-or)."""
-    if isinstance(conv, S.Real):
+    if isinstance(conv, C.Real):
         yield conv
     for attr in ("item", "component", "number"):
         if hasattr(conv, attr):
@@ -68,7 +72,7 @@ def test_every_number_has_a_finite_range():
             assert lo is not None and r.hi is not None, f.key
             assert math.isfinite(lo) and math.isfinite(r.hi) and lo < r.hi, f.key
             seen += 1
-        if isinstance(f.check, (S.Integer, S.ListOf, S.TableList)):
+        if isinstance(f.check, (C.Integer, C.ListOf, S.TableList)):
             assert getattr(f.check, "hi", None) is not None or getattr(f.check, "max_len", None)
     assert seen >= 30
 
@@ -164,7 +168,7 @@ def _set(f: S.Field, raw: str) -> list[str]:
 
 
 NUMERIC = [f for f in S.FIELDS if any(True for _ in _reals(f.check))
-           and not isinstance(f.check, S.ListOf)]
+           and not isinstance(f.check, C.ListOf)]
 
 
 @pytest.mark.parametrize("f", NUMERIC, ids=[f.key for f in NUMERIC])

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lammpsgran.analysis.base import AnalysisInputError
+from lammpsgran.analysis import AnalysisInputError
 from lammpsgran.analysis.transition import crossing, fluidity_length, locate_transition
 from lammpsgran.studies import couette_study as cs
 from lammpsgran.report import couette_study_report as rep

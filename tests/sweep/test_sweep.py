@@ -23,9 +23,11 @@ from pathlib import Path
 
 import pytest
 
-from lammpsgran.sweep import (PointError, SweepError, SweepExecutor, define,
-                                      exit_status, jobqueue_cluster, parse_values, read_table,
-                                      run_state, sweep, write_table)
+from lammpsgran.sweep.clusters import jobqueue_cluster
+from lammpsgran.sweep.grid import parse_values
+from lammpsgran.sweep.directory import run_state
+from lammpsgran.sweep.table import write_table
+from lammpsgran.sweep import (PointError, SweepError, SweepExecutor, define, exit_status, read_table, sweep)
 
 pytestmark = pytest.mark.lammps   # runs real LAMMPS
 
@@ -105,7 +107,8 @@ def test_product_zip_seeds_and_names():
 def test_a_definition_reads_back_equal_from_sweep_toml(tmp_path):
     import numpy as np
     from lammpsgran import load_scene
-    from lammpsgran.sweep import load_spec, prepare
+    from lammpsgran.sweep.directory import prepare
+    from lammpsgran.sweep import load_spec
     spec = define(load_scene("box", SMALL), {"contact.mu": np.linspace(0.1, 0.3, 3),
                                              "run.gravity": [(0.0, -9.81), (0.0, -1.62)]})
     prepare(spec, tmp_path / "sw")
@@ -139,7 +142,8 @@ def test_invalid_point_exits_2_naming_point_and_key_before_anything_runs(tmp_pat
 # --------------------------------------------------------- run state and the task itself
 def test_run_state_and_run_point_on_real_runs(tmp_path, monkeypatch):
     import lammpsgran
-    from lammpsgran.sweep import prepare, run_point
+    from lammpsgran.sweep.directory import prepare
+    from lammpsgran.sweep.task import run_point
     spec = define("box", {"contact.mu": [0.3]}, set=SMALL)
     plan = prepare(spec, tmp_path / "sw")
     job = plan.jobs[0]

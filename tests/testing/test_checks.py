@@ -194,7 +194,7 @@ def test_a_baseline_round_trip_from_the_command_line_and_in_a_test(tmp_path, cli
 
 # -------------------------------------------------------------------------------- elasticity
 def test_airy_on_a_chain_in_diametral_compression_and_on_a_disk_that_is_not(tmp_path):
-    from lammpsgran.elastic.packing import write_rundir
+    from lammpsgran.rundir.synthetic import write_rundir
     R, F = 5e-3, 0.8
     x = np.array([[0, 0], [2 * R, 0], [4 * R, 0]])
     chain = write_rundir(tmp_path / "chain", x, np.full(3, R),

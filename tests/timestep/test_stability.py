@@ -11,8 +11,9 @@ import math
 import pytest
 
 from lammpsgran.laws.lennard_jones import lj_force, lj_stiffness
+from lammpsgran.analysis import stability as A
 from lammpsgran.timestep.evidence import stability as S
-from lammpsgran.analysis.base import NotComputedError
+from lammpsgran.analysis import NotComputedError
 from lammpsgran.plan import make_plan
 from lammpsgran.scene.model import load_scene
 
@@ -117,7 +118,7 @@ def test_cli_json_shape(cli):
     assert len(d["cases"]) >= 4
     for c in d["cases"]:
         assert {"dt", "class", "reason", "energy_error"} <= set(c)
-        assert c["class"] in S.CLASSES
+        assert c["class"] in A.CLASSES
     assert d["cases"] == sorted(d["cases"], key=lambda c: c["dt"])
 
 
@@ -181,9 +182,9 @@ def test_gap_walls_let_disks_escape(tmp_path, engine):
     import lammpsgran
     gap = lammpsgran.run("box", tmp_path / "gap", engine=engine, progress=False,
                          overrides=SHAKE + ["walls.spacing='gap'", "particles.speed=15"])
-    esc = S.escapes(tmp_path / "gap")
+    esc = A.escapes(tmp_path / "gap")
     assert gap.status == "unstable" and esc["escaped"].max() >= 1
     assert esc["first_step"] <= gap.steps_done
     closed = lammpsgran.run("box", tmp_path / "tangent", engine=engine, progress=False,
                             overrides=SHAKE + ["walls.spacing='tangent'"])
-    assert closed.status == "ok" and S.escapes(tmp_path / "tangent")["escaped"].max() == 0
+    assert closed.status == "ok" and A.escapes(tmp_path / "tangent")["escaped"].max() == 0

@@ -19,8 +19,10 @@ number has a finite, physical range, so that no value that passes can overflow w
 from it (masses, energies, step counts, disk counts: issue 9, "validation that cannot be
 escaped").
 
-Which file holds what (each name is re-exported here: ``lammpsgran.scene.schema.FIELDS`` and
-the like work for all of them), in import order: a file imports only files listed before it:
+Which file holds what, in import order: a file imports only files listed before it (the
+schema's own names -- limits, the field language, the table, the rules -- are re-exported
+here: ``lammpsgran.scene.schema.FIELDS``; the converters are :mod:`lammpsgran.converters`',
+the README block's writers :mod:`.readme`'s and the command :mod:`.cli`'s):
 
 - :class:`SceneError`, the one input error of a scene, and the converters that check one
   value (``Real``, ``Integer``, ``OneOf``, ``Registered``, ``Either``, ``Text``, ``ListOf``,
@@ -43,22 +45,13 @@ the like work for all of them), in import order: a file imports only files liste
   checks that block.
 """
 
-from lammpsgran.errors import InputError, safe_repr  # noqa: F401  (re-exported)
-
-from lammpsgran.errors import SceneError  # noqa: F401  (the scene's input error)
 from .limits import (DT_RULES, HEX_PACKING, MAX_DENSITY, MAX_DIAMETER, MAX_DISKS,  # noqa: F401
                      MAX_DT, MAX_DURATION, MAX_GRAVITY, MAX_LENGTH, MAX_SEED, MAX_SPECIES,
                      MAX_SPEED, MAX_SPIN, MAX_STEPS, MAX_WALL_DISKS, MAX_WHEEL_OMEGA,
                      MIN_ACCURACY, MIN_DENSITY, MIN_DT, MIN_LENGTH, SHAPES, SPACINGS,
                      WALL_KINDS)
-from lammpsgran.converters import (Boolean, Columns, Converter, Either, Integer, Invalid,  # noqa: F401
-                         Keyword, ListOf, OneOf, Real, Registered, Text, Vector2, fmt,
-                         in_range, list_of, nonnegative_int, nonnegative_real, one_of,
-                         positive_int, positive_real, real, scene_error, vector2)
 from .dsl import REQUIRED, Derived, Exclusive, Field, Rule, Section, When, lookup_attr  # noqa: F401
 from .table import (BUILD_ORDER, EXCLUSIVE, FIELDS, SECTIONS, Table, TableList,  # noqa: F401
-                    all_fields, law_fields, allowed_keys, exclusive_of, field_of, fields_of, known_key, section_of,
-                    top_sections, unknown_key)
+                    all_fields, allowed_keys, exclusive_of, field_of, fields_of, known_key,
+                    law_fields, section_of, top_sections, unknown_key)
 from .rules import RULES, check_run_length, disk_count, rules_of, wall_disk_count  # noqa: F401
-from .readme import BEGIN, END, markdown, readme_block, write_readme  # noqa: F401
-from .cli import main  # noqa: F401

@@ -53,6 +53,7 @@ import numpy as np
 
 from lammpsgran.sweep import SweepError, read_table, sweep
 from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
+from lammpsgran.plotting import save_figure
 
 EVIDENCE_FILE, CHART_FILE, LADDER_DIR = "converge.json", "converge.png", "ladder"
 #: the ladder below the stability bound (with the per-collision dt in front)
@@ -471,5 +472,4 @@ def chart(res: dict, path) -> None:
     fig.suptitle(f"{res['scene']}: dt ladder, {res['replicas']} replicas (packings "
                  f"{res['seeds']}), {res.get('duration', 0):g} s runs", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110, tight=False)

@@ -129,10 +129,9 @@ from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
 from lammpsgran.timestep import verlet_bound  # noqa: F401  (the one copy of the bound)
 from lammpsgran.rundir.format import iter_frames
 from lammpsgran.scene.model import Scene, SceneError, load_scene
-from lammpsgran.analysis.base import Analysis
-# the diagnostics of one run, at home in analysis/ (re-exported: their names here still work)
-from lammpsgran.analysis.stability import (CLASSES, ENERGY_GROWTH,  # noqa: F401
-                                           classify, energy_series, escapes, peak_forces)
+from lammpsgran.analysis.errors import NotComputedError
+# the diagnostics of one run, at home in analysis/
+from lammpsgran.analysis.stability import ENERGY_GROWTH, classify, peak_forces
 
 BISECT_RTOL = 0.02      # bisection stops when (hi - lo) / lo < this
 DEFAULT_RANGE = (0.2, 3.0)   # default dt range, in units of the bound
@@ -274,8 +273,9 @@ def run_case(scene: Scene, dt: float, out, *, engine: str = DEFAULT_ENGINE,
 
 
 # ---------------------------------------------------------------------------- sweep
-class StabilitySweep(Analysis):
-    """Sweep the timestep of a scene (freud style: ``compute(...)`` returns ``self``).
+class StabilitySweep:
+    """Sweep the timestep of a scene: ``StabilitySweep().compute(scene, ...)`` runs the cases
+    and returns ``self`` (not an analysis of one run: it makes runs).
 
     Results: :attr:`bound` (:class:`Bound`), :attr:`cases` (list of :class:`Case`, sorted by
     dt), :attr:`measured_dt_max` [s] (None when no case or every case was unstable),
@@ -284,8 +284,13 @@ class StabilitySweep(Analysis):
     """
 
     def __init__(self, rtol: float = BISECT_RTOL):
-        super().__init__()
         self.rtol = rtol
+        self._computed = False
+
+    def _require(self) -> None:
+        if not self._computed:
+            raise NotComputedError("StabilitySweep: call .compute(scene) before reading its "
+                                   "results")
 
     def compute(self, scene, engine: str = DEFAULT_ENGINE, dt_min: float | None = None,
                 dt_max: float | None = None, n: int = DEFAULT_CASES,

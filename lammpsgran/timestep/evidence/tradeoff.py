@@ -49,6 +49,7 @@ from lammpsgran.engines import ENGINE_NAMES, engine_class
 from lammpsgran.integrators import DEFAULT as DEFAULT_INTEGRATOR
 from lammpsgran.laws import REGISTRY
 from lammpsgran.setup.system import FREE
+from lammpsgran.plotting import save_figure
 
 
 class _Laws:
@@ -391,8 +392,7 @@ def chart(points: list[Point], path: Path, title: str = "") -> Path:
     fig.suptitle((title or "speed against accuracy") + "\nerror: " + "; ".join(kinds),
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120, tight=False)
     return path
 
 
@@ -419,6 +419,5 @@ def _chart_laws(points: list[Point], path: Path, title: str, plt) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(title or "speed against accuracy", fontsize=10)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
     return path

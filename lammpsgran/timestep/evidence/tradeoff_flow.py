@@ -39,6 +39,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from lammpsgran.errors import InputError
+from lammpsgran.plotting import save_figure
 
 CHART_FILE, CSV_FILE, WINNERS_MD, WINNERS_CSV = ("tradeoff.png", "tradeoff.csv",
                                                  "winners.md", "winners.csv")
@@ -376,8 +377,7 @@ def chart(pts: list[FlowPoint], path, title: str = "", caption: str = "",
     if caption:
         fig.text(0.5, 0.08 / height, caption, ha="center", va="bottom", fontsize=7, wrap=True)
     fig.tight_layout(rect=(0, foot / height, 1, 1 - 0.3 / height))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110, tight=False)
     return Path(path)
 
 

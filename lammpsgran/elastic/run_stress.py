@@ -1,4 +1,5 @@
-"""Stresses in every disk of a packing, from a run directory's contact forces.
+"""Stresses in every disk of a finished run's frame, from its contact forces (the run's disk
+stresses; :mod:`lammpsgran.setup.packing` is what makes packings).
 
 Each touching pair in ``contacts.dump`` loads both disks: on disk ``i`` a load at the polar
 angle of the direction from its centre to the other disk's centre, with normal component
@@ -25,7 +26,7 @@ import numpy as np
 
 from lammpsgran.elastic.disk import DiskSolution, Load, solve_disk
 from lammpsgran.elastic.errors import ElasticInputError
-from lammpsgran.rundir.synthetic import write_rundir  # noqa: F401  (used by synthetic_packing)
+from lammpsgran.rundir.synthetic import write_rundir
 
 
 @dataclass
@@ -311,7 +312,7 @@ def _solve_point_loads(frame: PackingFrame, *, modes=None, youngs_modulus=None,
     Flamant fields and the body force leave, ``(conj(A) - e^{i theta} conj(S)) / (2 pi R)``
     with ``A = sum_k e^{i alpha_k} conj(F_k)`` (minus the body-force rim traction), by FFT on
     the same grid; the Michell series from its Fourier coefficients.  Checked against the
-    disk-by-disk solution in ``tests/elastic/test_packing_batch.py``."""
+    disk-by-disk solution in ``tests/elastic/test_run_stress_batch.py``."""
     from lammpsgran.elastic import disk as dk
     n = frame.ids.size
     con = frame.contacts

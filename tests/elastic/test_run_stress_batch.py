@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lammpsgran.elastic import read_frame, solve_disk, solve_packing
-from lammpsgran.elastic.packing import PackingSolutions, contact_loads, synthetic_packing
+from lammpsgran.elastic.run_stress import PackingSolutions, contact_loads, synthetic_packing
 from lammpsgran.elastic.photoelastic import intensity, render
 from lammpsgran.rundir.synthetic import write_rundir
 

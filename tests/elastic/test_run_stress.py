@@ -8,7 +8,7 @@ import pytest
 from lammpsgran.elastic import (ElasticInputError, Load, contact_loads, read_frame,
                                 solve_assembly, solve_disk, solve_packing, three_disks)
 from lammpsgran.testing import assert_airy
-from lammpsgran.elastic.packing import write_rundir
+from lammpsgran.rundir.synthetic import write_rundir
 from lammpsgran.elastic.photoelastic import intensity, render, render_rundir
 
 R, T, F = 5e-3, 4e-3, 0.8          # disk radius [m], thickness [m], chain force [N]
