@@ -20,6 +20,12 @@ def default_out(scene_arg: str, engine: str, scene) -> Path:
     return Path("runs") / f"{Path(scene_arg).stem}-{engine}-{scene_hash(scene)}"
 
 
+#: what ``--np auto`` means for ``run`` (and ``demo``, which runs as ``run`` would)
+NP_AUTO_HELP = ("2 where the measured speedup at this size saves more than starting mpiexec "
+                "costs and the machine has 2 cores, else 1 in-process (printed and kept in "
+                "the manifest; never depends on the machine's load)")
+
+
 def warn_plan(plan) -> None:
     """Warnings about a valid scene that probably is not what the user meant."""
     s = plan.system
@@ -87,9 +93,7 @@ def register(sub) -> None:
                                  "--resume")
     q.add_argument("--steps", type=int, metavar="N", help="number of steps (= --set "
                    "run.steps=N); with --resume beyond a finished run, extends it")
-    np_arg(q, "2 where the measured speedup at this size saves more than starting mpiexec "
-              "costs and the machine has 2 cores, else 1 in-process (printed and kept in the "
-              "manifest; never depends on the machine's load)")
+    np_arg(q, NP_AUTO_HELP)
     q.add_argument("--force", action="store_true", help="replace the run already in --out "
                    "(its files are deleted first)")
     q.add_argument("--resume", action="store_true", help="continue the run in --out from its "
