@@ -87,17 +87,53 @@ class Heartbeat:
             pass     # a full disk must not kill the run; the dumps will say where it got
 
 
+def _dead_or_reused(pid: int, started: float | None) -> bool:
+    """True when ``pid`` exists but is not the live writer of a lock: a zombie (killed, not
+    yet reaped: an orphan of a killed Dask nanny stays one where nothing reaps it) or a new
+    process that reused the number after the writer died (it started after the lock did)."""
+    try:
+        import psutil
+    except ImportError:
+        psutil = None
+    if psutil is not None:
+        try:
+            proc = psutil.Process(pid)
+            if proc.status() == psutil.STATUS_ZOMBIE:
+                return True
+            # the writer existed when it wrote its lock's start (this segment's start)
+            return started is not None and proc.create_time() > float(started) + 1.0
+        except psutil.NoSuchProcess:
+            return True
+        except (psutil.Error, OSError, ValueError, TypeError):
+            return False
+    try:    # no psutil: Linux's /proc says a zombie's state is Z
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[0] == "Z"
+    except (OSError, IndexError):
+        return False
+
+
 def lock_alive(lock: dict) -> bool:
-    """Is the process that wrote ``lock`` still running?"""
+    """Is the process that wrote ``lock`` still running?  On another host: its heartbeat is
+    younger than ``STALE_AFTER``.  Here: its pid exists and is neither a zombie nor a process
+    that reused the number."""
     if lock.get("host") != socket.gethostname():
         return _now() - float(lock.get("heartbeat", 0)) < STALE_AFTER
     try:
-        os.kill(int(lock["pid"]), 0)
+        pid = int(lock["pid"])
+        os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except (PermissionError, KeyError, ValueError, TypeError):
         return True
-    return True
+    return not _dead_or_reused(pid, lock.get("started"))
+
+
+def holder(lock: dict) -> str:
+    """Who holds a lock, for a message: "pid 4711 on host node3, last heartbeat 12 s ago"."""
+    age = _now() - float(lock.get("heartbeat", _now()))
+    return (f"pid {lock.get('pid', '?')} on host {lock.get('host', '?')}, last heartbeat "
+            f"{age:.0f} s ago")
 
 
 def last_step_on_disk(rundir) -> int | None:

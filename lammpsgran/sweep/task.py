@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import os
 import shutil
+import socket
 import threading
+import time
 from pathlib import Path
 
 from .directory import run_state
@@ -15,6 +17,10 @@ from .grid import _is_number
 
 
 _RUN_LOCK = threading.Lock()   # one run per process: LAMMPS runs chdir into its run dir
+#: s between looks at a point another live process holds (its ``run.lock``)
+HOLDER_POLL = 2.0
+#: a holder whose heartbeat (every ``HEARTBEAT_EVERY`` s) is older than this is hung
+HOLDER_HUNG = 300.0
 
 
 def _summary(rundir: Path) -> tuple[dict, str]:
@@ -84,12 +90,44 @@ def _stop_leftovers(rundir: Path) -> list[int]:
     return [p.pid for p in killed]
 
 
+def _held_row(job: dict, lock: dict | None) -> dict:
+    """The row of a point whose holder lives but has stopped beating."""
+    from lammpsgran.rundir import lifecycle
+    who = lifecycle.holder(lock) if lock else "a process that left no run.lock"
+    row = collect_row(job, Path(job["rundir"]), summary=False)
+    row.update(status="running", message=(
+        f"held by {who}: silent for over {HOLDER_HUNG:.0f} s, so it looks hung; stop that "
+        f"process, then run the same sweep command again (it resumes this point)"))
+    return row
+
+
+def _wait_for_holder(job: dict) -> dict | None:
+    """Wait while another live process runs this point (a ``run.lock`` whose writer lives:
+    a worker Dask gave up on that is still running, or a second driver on the same
+    directory).  Returns None once it is free (finished, or its holder died: the run is then
+    interrupted and resumes), or the point's row when the holder lives but its heartbeat has
+    been silent for ``HOLDER_HUNG`` s.  Nothing here touches the holder's directory."""
+    from lammpsgran.rundir import lifecycle
+    rundir = Path(job["rundir"])
+    while run_state(rundir, job["resolved"]).state == lifecycle.RUNNING:
+        lock = lifecycle.read_lock(rundir)
+        if lock and lock.get("pid") == os.getpid() and \
+                lock.get("host") == socket.gethostname():
+            return None           # this process's own, from an attempt that died here
+        beat = float(lock.get("heartbeat", 0)) if lock else 0.0
+        if time.time() - beat > HOLDER_HUNG:
+            return _held_row(job, lock)
+        time.sleep(HOLDER_POLL)
+    return None
+
+
 def run_point(job: dict) -> dict:
     """Run one point on a worker and return its row.
 
     ``job``: ``name``, ``keys``, ``overrides`` (with the sweep's ``set`` first), ``scene``
     (parsed TOML), ``resolved`` (the point's resolved scene), ``rundir``, ``engine``, ``np``.
-    A run directory left by a killed attempt is resumed from its last checkpoint
+    A point another live process holds is waited for (:func:`_wait_for_holder`), then read
+    or resumed.  A run directory left by a killed attempt is resumed from its last checkpoint
     (:func:`lammpsgran.engines.orchestrator.resume_run`), or cleared and run again when it
     cannot be; a finished one is only read (the task is
     idempotent: Dask may recompute a task whose result a dead worker held).  A run's own
@@ -99,12 +137,19 @@ def run_point(job: dict) -> dict:
     from lammpsgran.engines import orchestrator
     from lammpsgran.rundir import lifecycle
     rundir = Path(job["rundir"])
+    hung = _wait_for_holder(job)
+    if hung:
+        return hung
     with _RUN_LOCK:
         state = run_state(rundir, job["resolved"]).state
-        # finished: a task recomputed after its result was lost, nothing to redo; running:
-        # another process has it (its row says so; nothing here touches its directory)
-        if state in (lifecycle.FINISHED, lifecycle.RUNNING):
+        # finished: a task recomputed after its result was lost (or the run a holder was
+        # making), nothing to redo
+        if state == lifecycle.FINISHED:
             return collect_row(job, rundir)
+        if state == lifecycle.RUNNING:
+            # this process's own lock, left by an attempt that died here (the same point is
+            # never run twice at once in one process): it is interrupted
+            state = lifecycle.INTERRUPTED
         manifest, error = None, ""
         if state == lifecycle.INTERRUPTED:
             _stop_leftovers(rundir)
