@@ -21,6 +21,32 @@ FORMAT = 1
 SEED_KEY = "particles.seed"
 
 
+def _options() -> dict:
+    """The sweep's own options, declared with the converters scenes use: flag -> (argument
+    name of :func:`define`, converter, what it means in a message)."""
+    from lammpsgran.converters import Boolean, Integer, OneOf
+    from lammpsgran.engines import ENGINE_NAMES
+    return {"--engine": ("engine", OneOf(options=tuple(ENGINE_NAMES)), ""),
+            "--np": ("np", Integer(lo=1), " (MPI ranks per run)"),
+            "--seeds": ("seeds", Integer(lo=1), " (runs per point)"),
+            "--zip": ("zip", Boolean(), "")}
+
+
+def check_options(**values) -> dict:
+    """``values`` (``engine=``, ``np=``, ``seeds=``, ``zip=``) converted by the declared
+    options, or :class:`SweepError` naming the flag, the value and what it must be."""
+    from lammpsgran.converters import Invalid
+    out = {}
+    for flag, (name, conv, means) in _options().items():
+        if name not in values:
+            continue
+        try:
+            out[name] = conv.convert(values[name])
+        except Invalid as exc:
+            raise SweepError(flag, values[name], f"must be {exc.phrase}{means}") from None
+    return out
+
+
 @dataclass(frozen=True)
 class Point:
     """One run of a sweep: ``keys`` (dotted key -> value, the seed included when the sweep
@@ -104,15 +130,9 @@ def define(scene, grid=None, *, set=None, zip=False, seeds=1, engine=DEFAULT_ENG
     and :class:`PointError` (a :class:`SceneError`) naming the point and key of the first
     invalid point.
     """
-    from lammpsgran.engines import ENGINE_NAMES
     from lammpsgran.scene import Scene, load_scene, scene_data
-    if engine not in ENGINE_NAMES:
-        raise SweepError("--engine", engine, "must be one of "
-                         + ", ".join(repr(e) for e in ENGINE_NAMES))
-    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
-        raise SweepError("--np", np, "must be a whole number >= 1 (MPI ranks per run)")
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise SweepError("--seeds", seeds, "must be a whole number >= 1")
+    opts = check_options(engine=engine, np=np, seeds=seeds, zip=zip)
+    engine, np, seeds, zip = opts["engine"], opts["np"], opts["seeds"], opts["zip"]
     items = list(grid.items()) if isinstance(grid, dict) else [parse_grid_item(g)
                                                                 for g in (grid or [])]
     g: dict[str, list] = {}

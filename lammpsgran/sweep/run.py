@@ -13,6 +13,18 @@ from .signals import _SIGNAL, _stop_on_signals
 from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
+def _quiet_teardown() -> None:
+    """After Ctrl-C/SIGTERM the driver closes connections its workers are still using:
+    Dask and Tornado log that as errors with tracebacks ("Error in batched write", a
+    closed stream).  Stopping on purpose is said once, by :class:`SweepInterrupted`."""
+    import logging
+    roots = ("distributed", "tornado", "asyncio")
+    names = [n for n in list(logging.root.manager.loggerDict)
+             if n.split(".")[0] in roots] + list(roots)
+    for name in names:      # children Dask's config gives a level of their own too
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
 def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine=DEFAULT_ENGINE,
           np=1, workers=None, scheduler=None, cluster=None, cluster_options=None,
           client=None, retries=DEFAULT_RETRIES, force=False, progress=False, log=None):
@@ -59,6 +71,7 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
             job = SweepJob(executor, plan)
             return job.result(progress=progress)
         except KeyboardInterrupt:
+            _quiet_teardown()
             if session is not None and session.owns_cluster:
                 session.stop_workers()
             elif job is not None:

@@ -487,3 +487,14 @@ def test_report_averages_replicas_and_draws_only_observables(tmp_path, client, c
     for r in rows:
         assert f'href="{r["run"]}/report.html"' in page
         assert (out / r["run"] / "report.html").is_file()
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"np": 0}, "--np = 0: must be a whole number >= 1 (MPI ranks per run)"),
+    ({"seeds": True}, "--seeds = True: must be a whole number >= 1 (runs per point)"),
+    ({"engine": "gpu"}, "--engine = 'gpu': must be one of 'lammps', 'numpy'"),
+    ({"zip": "yes"}, "--zip = 'yes': must be true or false")])
+def test_the_sweeps_options_are_checked_by_their_declared_converters(kw, message):
+    with pytest.raises(SweepError) as exc:
+        define("box", {"contact.mu": [0.1]}, **kw)
+    assert str(exc.value) == message
