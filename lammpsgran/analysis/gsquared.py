@@ -44,6 +44,9 @@ import numpy as np
 
 from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
 from .geometry import domain_info
+# the per-pixel stencil lives with the images (the inversion of lammpsgran.elastic uses it
+# for its initial guess, and elastic sits below analysis)
+from lammpsgran.elastic.photoelastic import gsquared_image  # noqa: F401
 
 
 LOAD_QUANTILE = 0.95
@@ -156,21 +159,6 @@ def tiled_disk_g2(snap, thickness: float, *, pixels: int, stress_optic: float,
             tot += t_sum
             npx += t_n
     return disk_g2, tot, npx, extent, h, None, None
-
-
-def gsquared_image(image: np.ndarray) -> np.ndarray:
-    """Per-pixel G^2 (H, W) of an intensity image (H, W), NaN on the one-pixel border."""
-    img = np.asarray(image, dtype=float)
-    out = np.full(img.shape, np.nan)
-    if img.shape[0] < 3 or img.shape[1] < 3:
-        return out
-    c = (slice(1, -1), slice(1, -1))
-    g1 = img[1:-1, :-2] - img[1:-1, 2:]
-    g2 = img[:-2, 1:-1] - img[2:, 1:-1]
-    g3 = img[:-2, 2:] - img[2:, :-2]
-    g4 = img[2:, 2:] - img[:-2, :-2]
-    out[c] = g1 * g1 / 4 + g2 * g2 / 4 + g3 * g3 / 8 + g4 * g4 / 8
-    return out
 
 
 def gsquare_m(image: np.ndarray) -> float:

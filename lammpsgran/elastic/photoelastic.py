@@ -215,6 +215,22 @@ def render_frame(fr, *, pixels=800, width=None, modes=None, stress_optic="auto",
     return img, extent, info
 
 
+def gsquared_image(image: np.ndarray) -> np.ndarray:
+    """Per-pixel G^2 (H, W) of an intensity image (H, W), NaN on the one-pixel border: the
+    stencil of DanielsNonlinearLab's ``gsquare.m`` (see :mod:`lammpsgran.analysis.gsquared`)."""
+    img = np.asarray(image, dtype=float)
+    out = np.full(img.shape, np.nan)
+    if img.shape[0] < 3 or img.shape[1] < 3:
+        return out
+    c = (slice(1, -1), slice(1, -1))
+    g1 = img[1:-1, :-2] - img[1:-1, 2:]
+    g2 = img[:-2, 1:-1] - img[2:, 1:-1]
+    g3 = img[:-2, 2:] - img[2:, :-2]
+    g4 = img[2:, 2:] - img[:-2, :-2]
+    out[c] = g1 * g1 / 4 + g2 * g2 / 4 + g3 * g3 / 8 + g4 * g4 / 8
+    return out
+
+
 def save_png(image, path, *, dpi_scale=1):
     """Write a [0, 1] grey image as PNG, row 0 at the bottom (y up)."""
     from lammpsgran.plotting import pyplot

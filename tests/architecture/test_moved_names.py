@@ -10,6 +10,8 @@ import pytest
 
 #: (old module, new module, names)
 MOVED = [
+    # the G^2 stencil moved below analysis, beside the images (the inversion uses it)
+    ("lammpsgran.analysis.gsquared", "lammpsgran.elastic.photoelastic", ("gsquared_image",)),
     ("lammpsgran.studies.stability", "lammpsgran.analysis.stability",
      ("CLASSES", "ENERGY_GROWTH", "classify", "energy_series", "escapes", "peak_forces")),
     # lammpsgran/scene/schema.py became a package: every name is still lammpsgran.scene.schema.X
