@@ -42,8 +42,10 @@ RESTART_RMS = 0.02         # a disk fitted worse than this (rms intensity) is re
 ALIAS = 0.3                # fringes per pixel above which a pixel is left out of a fit
 SWEEPS = 2                 # passes of one-contact scans (scan_guess)
 SCAN_COARSE = np.geomspace(0.02, 20.0, 39)   # x the G^2 force: ~20% steps
-SCAN_WIDE = np.geomspace(0.5, 2.0, 48)      # around a start: 3% steps
+SCAN_WIDE = np.geomspace(0.3, 3.0, 80)      # around a start: 3% steps
 SCAN_FINE = np.linspace(0.96, 1.04, 9)       # around the best: 1% steps
+SMOOTH = 0                 # box-mean passes before G^2 (_smooth; 2 passes lost the fringe
+                           # order of sharp images: measured worse, kept off)
 NEAR = 0.6                 # a contact's scan looks at the pixels within NEAR R of it
 
 
@@ -154,6 +156,20 @@ def _g2(values: np.ndarray, nb: np.ndarray) -> np.ndarray:
     return g1 * g1 / 4 + g2 * g2 / 4 + g3 * g3 / 8 + g4 * g4 / 8
 
 
+def _smooth(values: np.ndarray, nb: np.ndarray, passes: int = SMOOTH) -> np.ndarray:
+    """``passes`` 3x3 box means (each ~0.8 px of Gaussian blur) of intensities (..., P) over a
+    disk's pixels (missing neighbours left out).  G^2 is a gradient: an image blurred by its
+    optics has less of it than the sharp model, and the guess would come out low; smoothing
+    model and image alike makes the two comparable (blur of s and of sqrt(s^2 + 1.3) px)."""
+    v = values
+    for _ in range(passes):
+        ext = np.concatenate([v, np.full(v.shape[:-1] + (1,), np.nan)], axis=-1)
+        stack = np.concatenate([v[..., None], ext[..., nb]], axis=-1)
+        with np.errstate(invalid="ignore"):
+            v = np.nanmean(stack, axis=-1)
+    return v
+
+
 def _match(target: float, curve: np.ndarray, grid: np.ndarray) -> float:
     """The smallest grid value (log-interpolated) at which ``curve`` reaches ``target``."""
     above = np.flatnonzero(curve >= target)
@@ -164,6 +180,8 @@ def _match(target: float, curve: np.ndarray, grid: np.ndarray) -> float:
         return float(grid[0])
     c0, c1 = curve[k - 1], curve[k]
     t = 0.0 if c1 <= c0 else (target - c0) / (c1 - c0)
+    if grid[k - 1] <= 0:
+        return float(grid[k - 1] + t * (grid[k] - grid[k - 1]))
     return float(np.exp(np.log(grid[k - 1]) + t * (np.log(grid[k]) - np.log(grid[k - 1]))))
 
 
@@ -172,19 +190,19 @@ def g2_scale(m: DiskModel, radius: float, W: int, brightfield: bool) -> float:
     observed disk's mean G^2 (module docstring)."""
     from lammpsgran.elastic.inversion.model import intensity_of
     nb = _neighbours(m.pixels, W)
-    obs = _g2(m.observed, nb)
+    obs = _g2(_smooth(m.observed, nb), nb)
     ok = np.isfinite(obs)
     if not ok.any() or not m.contacts.size:
         return 0.1 * radius
     grid = Q_GRID * radius
     Dall = m.U[:, 0::2].sum(axis=1)
-    model = _g2(intensity_of(grid[:, None] * Dall[None, :], brightfield), nb)
+    model = _g2(_smooth(intensity_of(grid[:, None] * Dall[None, :], brightfield), nb), nb)
     return _match(float(np.mean(obs[ok])), np.nanmean(np.where(ok, model, np.nan), axis=1),
                   grid)
 
 
 def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool,
-                sweeps: int = 2) -> np.ndarray:
+                sweeps: int = 2, alias: float = ALIAS) -> np.ndarray:
     """Per-contact normal forces (K,) [q] from G^2: for each contact, the force whose model
     has the observed mean G^2 over the pixels within NEAR R of it (the disk's other contacts
     held), over pixels whose fringes the image resolves at twice the disk's G^2 force (where
@@ -194,10 +212,10 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
     from lammpsgran.elastic.inversion.model import intensity_of
     K = m.contacts.size
     nb = _neighbours(m.pixels, W)
-    obs = _g2(m.observed, nb)
+    obs = _g2(_smooth(m.observed, nb), nb)
     N = m.U[:, 0::2]
     qs = np.full(K, float(q))
-    ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < ALIAS)
+    ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < alias)
     z = m.dx + 1j * m.dy
     grid = np.r_[0.0, float(q) * SCAN_COARSE]
     for _ in range(sweeps):
@@ -206,9 +224,12 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
             if near.sum() < 4:
                 continue
             rest = N @ qs - qs[k] * N[:, k]
-            vals = _g2(intensity_of(rest[None, :] + grid[:, None] * N[None, :, k],
-                                    brightfield), nb)
-            curve = np.nanmean(np.where(near, vals, np.nan), axis=1)
+            vals = _g2(_smooth(intensity_of(rest[None, :] + grid[:, None] * N[None, :, k],
+                                            brightfield), nb), nb)
+            with np.errstate(invalid="ignore"):
+                curve = np.nanmean(np.where(near & np.isfinite(vals), vals, np.nan), axis=1)
+            if not np.isfinite(curve).any():
+                continue
             target = float(np.mean(obs[near]))
             qs[k] = _match(target, curve, grid) if target > curve[0] else 0.0
     return qs
@@ -298,7 +319,8 @@ class DiskFit:
 
 
 def fit_one_disk(m: DiskModel, radius: float, W: int, friction: float, brightfield: bool,
-                 tol: float, max_nfev: int, start=None, hold=None, ratio=None) -> DiskFit:
+                 tol: float, max_nfev: int, start=None, hold=None, ratio=None,
+                 alias: float = ALIAS) -> DiskFit:
     """One disk's contacts: the G^2 forces (:func:`g2_contacts`, or ``start`` (K,)), the
     one-contact scans and a least-squares fit on the pixels whose fringes the image resolves
     (fringe density < ALIAS at the current forces), then the scans and the fit again with the
@@ -313,11 +335,12 @@ def fit_one_disk(m: DiskModel, radius: float, W: int, friction: float, brightfie
     for stage in range(2):
         # the mask of somewhat larger forces: a contact guessed low would otherwise bring its
         # aliased pixels into the fit
-        keep = m.fringe_density(MASK_MARGIN * np.maximum(qn, 0.0), radius) < ALIAS
+        keep = m.fringe_density(MASK_MARGIN * np.maximum(qn, 0.0), radius) < alias
         if keep.sum() < 4 * K:           # a disk all fringes: use them all
             keep[:] = True
         sub = m.subset(keep)
-        begin = g2_contacts(m, q, radius, W, brightfield) if stage == 0 and start is None \
+        begin = g2_contacts(m, q, radius, W, brightfield, alias=alias) \
+            if stage == 0 and start is None \
             else qn
         q0 = scan_guess(sub, q, radius, brightfield, start=begin,
                         hold=hold if stage == 0 else None,
@@ -379,7 +402,7 @@ def _global_fit(models, x0, friction, brightfield, tol, max_nfev):
 def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: bool = False,
            friction: float = DEFAULT_FRICTION, rim: float = DEFAULT_RIM,
            method: str = DEFAULT_METHOD, newton_per_q: float = 1.0, tol: float = 1e-10,
-           max_nfev: int = 200, progress=None) -> Inversion:
+           max_nfev: int = 200, alias: float = ALIAS, progress=None) -> Inversion:
     """Fit the contact forces of the candidates to an image.
 
     image (H, W) intensities in [0, 1], row 0 at the bottom (y up), pixel (j, i) centred at
@@ -389,7 +412,9 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     edge -- only load their fitted neighbours); friction: the bound ``|f_t| <= mu f_n``; rim
     [px]: pixels within ``rim`` of a disk's edge left out; method: "global" or "per-disk"
     (module docstring); newton_per_q: ``f_sigma / P`` [N per q], so that ``fn``, ``ft`` come
-    out in newtons; progress: a :func:`lammpsgran.progress.bar` over the disks (updated as
+    out in newtons; alias: the fringe density [fringes/px] above which pixels are left out
+    (lower it for a blurred image: a point-spread function of width s [px] washes out
+    fringes finer than ~2 pi s); progress: a :func:`lammpsgran.progress.bar` over the disks (updated as
     each is fitted).  A KeyboardInterrupt between two disks raises :class:`Interrupted`.
     """
     t0 = time.perf_counter()
@@ -413,7 +438,7 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
             pixels[m.disk] = m.pixels.size
             if m.contacts.size:
                 fits[m.disk] = fit_one_disk(m, r[m.disk], image.shape[1], friction,
-                                            brightfield, tol, max_nfev)
+                                            brightfield, tol, max_nfev, alias=alias)
                 nfev += fits[m.disk].nfev
             if progress is not None:
                 progress.update(1)
@@ -437,7 +462,8 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
                         start[k], ratio[k] = f.x[2 * at], f.x[2 * at + 1]
                         hold[k] = True
                 again = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield, tol,
-                                     max_nfev, start=start, hold=hold, ratio=ratio)
+                                     max_nfev, start=start, hold=hold, ratio=ratio,
+                                     alias=alias)
                 nfev += again.nfev
                 if again.rms < fits[m.disk].rms:
                     better += again.rms <= _bad_rms(typical)
