@@ -19,7 +19,7 @@ from lammpsgran.scene import SceneError
 # One module per subcommand, in the order ``--help`` lists them.
 COMMANDS = ("demo", "scenes", "check", "deck", "run", "resume", "report", "analyze", "baseline",
             "sweep", "converge", "study", "lmp", "compare", "stability", "tradeoff",
-            "photoelastic", "stress", "plugin")
+            "photoelastic", "stress", "invert", "plugin")
 
 
 class Terminated(Exception):
