@@ -1,0 +1,227 @@
+"""Photoelastic inversion scored against real LAMMPS runs' forces, and side by side with
+pepe-granular on the same images.
+
+    .venv/bin/python -m pip install -c constraints.txt -e '.[pepe]'    # pepe and its pins
+    .venv/bin/python bench/bench_inversion.py [--quick] [--no-pepe] [--out reference/inversion]
+
+Runs (each once, cached in --runs): ``box`` (380 frictional disks settled under gravity, 1.5 s:
+quasi-static) and ``couette`` at packing fraction 0.82 (sheared, 1 s: dynamic frames, every
+disk inertially unbalanced).  From each, a crop of ~30-40 free disks is imaged at a median
+radius of 30 and 60 px with 1 fringe at R/2 from a median contact (3 fringes: the noiseless
+case only), degraded (noise 0.02 and 0.05 of full scale, 8-bit quantisation, 1 px Gaussian
+blur, +-0.5 px jitter of centres and radii, contacts rendered as Gaussians of 0.03 rad, a
+candidate gap of 0.2 for spurious candidates), inverted per disk and globally, and scored
+(:mod:`lammpsgran.elastic.inversion.score`).  BLAS runs on one thread: times are one core's.
+
+pepe-granular (``forceOptimize``, its own least-squares on the same pixels) gets the same
+images, the true contact angles and lammpsgran's G^2 start; per contact its two disks'
+estimates are averaged, as its users do.  Writes ``scores.csv`` and ``pepe.csv`` to --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CONDITIONS = {
+    "noiseless": {}, "noise 0.02": {"noise": 0.02}, "noise 0.05": {"noise": 0.05},
+    "8-bit": {"quantise": 8}, "blur 1 px": {"blur": 1.0}, "jitter 0.5 px": {"jitter": 0.5},
+    "width 0.03 rad": {"width": 0.03}, "spurious (gap 0.2)": {"gap": 0.2},
+    "all: noise 0.02 + 8-bit + jitter 0.5 + width 0.03": {"noise": 0.02, "quantise": 8,
+                                                         "jitter": 0.5, "width": 0.03},
+}
+
+
+def runs(base: Path) -> dict:
+    """The two runs, made once with the package's own command line."""
+    import subprocess
+    base.mkdir(parents=True, exist_ok=True)
+    lg = str(Path(sys.executable).with_name("lammpsgran"))
+    spec = {"box": ["box", "--set", "run.duration=1.5", "--set", "run.dump_every=2000"],
+            "couette": ["couette", "--set", "particles.packing_fraction=0.82", "--set",
+                        "run.duration=1.0", "--set", "run.dump_every=5000"]}
+    out = {}
+    for name, args in spec.items():
+        d = base / name
+        if not (d / "manifest.json").exists():
+            subprocess.run([lg, "run", *args, "--out", str(d)], check=True)
+        out[name] = d
+    return out
+
+
+def crop(fr, name):
+    """A window of ~30-40 free disks: the box's middle (off the heavily loaded floor), the
+    couette's gap on the +x side."""
+    free = fr.x[~fr.wall]
+    if name == "box":
+        x0, y0 = fr.x[:, 0].min() + 0.05, fr.x[:, 1].min() + 0.05
+        return (x0, x0 + 0.06, y0, y0 + 0.05)
+    c = 0.5 * (free.min(0) + free.max(0))
+    rmid = 0.5 * (np.hypot(*(free - c).T).min() + np.hypot(*(free - c).T).max())
+    return (c[0] + rmid - 0.03, c[0] + rmid + 0.03, c[1] - 0.03, c[1] + 0.03)
+
+
+def ours(runs_, radii, quick):
+    from threadpoolctl import threadpool_limits
+    from lammpsgran.elastic.inversion.benchmark import friction_of, run_case
+    from lammpsgran.elastic.inversion.degrade import Degradation
+    from lammpsgran.elastic.inversion.frames import image_frame
+    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.rundir.reader import Run
+    rows = []
+    conds = dict(list(CONDITIONS.items())[:3]) if quick else CONDITIONS
+    with threadpool_limits(1):
+        for name, d in runs_.items():
+            fr = read_frame(d, -1)
+            mu = friction_of(Run(d).scene, 1.0)
+            for R in radii:
+                for fringes in (1.0, 3.0):
+                    for label, kw in conds.items():
+                        if fringes != 1.0 and label != "noiseless":
+                            continue
+                        deg = Degradation(**kw)
+                        imaged = image_frame(fr, radius_px=R, fringes=fringes,
+                                             region=crop(fr, name), width=deg.width)
+                        for method in ("per-disk", "global"):
+                            c = run_case(imaged, deg, method=method, friction=mu)
+                            s = c.scores
+                            row = {"frame": name, "R_px": R, "fringes": fringes,
+                                   "condition": label, "method": method, **{
+                                       k: s[k] for k in (
+                                           "disks", "resolved", "normal_median", "normal_p90",
+                                           "tangential_p90", "lost", "lost_fraction",
+                                           "spurious", "spurious_kept", "residual_median",
+                                           "newton_median", "seconds_per_disk")}}
+                            rows.append(row)
+                            print(f"{name:8s} R={R:<3g} f={fringes:g} {label:50s} {method:8s} "
+                                  f"n={s['resolved']:3d} med={100 * s['normal_median']:8.3g}% "
+                                  f"p90={100 * s['normal_p90']:8.3g}% "
+                                  f"tan90={100 * s['tangential_p90']:7.3g}% lost={s['lost']:2d} "
+                                  f"spur={s['spurious_kept']}/{s['spurious']} "
+                                  f"t/disk={s['seconds_per_disk']:.3f} s", flush=True)
+    return rows
+
+
+def pepe_side_by_side(runs_, n_disks=12):
+    """pepe's forceOptimize and lammpsgran's per-disk fit on the same disks of the box crop
+    (R = 30 px, 1 fringe), at noise 0, 0.02 and 0.05."""
+    from threadpoolctl import threadpool_limits
+    from pepe.analysis import forceOptimize
+    from lammpsgran.elastic.inversion.benchmark import friction_of
+    from lammpsgran.elastic.inversion.candidates import find_candidates
+    from lammpsgran.elastic.inversion.degrade import Degradation, degrade_image
+    from lammpsgran.elastic.inversion.fit import build_models, fit_one_disk
+    from lammpsgran.elastic.inversion.frames import image_frame
+    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.rundir.reader import Run
+    fr = read_frame(runs_["box"], -1)
+    mu = friction_of(Run(runs_["box"]).scene, 1.0)
+    imaged = image_frame(fr, radius_px=30, fringes=1.0, region=crop(fr, "box"))
+    truth = imaged.truth
+    key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(truth["i"], truth["j"]))}
+    cand = find_candidates(imaged.x, imaged.y, imaged.r, keep=imaged.fit)
+    H = imaged.image.shape[0]
+    fs, P = imaged.fringe_value, imaged.px_per_m
+    rows = []
+    for noise in (0.0, 0.02, 0.05):
+        img = degrade_image(imaged.image, Degradation(noise=noise), np.random.default_rng(0))
+        models = build_models(img, imaged.x, imaged.y, imaged.r, cand, imaged.fit)
+        models = [m for m in models if m.contacts.size][:n_disks]
+        down = img[::-1].copy()                     # pepe reads image rows top down
+        res = {"ours": [], "pepe": []}
+        times = {"ours": 0.0, "pepe": 0.0}
+        for m in models:
+            R = imaged.r[m.disk]
+            with threadpool_limits(1):
+                t0 = time.perf_counter()
+                f = fit_one_disk(m, R, img.shape[1], mu, False, 1e-10, 200)
+                times["ours"] += time.perf_counter() - t0
+            guess_N = f.guess * imaged.newton_per_q
+            beta = m.angles + np.pi / 2                  # pepe's contact angle (checked to
+            centre = np.array([H - 1 - imaged.y[m.disk], imaged.x[m.disk]])  # 1e-10 rms)
+            t0 = time.perf_counter()
+            try:
+                fA, bA, aA, _r = forceOptimize(np.maximum(guess_N, 1e-6), beta,
+                                               np.zeros(beta.size), R, centre, down, fs, P,
+                                               False, parametersToFit=["f", "a"],
+                                               method="least_squares", allowAddForces=False,
+                                               allowRemoveForces=False, useTolerance=False,
+                                               forceBounds=(0, 20 * max(guess_N.max(), 1e-6)),
+                                               alphaBounds=(-np.arctan(mu), np.arctan(mu)))
+            except Exception as exc:   # noqa: BLE001 - a peer's failure is a result
+                print(f"pepe failed on disk {m.disk}: {type(exc).__name__}: {exc}")
+                fA, aA = np.full(beta.size, np.nan), np.zeros(beta.size)
+            times["pepe"] += time.perf_counter() - t0
+            fA, aA = np.asarray(fA, float)[:beta.size], np.asarray(aA, float)[:beta.size]
+            for k, c in enumerate(m.contacts):
+                t = key.get((int(cand.i[c]), int(cand.j[c])))
+                if t is None:
+                    continue
+                fn = truth["fn"][t]
+                if fn < 0.05 * np.median(np.hypot(truth["fn"], truth["ft"])):
+                    continue
+                res["ours"].append(abs(f.x[2 * k] * imaged.newton_per_q - fn) / fn)
+                res["pepe"].append(abs(fA[k] * np.cos(aA[k]) - fn) / fn)
+        for tool in ("ours", "pepe"):
+            e = np.asarray(res[tool])
+            row = {"tool": "lammpsgran per-disk" if tool == "ours" else "pepe forceOptimize",
+                   "noise": noise, "disks": len(models), "contact_sides": int(e.size),
+                   "normal_median": float(np.nanmedian(e)),
+                   "normal_p90": float(np.nanpercentile(e, 90)),
+                   "seconds_per_disk": times[tool] / max(len(models), 1)}
+            rows.append(row)
+            print(f"{row['tool']:22s} noise={noise:<5g} sides={e.size:3d} "
+                  f"median={100 * row['normal_median']:.3g}% p90={100 * row['normal_p90']:.3g}% "
+                  f"t/disk={row['seconds_per_disk']:.3f} s", flush=True)
+        print(f"  time ratio pepe / lammpsgran at noise {noise:g}: "
+              f"{times['pepe'] / max(times['ours'], 1e-12):.1f}x", flush=True)
+    return rows
+
+
+def _write(path: Path, rows: list) -> None:
+    if not rows:
+        return
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", default=str(ROOT / "bench" / "runs-inversion"))
+    p.add_argument("--out", default=None, help="write scores.csv and pepe.csv here")
+    p.add_argument("--quick", action="store_true", help="three conditions, R = 30 px only")
+    p.add_argument("--no-pepe", action="store_true")
+    p.add_argument("--radii", type=float, nargs="+", default=None)
+    a = p.parse_args(argv)
+    rs = runs(Path(a.runs))
+    radii = a.radii or ([30.0] if a.quick else [30.0, 60.0])
+    rows = ours(rs, radii, a.quick)
+    prow = []
+    if not a.no_pepe:
+        try:
+            import pepe.analysis  # noqa: F401
+        except ImportError as exc:
+            print(f"pepe-granular not installed ({exc}): pip install -e '.[pepe]'")
+        else:
+            prow = pepe_side_by_side(rs)
+    if a.out:
+        out = Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        _write(out / "scores.csv", rows)
+        _write(out / "pepe.csv", prow)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
