@@ -36,9 +36,13 @@ def register(sub) -> None:
     p.add_argument("--width", type=float, default=None, help="contacts as Gaussians of this "
                    "angular width [rad] instead of point loads")
     p.add_argument("--fringe-constant", type=_fringe, default="auto",
-                   help="stress-optic coefficient C [1/Pa], or 'auto' (the default: 1 fringe "
-                   f"at R/2 from a median contact); {STRESS_OPTIC:g} is PSM-4-like (fringe "
-                   "value lambda/C)")
+                   help="material fringe value f_sigma = lambda / C [N/m] (PeGS's and pepe's "
+                   "fSigma, what `lammpsgran invert --fringe-constant` takes), or 'auto' (the "
+                   f"default: 1 fringe at R/2 from a median contact); "
+                   f"{WAVELENGTH / STRESS_OPTIC:g} is PSM-4-like")
+    p.add_argument("--stress-optic", type=float, default=None, metavar="C",
+                   help="the stress-optic coefficient C [1/Pa] instead (what "
+                   "--fringe-constant took before f_sigma)")
     p.add_argument("--raw", action="store_true", help="the bare image (one pixel per "
                    "pixel, no title or fringe scale)")
     p.add_argument("--wavelength", type=float, default=WAVELENGTH,
@@ -57,8 +61,20 @@ def cmd(args) -> int:
         rundir = Path(args.rundir)
         if not rundir.is_dir():
             raise ElasticInputError("RUNDIR", str(rundir), "an existing run directory")
+        if args.stress_optic is not None:
+            if args.fringe_constant != "auto":
+                raise ElasticInputError("--stress-optic", args.stress_optic,
+                                        "either --stress-optic C or --fringe-constant F, not both")
+            stress_optic = args.stress_optic
+        elif args.fringe_constant == "auto":
+            stress_optic = "auto"
+        else:
+            if not args.fringe_constant > 0:
+                raise ElasticInputError("--fringe-constant", args.fringe_constant,
+                                        "a fringe value f_sigma > 0 [N/m] or 'auto'")
+            stress_optic = args.wavelength / args.fringe_constant
         img, _extent, info = render_rundir(rundir, args.frame, pixels=args.pixels, width=args.width,
-                                     modes=args.modes, stress_optic=args.fringe_constant,
+                                     modes=args.modes, stress_optic=stress_optic,
                                      wavelength=args.wavelength, thickness=args.thickness,
                                      brightfield=args.brightfield, walls=args.walls)
         out = Path(args.out) if args.out else rundir / f"photoelastic_{info['step']}.png"
