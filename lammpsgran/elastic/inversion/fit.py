@@ -36,10 +36,16 @@ DEFAULT_RIM = 1.0          # px of the rim left out: the image jumps to the back
 DEFAULT_FRICTION = 1.0     # |f_t| <= mu f_n bound when the material's mu is not known
 Q_GRID = np.geomspace(1e-3, 30.0, 40)   # trial normal forces, in units of R q-per-px
 RESTART_ROUNDS = 3
+RANDOM_STARTS = 6          # seeded random restarts of a disk still in a wrong basin
 MASK_MARGIN = 1.5
 LSMR_ITER = 20             # inner iterations per global step: inexact steps, fewer matvecs
 RESTART_RMS = 0.02         # a disk fitted worse than this (rms intensity) is restarted
 ALIAS = 0.3                # fringes per pixel above which a pixel is left out of a fit
+G2_ALIAS = 0.1             # G^2 guesses use pixels below this fringe density (blur-proof)
+COUNT_OUTER = 0.6          # fringe_count reads the profile from 0.6 R in to the contact
+COUNT_PROMINENCE = 0.25    # an extremum of the profile must stand out by this much
+COUNT_SPACING = 1.5        # px: extrema closer than this are aliased, the count stops
+COUNT_SMOOTH = 0.5         # px: the profile smoothed over this (noise) before counting
 SWEEPS = 2                 # passes of one-contact scans (scan_guess)
 SCAN_COARSE = np.geomspace(0.02, 20.0, 39)   # x the G^2 force: ~20% steps
 SCAN_WIDE = np.geomspace(0.3, 3.0, 80)      # around a start: 3% steps
@@ -197,8 +203,15 @@ def g2_scale(m: DiskModel, radius: float, W: int, brightfield: bool) -> float:
     grid = Q_GRID * radius
     Dall = m.U[:, 0::2].sum(axis=1)
     model = _g2(_smooth(intensity_of(grid[:, None] * Dall[None, :], brightfield), nb), nb)
-    return _match(float(np.mean(obs[ok])), np.nanmean(np.where(ok, model, np.nan), axis=1),
-                  grid)
+    q = _match(float(np.mean(obs[ok])), np.nanmean(np.where(ok, model, np.nan), axis=1), grid)
+    # again over the pixels whose fringes stay coarse at twice that force: finer fringes are
+    # the first an optical blur washes out, and their G^2 would pull the force down
+    fine = ok & (m.fringe_density(np.full(m.contacts.size, 2 * q), radius) < G2_ALIAS)
+    if fine.sum() >= 16:
+        with np.errstate(invalid="ignore"):
+            q = _match(float(np.mean(obs[fine])),
+                       np.nanmean(np.where(fine, model, np.nan), axis=1), grid)
+    return q
 
 
 def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool,
@@ -215,7 +228,7 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
     obs = _g2(_smooth(m.observed, nb), nb)
     N = m.U[:, 0::2]
     qs = np.full(K, float(q))
-    ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < alias)
+    ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < min(alias, G2_ALIAS))
     z = m.dx + 1j * m.dy
     grid = np.r_[0.0, float(q) * SCAN_COARSE]
     for _ in range(sweeps):
@@ -235,8 +248,51 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
     return qs
 
 
+def fringe_count(image: np.ndarray, cx: float, cy: float, radius: float, angles,
+                 brightfield: bool, inner: float = 1.0, outer: float = COUNT_OUTER):
+    """Per-contact normal forces (K,) [q] by counting fringes, as one reads them by eye: along
+    the diameter from each contact, from ``outer`` R in towards the contact, the intensity
+    profile's extrema (two per fringe; found with :func:`scipy.signal.find_peaks` on the
+    profile smoothed over a pixel, prominence COUNT_PROMINENCE) until they come closer than
+    COUNT_SPACING px (the pixels stop resolving the fringes there).  The contact's own
+    Flamant field dominates near it, so ``q = (counted fringes) / (|N(rho_in)| -
+    |N(rho_out)|)`` with ``N`` its unit field along the ray.  NaN where fewer than two
+    extrema are found (under a fringe: G^2 decides).  Unlike G^2 it does not saturate when
+    fringes crowd, nor fall when the optics blur them."""
+    from scipy.ndimage import gaussian_filter1d, map_coordinates
+    from scipy.signal import find_peaks
+    from lammpsgran.elastic.inversion.model import unit_fields
+    out = np.full(len(angles), np.nan)
+    step = 0.25
+    rho = np.arange(inner, outer * radius, step)              # distance from the contact
+    for k, a in enumerate(angles):
+        e = np.exp(1j * a)
+        z = radius * e * (1.0 - rho / radius)                 # towards the centre
+        prof = map_coordinates(image, [cy + z.imag, cx + z.real], order=1, mode="nearest")
+        prof = gaussian_filter1d(prof, COUNT_SMOOTH / step)
+        pk = np.sort(np.r_[find_peaks(prof, prominence=COUNT_PROMINENCE)[0],
+                           find_peaks(-prof, prominence=COUNT_PROMINENCE)[0]])[::-1]
+        if pk.size < 2:
+            continue
+        # from the outside in, while the extrema stay resolved
+        gaps = -np.diff(rho[pk])
+        stop = np.flatnonzero(gaps < COUNT_SPACING)
+        n_ext = (stop[0] + 1) if stop.size else pk.size
+        if n_ext < 2:
+            continue
+        lo, hi = rho[pk[n_ext - 1]], rho[pk[0]]
+        U = unit_fields(np.array([(radius - lo) * e.real, (radius - hi) * e.real]),
+                        np.array([(radius - lo) * e.imag, (radius - hi) * e.imag]),
+                        radius, np.array([a]))[:, 0]
+        dN = abs(U[0]) - abs(U[1])
+        if dN > 0:
+            out[k] = 0.5 * (n_ext - 1) / dN
+    return out
+
+
 def scan_guess(m: DiskModel, q: float, radius: float, brightfield: bool,
-               sweeps: int = SWEEPS, start=None, hold=None, ratio=None) -> np.ndarray:
+               sweeps: int = SWEEPS, start=None, hold=None, ratio=None,
+               alt=None) -> np.ndarray:
     """Initial normal forces (K,) [q]: from ``q`` on every candidate (or ``start``),
     ``sweeps`` passes of one-contact scans, each contact's force set to the grid value (0,
     or ``q`` times a geometric grid, then refined around the best) with the least residual
@@ -264,6 +320,8 @@ def scan_guess(m: DiskModel, q: float, radius: float, brightfield: bool,
             # a restart (some contacts held) scans the others over the whole range
             first = np.r_[0.0, float(q) * SCAN_COARSE] if hold.any() else \
                 np.r_[0.0, max(qs[k], 1e-2 * q) * SCAN_WIDE]
+            if alt is not None and np.isfinite(alt[k]) and alt[k] > 0 and not hold.any():
+                first = np.r_[first, alt[k] * SCAN_WIDE]     # a second start's range too
             for grid in (first, None):
                 if grid is None:
                     if best == 0.0:
@@ -320,7 +378,7 @@ class DiskFit:
 
 def fit_one_disk(m: DiskModel, radius: float, W: int, friction: float, brightfield: bool,
                  tol: float, max_nfev: int, start=None, hold=None, ratio=None,
-                 alias: float = ALIAS) -> DiskFit:
+                 alias: float = ALIAS, counted=None) -> DiskFit:
     """One disk's contacts: the G^2 forces (:func:`g2_contacts`, or ``start`` (K,)), the
     one-contact scans and a least-squares fit on the pixels whose fringes the image resolves
     (fringe density < ALIAS at the current forces), then the scans and the fit again with the
@@ -339,11 +397,13 @@ def fit_one_disk(m: DiskModel, radius: float, W: int, friction: float, brightfie
         if keep.sum() < 4 * K:           # a disk all fringes: use them all
             keep[:] = True
         sub = m.subset(keep)
-        begin = g2_contacts(m, q, radius, W, brightfield, alias=alias) \
-            if stage == 0 and start is None \
-            else qn
+        if stage == 0 and start is None:
+            begin = g2_contacts(m, q, radius, W, brightfield, alias=alias)
+        else:
+            begin = qn
         q0 = scan_guess(sub, q, radius, brightfield, start=begin,
                         hold=hold if stage == 0 else None,
+                        alt=counted if stage == 0 else None,
                         ratio=ratio if stage == 0 else xf[1::2])
         guess = q0 if guess is None else guess
         xf, e, nf = _fit_disk(sub, q0, friction, brightfield, tol, max_nfev,
@@ -437,14 +497,19 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
         for m in models:
             pixels[m.disk] = m.pixels.size
             if m.contacts.size:
+                counted = fringe_count(image, x[m.disk], y[m.disk], r[m.disk], m.angles,
+                                       brightfield)
                 fits[m.disk] = fit_one_disk(m, r[m.disk], image.shape[1], friction,
-                                            brightfield, tol, max_nfev, alias=alias)
+                                            brightfield, tol, max_nfev, alias=alias,
+                                            counted=counted)
                 nfev += fits[m.disk].nfev
             if progress is not None:
                 progress.update(1)
         # a disk fitted much worse than the typical disk (the noise level) landed in a wrong
         # basin: fit it again from its neighbours' estimates of the contacts they share
-        typical = float(np.median([f.rms for f in fits.values()])) if fits else 0.0
+        # the noise level: the residual of the better-fitted quarter of the disks (when many
+        # disks are in wrong basins, the median is one of them)
+        typical = float(np.percentile([f.rms for f in fits.values()], 25)) if fits else 0.0
         # (held during its first scans), in rounds while that helps
         for _round in range(RESTART_ROUNDS):
             bad = [m for m in models if m.disk in fits and fits[m.disk].rms > _bad_rms(typical)]
@@ -465,6 +530,21 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
                                      max_nfev, start=start, hold=hold, ratio=ratio,
                                      alias=alias)
                 nfev += again.nfev
+                # still in a wrong basin: a few seeded random starts about the best so far
+                # (each force x [1/2, 2], the neighbours' held), the best residual kept
+                rng = np.random.default_rng(int(m.disk))
+                for _try in range(RANDOM_STARTS if again.rms > _bad_rms(typical) else 0):
+                    base = again if again.rms < fits[m.disk].rms else fits[m.disk]
+                    trial = np.where(hold, start, base.x[0::2] * np.exp(
+                        rng.uniform(-np.log(2), np.log(2), hold.size)))
+                    t = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield,
+                                     tol, max_nfev, start=np.maximum(trial, 1e-3 * r[m.disk]),
+                                     ratio=np.where(hold, ratio, base.x[1::2]), alias=alias)
+                    nfev += t.nfev
+                    if t.rms < again.rms:
+                        again = t
+                    if again.rms <= _bad_rms(typical):
+                        break
                 if again.rms < fits[m.disk].rms:
                     better += again.rms <= _bad_rms(typical)
                     fits[m.disk] = again

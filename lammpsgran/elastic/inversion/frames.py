@@ -21,8 +21,8 @@ class ImagedFrame:
     """An image of a run frame and its truth.
 
     image (H, W) [0, 1], row 0 at the bottom; x, y, r (N,) [px] of every atom (walls too);
-    ids (N,) atom ids; wall (N,) bool; fit (N,) bool: free disks wholly inside the image (the
-    ones to fit); px_per_m [px/m]; fringe_value f_sigma [N/m]; truth: dict of (C,) arrays
+    ids (N,) atom ids; wall (N,) bool; fit (N,) bool: free disks with their centre in the image (the
+    ones to fit: centre in the image, so at least about half of the disk shows); px_per_m [px/m]; fringe_value f_sigma [N/m]; truth: dict of (C,) arrays
     ``i j fn ft`` (disk rows, local normal force pushing in and tangential force along +theta
     of disk i [N]) of the run's contacts; step; brightfield; width: contact width of the render
     [rad] (None: point loads); extent [m] of the image.
@@ -113,6 +113,8 @@ def image_frame(fr, *, radius_px: float = 30.0, fringes: float = 2.0, width=None
     x = (fr.x[:, 0] - xlo) / h - 0.5
     y = (fr.x[:, 1] - ylo) / h - 0.5
     r = fr.radius / h
-    inside = (x - r > -0.5) & (x + r < W - 0.5) & (y - r > -0.5) & (y + r < H - 0.5)
+    # fitted: every free disk whose centre is in the image (at least about half of it
+    # shows); a disk cut by the edge still tells its contacts' forces from what shows
+    inside = (x > -0.5) & (x < W - 0.5) & (y > -0.5) & (y < H - 0.5)
     return ImagedFrame(img, x, y, r, fr.ids.copy(), fr.wall.copy(), draw & inside, 1.0 / h,
                        wavelength / C, truth, int(fr.step), bool(brightfield), width, extent)
