@@ -36,6 +36,8 @@ DEFAULT_RIM = 1.0          # px of the rim left out: the image jumps to the back
 DEFAULT_FRICTION = 1.0     # |f_t| <= mu f_n bound when the material's mu is not known
 Q_GRID = np.geomspace(1e-3, 30.0, 40)   # trial normal forces, in units of R q-per-px
 RESTART_ROUNDS = 3
+STAGE0_PIXELS = 1500       # pixels of the first (basin-picking) fit of a disk
+STAGE0_TOL = 1e-5
 RANDOM_STARTS = 6          # seeded random restarts of a disk still in a wrong basin
 MASK_MARGIN = 1.5
 LSMR_ITER = 20             # inner iterations per global step: inexact steps, fewer matvecs
@@ -231,18 +233,26 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
     ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < min(alias, G2_ALIAS))
     z = m.dx + 1j * m.dy
     grid = np.r_[0.0, float(q) * SCAN_COARSE]
+    # each contact's G^2 is evaluated on the pixels near it (and their neighbours) only
+    local = []
+    for k in range(K):
+        d = np.abs(z - radius * np.exp(1j * m.angles[k]))
+        rows = np.flatnonzero(d < NEAR * radius + 1.5)
+        local.append((rows, _neighbours(m.pixels[rows], W), (d[rows] < NEAR * radius)
+                      & ok[rows]))
     for _ in range(sweeps):
         for k in range(K):
-            near = ok & (np.abs(z - radius * np.exp(1j * m.angles[k])) < NEAR * radius)
+            rows, lnb, near = local[k]
             if near.sum() < 4:
                 continue
-            rest = N @ qs - qs[k] * N[:, k]
-            vals = _g2(_smooth(intensity_of(rest[None, :] + grid[:, None] * N[None, :, k],
-                                            brightfield), nb), nb)
+            rest = N[rows] @ qs - qs[k] * N[rows, k]
+            vals = _g2(_smooth(intensity_of(rest[None, :] + grid[:, None] * N[None, rows, k],
+                                            brightfield), lnb), lnb)
             with np.errstate(invalid="ignore"):
                 curve = np.nanmean(np.where(near & np.isfinite(vals), vals, np.nan), axis=1)
             if not np.isfinite(curve).any():
                 continue
+            near = rows[near]
             target = float(np.mean(obs[near]))
             qs[k] = _match(target, curve, grid) if target > curve[0] else 0.0
     return qs
@@ -406,8 +416,20 @@ def fit_one_disk(m: DiskModel, radius: float, W: int, friction: float, brightfie
                         alt=counted if stage == 0 else None,
                         ratio=ratio if stage == 0 else xf[1::2])
         guess = q0 if guess is None else guess
-        xf, e, nf = _fit_disk(sub, q0, friction, brightfield, tol, max_nfev,
+        # stage 0 only picks the basin and the mask: a loose tolerance on a pixel subsample
+        # (about STAGE0_PIXELS) does; stage 1 converges on every resolved pixel
+        fit_on = sub
+        if stage == 0 and sub.pixels.size > 2 * STAGE0_PIXELS:
+            every = int(sub.pixels.size // STAGE0_PIXELS)
+            pick = np.zeros(sub.pixels.size, bool)
+            pick[::every] = True
+            fit_on = sub.subset(pick)
+        xf, e, nf = _fit_disk(fit_on, q0, friction, brightfield,
+                              STAGE0_TOL if stage == 0 else tol, max_nfev,
                               ratio if stage == 0 else xf[1::2])
+        if stage == 0 and fit_on is not sub:
+            r0 = sub.residual_and_jacobian(xf[0::2], xf[1::2], brightfield, jac=False)[0]
+            e = float(np.sqrt(np.mean(r0 ** 2)))
         nfev += nf
         qn = xf[0::2]
     return DiskFit(guess, xf, keep, e, nfev)
@@ -461,7 +483,7 @@ def _global_fit(models, x0, friction, brightfield, tol, max_nfev):
 
 def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: bool = False,
            friction: float = DEFAULT_FRICTION, rim: float = DEFAULT_RIM,
-           method: str = DEFAULT_METHOD, newton_per_q: float = 1.0, tol: float = 1e-10,
+           method: str = DEFAULT_METHOD, newton_per_q: float = 1.0, tol: float = 1e-8,
            max_nfev: int = 200, alias: float = ALIAS, progress=None) -> Inversion:
     """Fit the contact forces of the candidates to an image.
 
@@ -478,6 +500,7 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     each is fitted).  A KeyboardInterrupt between two disks raises :class:`Interrupted`.
     """
     t0 = time.perf_counter()
+    c0 = time.process_time()
     x, y, r = (np.asarray(v, float) for v in (x, y, r))
     N = r.size
     fit = np.ones(N, bool) if fit is None else np.asarray(fit, bool)
@@ -596,5 +619,7 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     return Inversion(candidates, qn, qt, qn * newton_per_q, qt * newton_per_q, sides, guess,
                      fit, rms, pixels, method,
                      {"models": t1 - t0, "per_disk": t2 - t1, "global": t3 - t2,
-                      "total": t3 - t0}, nfev, models, bool(brightfield),
+                      "total": t3 - t0,
+                      # CPU time: on a shared host the wall time counts the waits for a core
+                      "cpu": time.process_time() - c0}, nfev, models, bool(brightfield),
                      image.shape)

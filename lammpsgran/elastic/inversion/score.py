@@ -84,7 +84,9 @@ def score(inv, truth: dict, fit: np.ndarray) -> dict:
         "residual_median": _pct(inv.rms[disks], 50), "residual_p90": _pct(inv.rms[disks], 90),
         "newton_median": _pct(newton, 50), "newton_p90": _pct(newton, 90),
         "disks": n_fit, "seconds": float(inv.seconds["total"]),
-        "seconds_per_disk": float(inv.seconds["total"] / max(n_fit, 1)),
+        "cpu_seconds": float(inv.seconds.get("cpu", inv.seconds["total"])),
+        # one core's time (BLAS on one thread): CPU seconds per fitted disk
+        "seconds_per_disk": float(inv.seconds.get("cpu", inv.seconds["total"]) / max(n_fit, 1)),
         "method": inv.method,
     }
 
