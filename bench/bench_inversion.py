@@ -112,13 +112,14 @@ def ours(runs_, radii, quick):
 
 def pepe_side_by_side(runs_, n_disks=12):
     """pepe's forceOptimize and lammpsgran's per-disk fit on the same disks of the box crop
-    (R = 30 px, 1 fringe), at noise 0, 0.02 and 0.05."""
+    (R = 30 px, 1 fringe), at noise 0, 0.02 and 0.05; CPU seconds (both on one thread; pepe's
+numba kernels compiled by a first call outside the timing)."""
     from threadpoolctl import threadpool_limits
     from pepe.analysis import forceOptimize
     from lammpsgran.elastic.inversion.benchmark import friction_of
     from lammpsgran.elastic.inversion.candidates import find_candidates
     from lammpsgran.elastic.inversion.degrade import Degradation, degrade_image
-    from lammpsgran.elastic.inversion.fit import build_models, fit_one_disk
+    from lammpsgran.elastic.inversion.fit import build_models, fit_one_disk, fringe_count
     from lammpsgran.elastic.inversion.frames import image_frame
     from lammpsgran.elastic.packing import read_frame
     from lammpsgran.rundir.reader import Run
@@ -131,6 +132,10 @@ def pepe_side_by_side(runs_, n_disks=12):
     H = imaged.image.shape[0]
     fs, P = imaged.fringe_value, imaged.px_per_m
     rows = []
+    # compile pepe's numba kernels outside the timing
+    from pepe.simulate import genSyntheticResponse
+    genSyntheticResponse(np.array([0.1]), np.zeros(1), np.zeros(1), fs, 20.0, P, False,
+                         (51, 51), np.array([25.0, 25.0]))
     for noise in (0.0, 0.02, 0.05):
         img = degrade_image(imaged.image, Degradation(noise=noise), np.random.default_rng(0))
         models = build_models(img, imaged.x, imaged.y, imaged.r, cand, imaged.fit)
@@ -141,13 +146,15 @@ def pepe_side_by_side(runs_, n_disks=12):
         for m in models:
             R = imaged.r[m.disk]
             with threadpool_limits(1):
-                t0 = time.perf_counter()
-                f = fit_one_disk(m, R, img.shape[1], mu, False, 1e-10, 200)
-                times["ours"] += time.perf_counter() - t0
+                t0 = time.process_time()
+                counted = fringe_count(img, imaged.x[m.disk], imaged.y[m.disk], R, m.angles,
+                                       False)
+                f = fit_one_disk(m, R, img.shape[1], mu, False, 1e-8, 200, counted=counted)
+                times["ours"] += time.process_time() - t0
             guess_N = f.guess * imaged.newton_per_q
             beta = m.angles + np.pi / 2                  # pepe's contact angle (checked to
             centre = np.array([H - 1 - imaged.y[m.disk], imaged.x[m.disk]])  # 1e-10 rms)
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             try:
                 fA, bA, aA, _r = forceOptimize(np.maximum(guess_N, 1e-6), beta,
                                                np.zeros(beta.size), R, centre, down, fs, P,
@@ -159,7 +166,7 @@ def pepe_side_by_side(runs_, n_disks=12):
             except Exception as exc:   # noqa: BLE001 - a peer's failure is a result
                 print(f"pepe failed on disk {m.disk}: {type(exc).__name__}: {exc}")
                 fA, aA = np.full(beta.size, np.nan), np.zeros(beta.size)
-            times["pepe"] += time.perf_counter() - t0
+            times["pepe"] += time.process_time() - t0
             fA, aA = np.asarray(fA, float)[:beta.size], np.asarray(aA, float)[:beta.size]
             for k, c in enumerate(m.contacts):
                 t = key.get((int(cand.i[c]), int(cand.j[c])))

@@ -40,6 +40,7 @@ STAGE0_PIXELS = 1500       # pixels of the first (basin-picking) fit of a disk
 STAGE0_TOL = 1e-5
 RANDOM_STARTS = 6          # seeded random restarts of a disk still in a wrong basin
 MASK_MARGIN = 1.5
+GLOBAL_NFEV = 30           # the global fit starts at the per-disk optimum: a few steps
 LSMR_ITER = 20             # inner iterations per global step: inexact steps, fewer matvecs
 RESTART_RMS = 0.02         # a disk fitted worse than this (rms intensity) is restarted
 ALIAS = 0.3                # fringes per pixel above which a pixel is left out of a fit
@@ -605,7 +606,8 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     if method == "global" and fitted_models:
         try:
             x0 = np.c_[qn, _ratio(qn, qt)]
-            cols, xs, nf = _global_fit(fitted_models, x0, friction, brightfield, tol, max_nfev)
+            cols, xs, nf = _global_fit(fitted_models, x0, friction, brightfield, tol,
+                                       GLOBAL_NFEV)
         except KeyboardInterrupt:
             raise Interrupted from None
         nfev += nf
