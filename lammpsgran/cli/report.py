@@ -29,7 +29,7 @@ def cmd(args) -> int:
         return EXIT_INPUT
     from lammpsgran.report.run_report import write_report
     path = write_report([Path(d) for d in args.rundirs], Path(args.out) if args.out else None,
-                        progress=not args.quiet)
+                        progress=not args.quiet, inversion=args.inversion)
     print(f"report: {path}")
     return EXIT_OK
 
@@ -49,6 +49,9 @@ def register(sub) -> None:
     q.add_argument("--cases", type=int, default=8, help="--compare: stability cases per engine")
     q.add_argument("--points", type=int, default=4, help="--compare: trade-off dts per engine")
     q.add_argument("--quiet", action="store_true", help="no progress bar while reading frames")
+    q.add_argument("--inversion", action="store_true", help="also invert the last frame's "
+                   "photoelastic image and show the fitted force network beside the true one "
+                   "(off by default: it costs seconds to minutes)")
     from lammpsgran.cli.compare import allow_arg
     allow_arg(q)
     set_arg(q)

@@ -20,7 +20,7 @@ def images_figure(observed, fitted, path, *, brightfield: bool) -> str:
     from lammpsgran.plotting import save_figure
     plt = _plt()
     H, W = observed.shape
-    fig, axes = plt.subplots(1, 3, figsize=(13, 13 * H / (3 * W) + 0.9))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 13 * H / (3 * W) + 0.6), layout="constrained")
     diff = fitted - observed
     lim = max(float(np.max(np.abs(diff))), 1e-12)
     for ax, img, title, cmap, vmin, vmax in (
@@ -32,7 +32,7 @@ def images_figure(observed, fitted, path, *, brightfield: bool) -> str:
         ax.set_title(title, fontsize=10)
         ax.set_axis_off()
     fig.colorbar(im, ax=axes[2], fraction=0.046, pad=0.02)
-    fig.suptitle(("bright" if brightfield else "dark") + " field", fontsize=10)
+    axes[0].set_title(f"image ({'bright' if brightfield else 'dark'} field)", fontsize=10)
     return save_figure(fig, path)
 
 
@@ -203,7 +203,7 @@ def invert_rundir(rundir, out, *, frame=-1, degradation, radius_px=30.0, fringes
                 ("fit", f"{method}; |f_t| <= {mu:g} f_n"),
                 ("image", f"{case.image.shape[1]} x {case.image.shape[0]} px, "
                  f"{'bright' if brightfield else 'dark'} field, median R = {radius_px:g} px, "
-                 f"{fringes:g} fringes at R/2 from the median contact"),
+                 f"exposure: {fringes:g} fringe(s) at R/2 from a median contact"),
                 ("fringe value f_sigma", f"{imaged.fringe_value:.4g} N/m at "
                  f"{imaged.px_per_m:.4g} px/m"),
                 ("disks fitted / candidates", f"{s['disks']} / {len(inv.candidates)}")]
@@ -239,7 +239,7 @@ def _page_figures_rundir(out, case, rows, t):
     weak = F < 0.05 * np.median(F)
     network_figure(imaged.x, imaged.y, imaged.r, imaged.fit, t["i"][~weak], t["j"][~weak],
                    np.clip(err[~weak], 0, 0.2), out / "error_map.png",
-                   label="relative normal-force error (clipped at 20%)", cmap="magma_r",
+                   label="relative normal-force error (clipped at 20%)", cmap="viridis",
                    vmax=0.2, shape=case.image.shape, title="normal-force error per contact")
     _network_pair(imaged, inv, t, out / "network.png", case.image.shape)
 
@@ -334,3 +334,44 @@ def invert_image(image_path, disks_path, out, *, fringe_constant, px_per_m, brig
                notes=["No ground truth for an experiment's image: the residual says how well "
                       "the fitted forces reproduce the image, not how right they are."])
     return info
+
+
+# ----------------------------------------------------------------------------- the run report
+REPORT_RADIUS_PX = 20.0     # the run report's inversion: small disks keep it to seconds
+REPORT_FRINGES = 1.0
+
+
+def report_blocks(run, fig_dir: Path, rel: Path, tag: str) -> list:
+    """The blocks the run report shows with ``--inversion``: the last frame's photoelastic
+    image inverted (global fit, noiseless, median R = 20 px, 1 fringe at R/2) and the fitted
+    force network beside the true one, with the scores; a note when the frame cannot be
+    inverted (no free disks, no contact force)."""
+    from lammpsgran.elastic.errors import ElasticInputError
+    from lammpsgran.elastic.inversion.benchmark import friction_of, run_case
+    from lammpsgran.elastic.inversion.degrade import Degradation
+    from lammpsgran.elastic.inversion.frames import image_frame
+    from lammpsgran.elastic.inversion.score import match
+    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.report import blocks
+    try:
+        fr = read_frame(run.path, -1)
+        imaged = image_frame(fr, radius_px=REPORT_RADIUS_PX, fringes=REPORT_FRINGES)
+    except ElasticInputError as exc:
+        return [blocks.heading("Photoelastic inversion of the last frame"),
+                blocks.note(f"Not inverted: {exc}")]
+    with _threads():
+        case = run_case(imaged, Degradation(), method="global",
+                        friction=friction_of(run.scene, 1.0))
+    s = case.scores
+    t = match(case.inversion, imaged.truth, imaged.fit)["true"]
+    name = f"{tag}-inversion-network.png"
+    _network_pair(imaged, case.inversion, t, fig_dir / name, case.image.shape)
+    rows = [(r[0], r[1]) for r in score_rows(s, degraded=False)]
+    return [blocks.heading("Photoelastic inversion of the last frame"),
+            blocks.figure(str(rel / name), f"step {imaged.step}: the force network fitted "
+                          "to the frame's photoelastic image (right) beside the run's own "
+                          f"(left); median R = {REPORT_RADIUS_PX:g} px, {REPORT_FRINGES:g} "
+                          "fringe at R/2 from a median contact, no noise, global fit"),
+            blocks.table(rows, ("score", "value")),
+            blocks.note("lammpsgran invert RUNDIR scores any frame under noise, blur, "
+                        "quantisation and jitter, with the full page.")]

@@ -526,11 +526,15 @@ def _granular(run: Run, fig_dir: Path, rel: Path, extra: list, tag: str,
 
 
 def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] | None = None,
-                 title: str | None = None, progress: bool = False) -> Path:
+                 title: str | None = None, progress: bool = False,
+                 inversion: bool = False) -> Path:
     """Write ``report.html`` with its figures in a ``figures/`` folder beside it; returns the
     report's path.  ``out`` defaults to ``RUNDIR/report.html`` for one run; a report of
     several runs needs ``out`` (it is written into none of them).  ``progress``: a bar on
-    stderr over each run's frames, once reading them has taken 2 s."""
+    stderr over each run's frames, once reading them has taken 2 s.  ``inversion``: also
+    invert each run's last photoelastic frame and show its force network beside the true
+    one (:func:`lammpsgran.report.inversion.report_blocks`; off by default: seconds to
+    minutes a run)."""
     from lammpsgran._version import __version__
     from lammpsgran.rundir.lifecycle import RunDirError
     runs = [Run(d) for d in rundirs]
@@ -541,6 +545,11 @@ def write_report(rundirs: list[Path], out: Path | None = None, extra: list[str] 
     out.parent.mkdir(parents=True, exist_ok=True)
     fig_dir = out.parent / "figures"
     sections = [run_section(r, fig_dir, Path("figures"), progress) for r in runs]
+    if inversion:
+        from lammpsgran.report.inversion import report_blocks
+        for r, sec in zip(runs, sections):
+            sec["extra"] = sec["extra"] + report_blocks(r, fig_dir, Path("figures"),
+                                                        figure_tag(r))
     if extra:
         sections[-1]["extra"] = extra
     from lammpsgran.jinja import render

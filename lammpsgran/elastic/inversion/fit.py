@@ -517,16 +517,57 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     pixels = np.zeros(N, np.intp)
     nfev = 0
     fits: dict[int, DiskFit] = {}
+    def neighbours_known(m, good):
+        """Starts (q_n, u) of a disk's contacts from neighbours fitted well, and which."""
+        start = np.full(m.contacts.size, np.nan)
+        ratio = np.zeros(m.contacts.size)
+        for k, c in enumerate(m.contacts):
+            other = candidates.j[c] if candidates.i[c] == m.disk else candidates.i[c]
+            f = fits.get(int(other))
+            if f is not None and f.rms <= good and int(other) in whole:
+                at = int(np.flatnonzero(by_disk[int(other)].contacts == c)[0])
+                start[k], ratio[k] = f.x[2 * at], f.x[2 * at + 1]
+        return start, ratio, np.isfinite(start)
+
     try:
-        for m in models:
+        # sparse fringes first (the observed G^2), each disk starting from what its
+        # neighbours fitted already: the contacts they share are held in its first scans,
+        # so heavily fringed disks inherit the fringe order of their easier neighbours
+        # a disk cut by the image edge is fitted from fewer pixels: it lends no start
+        whole = {m.disk for m in models
+                 if m.pixels.size >= 0.9 * np.pi * max(r[m.disk] - rim, 0.0) ** 2}
+        order = sorted(models, key=lambda m: float(np.nanmean(_g2(
+            m.observed, _neighbours(m.pixels, image.shape[1])))) if m.pixels.size > 8 else 0.0)
+        done_rms = []
+        for m in order:
             pixels[m.disk] = m.pixels.size
             if m.contacts.size:
                 counted = fringe_count(image, x[m.disk], y[m.disk], r[m.disk], m.angles,
                                        brightfield)
-                fits[m.disk] = fit_one_disk(m, r[m.disk], image.shape[1], friction,
-                                            brightfield, tol, max_nfev, alias=alias,
-                                            counted=counted)
-                nfev += fits[m.disk].nfev
+                good = _bad_rms(float(np.percentile(done_rms, 25))) if len(done_rms) >= 4 \
+                    else RESTART_RMS
+                start, ratio, hold = neighbours_known(m, good)
+                if hold.any() and not hold.all():
+                    rest = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield,
+                                        tol, max_nfev, alias=alias, counted=counted)
+                    start = np.where(hold, start, rest.x[0::2])
+                    ratio = np.where(hold, ratio, rest.x[1::2])
+                    f = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield,
+                                     tol, max_nfev, start=np.maximum(start, 0.0), hold=hold,
+                                     ratio=ratio, alias=alias)
+                    nfev += rest.nfev + f.nfev
+                    f = f if f.rms <= rest.rms else rest
+                elif hold.all():
+                    f = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield,
+                                     tol, max_nfev, start=np.maximum(start, 0.0), hold=hold,
+                                     ratio=ratio, alias=alias)
+                    nfev += f.nfev
+                else:
+                    f = fit_one_disk(m, r[m.disk], image.shape[1], friction, brightfield,
+                                     tol, max_nfev, alias=alias, counted=counted)
+                    nfev += f.nfev
+                fits[m.disk] = f
+                done_rms.append(f.rms)
             if progress is not None:
                 progress.update(1)
         # a disk fitted much worse than the typical disk (the noise level) landed in a wrong
