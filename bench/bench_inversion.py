@@ -70,6 +70,7 @@ def crop(fr, name):
 
 
 def ours(runs_, radii, quick):
+    import scipy.optimize  # noqa: F401 - its OpenBLAS loaded before threadpool_limits
     from threadpoolctl import threadpool_limits
     from lammpsgran.elastic.inversion.benchmark import friction_of, run_case
     from lammpsgran.elastic.inversion.degrade import Degradation
@@ -114,6 +115,7 @@ def pepe_side_by_side(runs_, n_disks=12):
     """pepe's forceOptimize and lammpsgran's per-disk fit on the same disks of the box crop
     (R = 30 px, 1 fringe), at noise 0, 0.02 and 0.05; CPU seconds (both on one thread; pepe's
 numba kernels compiled by a first call outside the timing)."""
+    import scipy.optimize  # noqa: F401
     from threadpoolctl import threadpool_limits
     from pepe.analysis import forceOptimize
     from lammpsgran.elastic.inversion.benchmark import friction_of

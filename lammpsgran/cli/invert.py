@@ -123,6 +123,7 @@ def cmd(args) -> int:
                   f"{100 * s['normal_p90']:.3g}%; tangential 90th {100 * s['tangential_p90']:.3g}"
                   f"% of |F|; {s['lost']} lost; {s['spurious_kept']} of {s['spurious']} "
                   f"spurious candidates kept; {s['seconds_per_disk']:.3g} s per disk")
+            print(f"the same image as an experimenter's: {info['image_command']}")
         else:
             out = Path(args.out) if args.out else Path(args.image).resolve().parent / "inversion"
             info = invert_image(args.image, args.disks, out,

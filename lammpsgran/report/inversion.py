@@ -141,6 +141,11 @@ def score_rows(s: dict, degraded: bool) -> list:
 def _threads(n=1):
     """BLAS on one thread: the fit's matrices are small, and a second BLAS thread only waits
     (on a shared host, milliseconds per call)."""
+    # threadpoolctl limits the BLAS libraries loaded when it is entered: scipy's own
+    # OpenBLAS loads with scipy.linalg, which the fit imports lazily, so load it first (left
+    # at 2 threads it spun: 1.8 against 0.19 CPU s per disk, measured)
+    import scipy.linalg  # noqa: F401
+    import scipy.optimize  # noqa: F401
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:        # pragma: no cover - a dependency of MDAnalysis
@@ -195,6 +200,13 @@ def invert_rundir(rundir, out, *, frame=-1, degradation, radius_px=30.0, fringes
                          "friction_bound": mu, "fringe_value_N_per_m": imaged.fringe_value,
                          "px_per_m": imaged.px_per_m, "image_shape": list(case.image.shape)},
             "scores": s, "seconds": inv.seconds}
+    # the degraded image and the (jittered) disk table as a camera and a particle detector
+    # would hand them over: `invert --image` on them repeats this inversion
+    _write_image_inputs(out, case)
+    info["image_command"] = (
+        f"lammpsgran invert --image {out / 'image.png'} --disks {out / 'disks.csv'} "
+        f"--fringe-constant {imaged.fringe_value:.10g} --px-per-m {imaged.px_per_m:.10g}"
+        + (" --brightfield" if brightfield else "") + f" --friction {mu:g}")
     write_json(out / "inversion.json", info)
     _page_figures_rundir(out, case, rows, t)
     degraded = bool(degradation.noise or degradation.blur or degradation.jitter
@@ -219,13 +231,31 @@ def invert_rundir(rundir, out, *, frame=-1, degradation, radius_px=30.0, fringes
                settings=settings, scores=score_rows(s, degraded), figures=figures,
                files=[("forces.csv", "one row per true contact and spurious candidate: ids, "
                        "true and fitted normal and tangential forces [N]"),
-                      ("inversion.json", "the scores and the settings")],
+                      ("inversion.json", "the scores and the settings"),
+                      ("image.png", "the image the fit saw (16-bit grey, as a camera's)"),
+                      ("disks.csv", "the fitted disks as handed to the fit (x, y, r in px, "
+                       "y down): `lammpsgran invert --image image.png --disks disks.csv` "
+                       "repeats the inversion (command in inversion.json)")],
                notes=["Normal error: |f_n,fit - f_n,true| / f_n,true over contacts carrying at "
                       "least 5% of the median force; tangential: |f_t,fit - f_t,true| / |F|; "
                       "lost: fitted below 10% of the true normal force (or no candidate); "
                       "spurious kept: a candidate that is no contact fitted above 5% of the "
                       "median force."])
     return info
+
+
+def _write_image_inputs(out: Path, case) -> None:
+    """``image.png`` (16-bit grey, row 0 at the top) and ``disks.csv`` (x, y, r [px] in the
+    image's axes, y down) of the fitted disks."""
+    from PIL import Image
+    img = np.clip(case.image, 0.0, 1.0)[::-1]
+    Image.fromarray(np.round(img * 65535).astype(np.uint16)).save(out / "image.png")
+    H = case.image.shape[0]
+    keep = case.frame.fit
+    with open(out / "disks.csv", "w") as fh:
+        fh.write("x,y,r\n")
+        for x, y, r in zip(case.x[keep], (H - 1) - case.y[keep], case.r[keep]):
+            fh.write(f"{x:.6f},{y:.6f},{r:.6f}\n")
 
 
 def _page_figures_rundir(out, case, rows, t):

@@ -11,13 +11,20 @@ Both fits minimise the pixel residual ``I_model - I_observed`` with
   shared by its two disks, so Newton's third law holds by construction; the Jacobian is sparse
   (a disk's pixels depend on its own contacts only).  It starts from the per-disk fit.
 
-The G^2 guess: per disk, the one normal force ``q`` on all its candidates whose model image
-has the mean G^2 (the gradient-squared stencil of ``gsquare.m``,
-:func:`lammpsgran.elastic.photoelastic.gsquared_image`) of the observed disk, found on a
-geometric grid of ``q``; then per contact, the force whose model matches the G^2 of the
-pixels near that contact, the disk's other contacts held at the disk's value.  A fitted
-force that lands a whole fringe away (the intensity is periodic in the force) is caught by
-restarting a disk whose residual stays high from the guess scaled by 1/2 and 2.
+The start decides everything: the intensity is periodic in the force, and a fit started more
+than about a fringe away converges to the wrong fringe order (from the right basin it converges
+to rounding).  Per disk: the G^2 force (the ``gsquare.m`` stencil,
+:func:`lammpsgran.elastic.photoelastic.gsquared_image`) of all its candidates, then each
+contact's own from the G^2 near it, over pixels with coarse fringes only (fine fringes are the
+first an optical blur washes out); a second start per contact by counting the fringes along
+its diameter; one-contact residual scans over both starts' ranges pick each contact's basin
+on the pixels whose fringes the image resolves (fringe density below ``alias``: nearer a
+contact the pixels alias the fringes and carry no information a fit can use); the
+least-squares fit; the mask and the fit again.  Disks go from sparse fringes to dense, each
+starting from the contacts its whole, well-fitted neighbours have fitted already (held during
+its first scans), so a heavily fringed disk inherits its neighbours' fringe orders.  A disk
+whose residual stays far above the noise level (the better quarter of the disks') is fitted
+again from its neighbours' forces, then from a few seeded random starts, the best kept.
 """
 
 from __future__ import annotations
