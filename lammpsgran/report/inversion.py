@@ -233,9 +233,10 @@ def invert_rundir(rundir, out, *, frame=-1, degradation, radius_px=30.0, fringes
                        "true and fitted normal and tangential forces [N]"),
                       ("inversion.json", "the scores and the settings"),
                       ("image.png", "the image the fit saw (16-bit grey, as a camera's)"),
-                      ("disks.csv", "the fitted disks as handed to the fit (x, y, r in px, "
-                       "y down): `lammpsgran invert --image image.png --disks disks.csv` "
-                       "repeats the inversion (command in inversion.json)")],
+                      ("disks.csv", "the disks as handed to the fit (x, y, r in px, y down; "
+                       "fit = 0: a wall or a disk out of view): `lammpsgran invert --image "
+                       "image.png --disks disks.csv` repeats the inversion (the command is "
+                       "in inversion.json)")],
                notes=["Normal error: |f_n,fit - f_n,true| / f_n,true over contacts carrying at "
                       "least 5% of the median force; tangential: |f_t,fit - f_t,true| / |F|; "
                       "lost: fitted below 10% of the true normal force (or no candidate); "
@@ -250,12 +251,18 @@ def _write_image_inputs(out: Path, case) -> None:
     from PIL import Image
     img = np.clip(case.image, 0.0, 1.0)[::-1]
     Image.fromarray(np.round(img * 65535).astype(np.uint16)).save(out / "image.png")
-    H = case.image.shape[0]
-    keep = case.frame.fit
+    H, W = case.image.shape
+    fit = case.frame.fit
+    # the fitted disks, and (fit = 0) the walls and disks out of view that touch them
+    near = np.zeros(fit.size, bool)
+    cand = case.inversion.candidates
+    near[cand.i] = True
+    near[cand.j] = True
+    keep = fit | near
     with open(out / "disks.csv", "w") as fh:
-        fh.write("x,y,r\n")
-        for x, y, r in zip(case.x[keep], (H - 1) - case.y[keep], case.r[keep]):
-            fh.write(f"{x:.6f},{y:.6f},{r:.6f}\n")
+        fh.write("x,y,r,fit\n")
+        for x, y, r, f in zip(case.x[keep], (H - 1) - case.y[keep], case.r[keep], fit[keep]):
+            fh.write(f"{x:.6f},{y:.6f},{r:.6f},{int(f)}\n")
 
 
 def _page_figures_rundir(out, case, rows, t):
@@ -319,41 +326,45 @@ def invert_image(image_path, disks_path, out, *, fringe_constant, px_per_m, brig
     mu = DEFAULT_FRICTION if friction is None else friction
     gap = DEFAULT_GAP if gap is None else gap
     img = load_image(image_path)
-    x, y, r = load_disks(disks_path, img.shape)
+    x, y, r, fit = load_disks(disks_path, img.shape)
     up, xm, ym = to_model_axes(img, x, y)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cand = find_candidates(xm, ym, r, gap=gap)
-    with bar(int(r.size), "invert", "disk", enabled=progress, delay=1.0) as pb, _threads():
-        inv = invert(up, xm, ym, r, candidates=cand, brightfield=brightfield, friction=mu,
-                     method=method, newton_per_q=fringe_constant / px_per_m, progress=pb)
+    cand = find_candidates(xm, ym, r, gap=gap, keep=fit)
+    with bar(int(fit.sum()), "invert", "disk", enabled=progress, delay=1.0) as pb, _threads():
+        inv = invert(up, xm, ym, r, candidates=cand, fit=fit, brightfield=brightfield,
+                     friction=mu, method=method, newton_per_q=fringe_constant / px_per_m,
+                     progress=pb)
     rows = image_rows(inv, xm, ym, inv.rms)
     write_columns_csv(out / "forces.csv", rows)
     info = {"command": command, "image": str(image_path), "disks": str(disks_path),
             "settings": {"fringe_constant_N_per_m": fringe_constant, "px_per_m": px_per_m,
                          "brightfield": bool(brightfield), "method": method,
                          "friction_bound": mu, "gap": gap, "image_shape": list(img.shape)},
-            "disks_fitted": int(r.size), "candidates": len(cand),
+            "disks_fitted": int(fit.sum()), "boundary_disks": int((~fit).sum()),
+            "candidates": len(cand),
             "contacts_with_force": int((inv.fn > 0.05 * np.median(inv.fn[inv.fn > 0])
                                         if (inv.fn > 0).any() else inv.fn > 0).sum()),
-            "residual_median": float(np.nanmedian(inv.rms)) if r.size else None,
-            "seconds": inv.seconds, "seconds_per_disk": inv.seconds["total"] / max(r.size, 1)}
+            "residual_median": float(np.nanmedian(inv.rms[fit])),
+            "seconds": inv.seconds,
+            "seconds_per_disk": inv.seconds["cpu"] / max(int(fit.sum()), 1)}
     write_json(out / "inversion.json", info)
     fitted = inv.model_image()
     images_figure(up, fitted, out / "images.png", brightfield=brightfield)
     F = np.hypot(inv.fn, inv.ft)
-    network_figure(xm, ym, r, np.ones(r.size, bool), cand.i, cand.j, F, out / "network.png",
+    network_figure(xm, ym, r, fit, cand.i, cand.j, F, out / "network.png",
                    label="|F| [N]", cmap="inferno_r", shape=up.shape, title="fitted forces")
     write_page(out, title=Path(image_path).name,
                settings=[("image", f"{image_path} ({img.shape[1]} x {img.shape[0]} px, "
                           f"{'bright' if brightfield else 'dark'} field)"),
-                         ("disks", f"{disks_path}: {r.size} disks, {len(cand)} candidate "
+                         ("disks", f"{disks_path}: {int(fit.sum())} disks fitted, "
+                          f"{int((~fit).sum())} boundary disks, {len(cand)} candidate "
                           "contacts"),
                          ("fringe value f_sigma", f"{fringe_constant:g} N/m at {px_per_m:g} "
                           "px/m"), ("fit", f"{method}; |f_t| <= {mu:g} f_n")],
                scores=[("per-disk rms residual, median", _fmt(info["residual_median"]), "",
                         None),
-                       ("time per disk", f"{info['seconds_per_disk']:.3g} s", "", None)],
+                       ("time per disk", f"{info['seconds_per_disk']:.3g} CPU s", "", None)],
                figures=[{"src": "images.png", "caption": "the image, the fitted image and "
                          "their difference"},
                         {"src": "network.png", "caption": "fitted contact forces"}],

@@ -130,6 +130,13 @@ def test_invert_rundir_writes_forces_scores_and_page(frame, tmp_path):
     html = (out / "inversion.html").read_text()
     for png in ("images.png", "true_vs_fitted.png", "error_map.png", "network.png"):
         assert png in html and (out / png).stat().st_size > 1000
+    # the image and disk table it wrote, inverted as an experimenter's (the command it
+    # printed), give the run's forces again: the two forms agree to the 16-bit image
+    argv = info["image_command"].split()[1:] + ["--quiet", "--out", str(tmp_path / "img")]
+    assert main(argv) == 0
+    again = sorted(float(r["fn"]) for r in csv.DictReader(open(tmp_path / "img" / "forces.csv")))
+    true = sorted(float(r["fn_true"]) for r in rows if r["true"] == "1")
+    np.testing.assert_allclose(again[-len(true):], true, rtol=1e-3)
 
 
 def test_invert_an_image_in_its_own_axes(frame, tmp_path):
@@ -175,6 +182,7 @@ def test_invert_an_image_in_its_own_axes(frame, tmp_path):
 @pytest.mark.parametrize("case, key", [
     ("not-an-image", "--image"), ("outside", "--disks row 1"), ("negative", "--disks row 0 r"),
     ("no-fringe", "--fringe-constant"), ("columns", "--disks"), ("zero-scale", "--px-per-m"),
+    ("bad-fit", "--disks row 0 fit"), ("all-boundary", "--disks"),
 ])
 def test_bad_image_input_is_refused_before_fitting(tmp_path, capsys, case, key):
     from PIL import Image
@@ -182,7 +190,8 @@ def test_bad_image_input_is_refused_before_fitting(tmp_path, capsys, case, key):
     Image.fromarray(np.zeros((40, 50), np.uint8)).save(png)
     disks = tmp_path / "d.csv"
     disks.write_text({"outside": "x,y,r\n20,20,10\n60,20,10\n", "negative": "x,y,r\n20,20,-3\n",
-                      "columns": "a,b\n1,2\n"}.get(case, "x,y,r\n20,20,10\n"))
+                      "columns": "a,b\n1,2\n", "bad-fit": "x,y,r,fit\n20,20,10,yes\n",
+                      "all-boundary": "x,y,r,fit\n20,20,10,0\n"}.get(case, "x,y,r\n20,20,10\n"))
     if case == "not-an-image":
         png.write_text("this is text")
     args = ["invert", "--image", str(png), "--disks", str(disks), "--px-per-m", "1000",

@@ -2,7 +2,9 @@
 
 ``DISKS.csv`` has columns ``x,y,r`` in pixels in the image's own axes: x to the right, y
 down, pixel (row j, column i) centred at ``(x, y) = (i, j)`` (scikit-image's, OpenCV's and
-pepe-granular's convention).  The image is read with Pillow: greyscale as is, 8- or 16-bit
+pepe-granular's convention), and optionally ``fit`` (1, the default, or 0): a row with
+``fit = 0`` is a boundary -- a wall particle, a disk out of view -- that loads its
+neighbours but whose own pixels are not fitted (its centre may lie outside the image).  The image is read with Pillow: greyscale as is, 8- or 16-bit
 scaled to [0, 1]; a colour image by its green channel (the band a green-filtered polariscope
 passes).  Internally the image is turned row 0 at the bottom (y up, :mod:`.model`), so a
 tangential force counted counter-clockwise internally is counter-clockwise as the image is
@@ -60,9 +62,10 @@ def load_image(path) -> np.ndarray:
     return np.clip(arr, 0.0, 1.0)
 
 
-def load_disks(path, shape: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(x, y, r) (N,) [px] from ``DISKS.csv`` (columns x, y, r; image axes), checked against
-    the image ``shape`` (H, W): every value finite, r > 0, every centre inside the image."""
+def load_disks(path, shape: tuple):
+    """(x, y, r, fit) (N,) [px, px, px, bool] from ``DISKS.csv`` (columns x, y, r, optional
+    fit; image axes), checked against the image ``shape`` (H, W): every value finite, r > 0,
+    every fitted disk's centre inside the image."""
     path = Path(path)
     if not path.is_file():
         raise InputError("--disks", str(path), "an existing CSV file with columns x,y,r [px]")
@@ -80,6 +83,7 @@ def load_disks(path, shape: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise InputError("--disks", str(path), "at least one disk row")
     H, W = shape
     out = np.zeros((len(rows), 3))
+    fit = np.ones(len(rows), bool)
     for k, row in enumerate(rows):
         row = {(kk or "").strip().lower(): v for kk, v in row.items()}
         for c, name in enumerate("xyr"):
@@ -91,17 +95,25 @@ def load_disks(path, shape: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             if not np.isfinite(v):
                 raise InputError(f"--disks row {k} {name}", text, "a finite number [px]")
             out[k, c] = v
+        if "fit" in fields:
+            text = (row.get("fit") or "1").strip()
+            if text not in ("0", "1"):
+                raise InputError(f"--disks row {k} fit", text, "1 (fit this disk) or 0 (a "
+                                 "boundary that only loads its neighbours)")
+            fit[k] = text == "1"
         x, y, r = out[k]
         if r <= 0:
             raise InputError(f"--disks row {k} r", r, "a radius > 0 [px]")
-        if r < 3:
+        if r < 3 and fit[k]:
             raise InputError(f"--disks row {k} r", r, "a radius of at least 3 px (a smaller "
                              "disk holds too few pixels to fit its contacts)")
-        if not (-0.5 <= x <= W - 0.5 and -0.5 <= y <= H - 0.5):
+        if fit[k] and not (-0.5 <= x <= W - 0.5 and -0.5 <= y <= H - 0.5):
             raise InputError(f"--disks row {k}", f"x={x:g}, y={y:g}",
                              f"a centre inside the {W} x {H} image (x in [-0.5, {W - 0.5}], "
                              f"y in [-0.5, {H - 0.5}] px)")
-    return out[:, 0], out[:, 1], out[:, 2]
+    if not fit.any():
+        raise InputError("--disks", str(path), "at least one disk with fit = 1")
+    return out[:, 0], out[:, 1], out[:, 2], fit
 
 
 def to_model_axes(image: np.ndarray, x, y):
