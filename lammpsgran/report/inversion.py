@@ -14,19 +14,22 @@ def _plt():
     return pyplot()
 
 
-def images_figure(observed, fitted, path, *, brightfield: bool) -> str:
-    """Three panels: the image, the fitted image, and their difference (image rows as
-    given: row 0 at the bottom)."""
+def images_figure(observed, fitted, path, *, brightfield: bool, mask=None) -> str:
+    """Three panels: the image, the fitted image, and their difference over the fitted
+    pixels ``mask`` (image rows as given: row 0 at the bottom)."""
     from lammpsgran.plotting import save_figure
     plt = _plt()
     H, W = observed.shape
     fig, axes = plt.subplots(1, 3, figsize=(13, 13 * H / (3 * W) + 0.6), layout="constrained")
     diff = fitted - observed
-    lim = max(float(np.max(np.abs(diff))), 1e-12)
+    if mask is not None:
+        diff = np.where(mask, diff, np.nan)
+    lim = max(float(np.nanmax(np.abs(diff), initial=0.0)), 1e-12)
     for ax, img, title, cmap, vmin, vmax in (
             (axes[0], observed, "image", "gray", 0, 1),
             (axes[1], fitted, "fitted", "gray", 0, 1),
-            (axes[2], diff, f"fitted - image (±{lim:.2g})", "RdBu_r", -lim, lim)):
+            (axes[2], diff, f"fitted - image, fitted pixels (±{lim:.2g})", "RdBu_r", -lim,
+             lim)):
         im = ax.imshow(img, origin="lower", cmap=cmap, vmin=vmin, vmax=vmax,
                        interpolation="nearest")
         ax.set_title(title, fontsize=10)
@@ -268,7 +271,8 @@ def _write_image_inputs(out: Path, case) -> None:
 def _page_figures_rundir(out, case, rows, t):
     imaged, inv = case.frame, case.inversion
     fitted = inv.model_image()
-    images_figure(case.image, fitted, out / "images.png", brightfield=imaged.brightfield)
+    images_figure(case.image, fitted, out / "images.png", brightfield=imaged.brightfield,
+                  mask=inv.fitted_pixels())
     scatter_figure(rows, out / "true_vs_fitted.png")
     with np.errstate(divide="ignore", invalid="ignore"):
         err = np.abs(t["fn_fit"] - t["fn"]) / t["fn"]
@@ -350,7 +354,8 @@ def invert_image(image_path, disks_path, out, *, fringe_constant, px_per_m, brig
             "seconds_per_disk": inv.seconds["cpu"] / max(int(fit.sum()), 1)}
     write_json(out / "inversion.json", info)
     fitted = inv.model_image()
-    images_figure(up, fitted, out / "images.png", brightfield=brightfield)
+    images_figure(up, fitted, out / "images.png", brightfield=brightfield,
+                  mask=inv.fitted_pixels())
     F = np.hypot(inv.fn, inv.ft)
     network_figure(xm, ym, r, fit, cand.i, cand.j, F, out / "network.png",
                    label="|F| [N]", cmap="inferno_r", shape=up.shape, title="fitted forces")

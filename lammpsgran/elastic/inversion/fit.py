@@ -116,6 +116,14 @@ class Inversion:
                                         self.brightfield)
         return out.reshape(H, W)
 
+    def fitted_pixels(self) -> np.ndarray:
+        """(H, W) bool: the pixels the model covers (every fitted disk's, within its rim)."""
+        H, W = self.shape
+        out = np.zeros(H * W, bool)
+        for m in self.models:
+            out[m.pixels] = True
+        return out.reshape(H, W)
+
     def newton_residual(self) -> np.ndarray:
         """Per contact fitted from both sides: ``|F_i - F_j| / max(|F_i|, |F_j|)`` of its two
         per-disk estimates (NaN otherwise); 0 for the global fit by construction."""
@@ -645,6 +653,29 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     est = np.nan_to_num(sides[rows, pick])
     guess = np.nan_to_num(guess_side[rows, pick])
     qn, qt = est[:, 0].copy(), est[:, 1].copy()
+    # where the two sides disagree, the value under which both disks' pixels fit better
+    # together (a disk can fit a wrong value of one contact about as well as the right one,
+    # when that contact's pixels alias or another contact compensates)
+    sub_of = {m.disk: m.subset(fits[m.disk].keep) for m in models if m.disk in fits}
+    both = np.all(np.isfinite(sides[:, :, 0]), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        differ = both & (np.abs(sides[:, 0, 0] - sides[:, 1, 0])
+                         > 1e-3 * np.maximum(np.abs(sides[:, 0, 0]), np.abs(sides[:, 1, 0])))
+    for c in np.flatnonzero(differ):
+        disks = [int(candidates.i[c]), int(candidates.j[c])]
+        costs = []
+        for side in (0, 1):
+            tot = 0.0
+            for d in disks:
+                sm = sub_of[d]
+                kq, kt = qn[sm.contacts].copy(), qt[sm.contacts].copy()
+                at = sm.contacts == c
+                kq[at], kt[at] = sides[c, side, 0], sides[c, side, 1]
+                res = sm.residual_and_jacobian(kq, _ratio(kq, kt), brightfield, jac=False)[0]
+                tot += float(np.sum(res ** 2))
+            costs.append(tot)
+        best = int(np.argmin(costs))
+        qn[c], qt[c] = sides[c, best, 0], sides[c, best, 1]
     # the global fit shares each contact between its disks; a disk whose per-disk fit stayed
     # in a wrong basin would pull its neighbours' forces towards its own misfit, so it is
     # left out (its contacts are fitted to their other disks)
