@@ -13,9 +13,10 @@ blur, +-0.5 px jitter of centres and radii, contacts rendered as Gaussians of 0.
 candidate gap of 0.2 for spurious candidates), inverted per disk and globally, and scored
 (:mod:`lammpsgran.elastic.inversion.score`).  BLAS runs on one thread: times are one core's.
 
-pepe-granular (``forceOptimize``, its own least-squares on the same pixels) gets the same
-images, the true contact angles and lammpsgran's G^2 start; per contact its two disks'
-estimates are averaged, as its users do.  Writes ``scores.csv`` and ``pepe.csv`` to --out.
+pepe-granular (``forceOptimize``, its default Nelder-Mead on the same pixels) gets the same
+images, the same disks and contact angles, and lammpsgran's G^2 guess (or its mean: a flat
+start); each contact side is scored against the truth (:func:`pepe_side_by_side`).  Writes
+``scores.csv`` and ``pepe.csv`` to --out.
 """
 
 from __future__ import annotations
@@ -114,14 +115,20 @@ def ours(runs_, radii, quick):
 def pepe_side_by_side(runs_, n_disks=12):
     """pepe's forceOptimize and lammpsgran's per-disk fit on the same disks of the box crop
     (R = 30 px, 1 fringe), at noise 0, 0.02 and 0.05; CPU seconds (both on one thread; pepe's
-numba kernels compiled by a first call outside the timing)."""
+    numba kernels compiled by a first call outside the timing).  lammpsgran: ``invert``
+    per-disk over the whole crop (its time per disk), each contact side of the first
+    ``n_disks`` disks scored; pepe: the same disks and contact angles, its default optimiser
+    (Nelder-Mead through lmfit; its ``least_squares`` method fails on this lmfit), started
+    from lammpsgran's G^2 guess ("G^2 start") and from that guess's mean on every contact
+    ("flat start"), contacts neither added nor removed."""
     import scipy.optimize  # noqa: F401
     from threadpoolctl import threadpool_limits
     from pepe.analysis import forceOptimize
+    from pepe.simulate import genSyntheticResponse
     from lammpsgran.elastic.inversion.benchmark import friction_of
     from lammpsgran.elastic.inversion.candidates import find_candidates
     from lammpsgran.elastic.inversion.degrade import Degradation, degrade_image
-    from lammpsgran.elastic.inversion.fit import build_models, fit_one_disk, fringe_count
+    from lammpsgran.elastic.inversion.fit import invert
     from lammpsgran.elastic.inversion.frames import image_frame
     from lammpsgran.elastic.packing import read_frame
     from lammpsgran.rundir.reader import Run
@@ -132,66 +139,75 @@ numba kernels compiled by a first call outside the timing)."""
     key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(truth["i"], truth["j"]))}
     cand = find_candidates(imaged.x, imaged.y, imaged.r, keep=imaged.fit)
     H = imaged.image.shape[0]
-    fs, P = imaged.fringe_value, imaged.px_per_m
+    fs, P, npq = imaged.fringe_value, imaged.px_per_m, imaged.newton_per_q
+    med = np.median(np.hypot(truth["fn"], truth["ft"]))
     rows = []
-    # compile pepe's numba kernels outside the timing
-    from pepe.simulate import genSyntheticResponse
     genSyntheticResponse(np.array([0.1]), np.zeros(1), np.zeros(1), fs, 20.0, P, False,
                          (51, 51), np.array([25.0, 25.0]))
-    for noise in (0.0, 0.02, 0.05):
+    warm = True                                  # forceOptimize's numba kernels compile on
+    for noise in (0.0, 0.02, 0.05):              # its first call: one untimed call first
         img = degrade_image(imaged.image, Degradation(noise=noise), np.random.default_rng(0))
-        models = build_models(img, imaged.x, imaged.y, imaged.r, cand, imaged.fit)
-        models = [m for m in models if m.contacts.size][:n_disks]
+        with threadpool_limits(1):
+            t0 = time.process_time()
+            inv = invert(img, imaged.x, imaged.y, imaged.r, candidates=cand, fit=imaged.fit,
+                         friction=mu, method="per-disk", newton_per_q=npq)
+            ours_t = (time.process_time() - t0) / max(int(imaged.fit.sum()), 1)
+        models = [m for m in inv.models if m.contacts.size
+                  and m.pixels.size >= 0.9 * np.pi * (imaged.r[m.disk] - 1) ** 2][:n_disks]
         down = img[::-1].copy()                     # pepe reads image rows top down
-        res = {"ours": [], "pepe": []}
-        times = {"ours": 0.0, "pepe": 0.0}
+        err = {"lammpsgran per-disk": [], "pepe, G^2 start": [], "pepe, flat start": []}
+        pepe_t = {"pepe, G^2 start": 0.0, "pepe, flat start": 0.0}
         for m in models:
             R = imaged.r[m.disk]
-            with threadpool_limits(1):
+            side = (cand.i[m.contacts] != m.disk).astype(int)
+            ours = inv.sides[m.contacts, side, 0] * npq
+            guess = np.maximum(inv.guess[m.contacts] * npq, 1e-9)
+            beta = m.angles + np.pi / 2                  # pepe's contact angle (its image
+            centre = np.array([H - 1 - imaged.y[m.disk], imaged.x[m.disk]])  # agrees 1e-10)
+            found = {}
+            if warm:
+                forceOptimize(guess, beta, np.zeros(beta.size), R, centre, down, fs, P, False,
+                              parametersToFit=["f", "a"], allowAddForces=False,
+                              allowRemoveForces=False, useTolerance=False,
+                              forceBounds=(0, 20 * float(guess.max())),
+                              alphaBounds=(-np.arctan(mu), np.arctan(mu)), maxEvals=5)
+                warm = False
+            for label, start in (("pepe, G^2 start", guess),
+                                 ("pepe, flat start", np.full(guess.size, guess.mean()))):
                 t0 = time.process_time()
-                counted = fringe_count(img, imaged.x[m.disk], imaged.y[m.disk], R, m.angles,
-                                       False)
-                f = fit_one_disk(m, R, img.shape[1], mu, False, 1e-8, 200, counted=counted)
-                times["ours"] += time.process_time() - t0
-            guess_N = f.guess * imaged.newton_per_q
-            beta = m.angles + np.pi / 2                  # pepe's contact angle (checked to
-            centre = np.array([H - 1 - imaged.y[m.disk], imaged.x[m.disk]])  # 1e-10 rms)
-            t0 = time.process_time()
-            try:
-                fA, bA, aA, _r = forceOptimize(np.maximum(guess_N, 1e-6), beta,
-                                               np.zeros(beta.size), R, centre, down, fs, P,
-                                               False, parametersToFit=["f", "a"],
-                                               method="least_squares", allowAddForces=False,
-                                               allowRemoveForces=False, useTolerance=False,
-                                               forceBounds=(0, 20 * max(guess_N.max(), 1e-6)),
-                                               alphaBounds=(-np.arctan(mu), np.arctan(mu)))
-            except Exception as exc:   # noqa: BLE001 - a peer's failure is a result
-                print(f"pepe failed on disk {m.disk}: {type(exc).__name__}: {exc}")
-                fA, aA = np.full(beta.size, np.nan), np.zeros(beta.size)
-            times["pepe"] += time.process_time() - t0
-            fA, aA = np.asarray(fA, float)[:beta.size], np.asarray(aA, float)[:beta.size]
+                try:
+                    fA, _bA, aA, _r = forceOptimize(
+                        start, beta, np.zeros(beta.size), R, centre, down, fs, P, False,
+                        parametersToFit=["f", "a"], allowAddForces=False,
+                        allowRemoveForces=False, useTolerance=False,
+                        forceBounds=(0, 20 * float(guess.max())),
+                        alphaBounds=(-np.arctan(mu), np.arctan(mu)))
+                    fA = np.asarray(fA, float)[:beta.size] * np.cos(np.asarray(aA, float)[
+                        :beta.size])
+                except Exception as exc:   # noqa: BLE001 - a peer's failure is a result
+                    print(f"pepe failed on disk {m.disk}: {type(exc).__name__}: {exc}")
+                    fA = np.full(beta.size, np.nan)
+                pepe_t[label] += time.process_time() - t0
+                found[label] = fA
             for k, c in enumerate(m.contacts):
                 t = key.get((int(cand.i[c]), int(cand.j[c])))
-                if t is None:
+                if t is None or truth["fn"][t] < 0.05 * med:
                     continue
                 fn = truth["fn"][t]
-                if fn < 0.05 * np.median(np.hypot(truth["fn"], truth["ft"])):
-                    continue
-                res["ours"].append(abs(f.x[2 * k] * imaged.newton_per_q - fn) / fn)
-                res["pepe"].append(abs(fA[k] * np.cos(aA[k]) - fn) / fn)
-        for tool in ("ours", "pepe"):
-            e = np.asarray(res[tool])
-            row = {"tool": "lammpsgran per-disk" if tool == "ours" else "pepe forceOptimize",
-                   "noise": noise, "disks": len(models), "contact_sides": int(e.size),
-                   "normal_median": float(np.nanmedian(e)),
+                err["lammpsgran per-disk"].append(abs(ours[k] - fn) / fn)
+                for label in found:
+                    err[label].append(abs(found[label][k] - fn) / fn)
+        for label, e in err.items():
+            e = np.asarray(e, float)
+            sec = ours_t if label.startswith("lammpsgran") else pepe_t[label] / max(len(models), 1)
+            row = {"tool": label, "noise": noise, "disks": len(models),
+                   "contact_sides": int(e.size), "normal_median": float(np.nanmedian(e)),
                    "normal_p90": float(np.nanpercentile(e, 90)),
-                   "seconds_per_disk": times[tool] / max(len(models), 1)}
+                   "lost": int(np.sum(e > 0.9)), "seconds_per_disk": sec}
             rows.append(row)
-            print(f"{row['tool']:22s} noise={noise:<5g} sides={e.size:3d} "
+            print(f"{label:20s} noise={noise:<5g} sides={e.size:3d} "
                   f"median={100 * row['normal_median']:.3g}% p90={100 * row['normal_p90']:.3g}% "
-                  f"t/disk={row['seconds_per_disk']:.3f} s", flush=True)
-        print(f"  time ratio pepe / lammpsgran at noise {noise:g}: "
-              f"{times['pepe'] / max(times['ours'], 1e-12):.1f}x", flush=True)
+                  f"lost={row['lost']} t/disk={sec:.3f} s", flush=True)
     return rows
 
 
@@ -211,11 +227,13 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="write scores.csv and pepe.csv here")
     p.add_argument("--quick", action="store_true", help="three conditions, R = 30 px only")
     p.add_argument("--no-pepe", action="store_true")
+    p.add_argument("--only-pepe", action="store_true", help="the pepe comparison alone")
+    p.add_argument("--pepe-disks", type=int, default=12)
     p.add_argument("--radii", type=float, nargs="+", default=None)
     a = p.parse_args(argv)
     rs = runs(Path(a.runs))
     radii = a.radii or ([30.0] if a.quick else [30.0, 60.0])
-    rows = ours(rs, radii, a.quick)
+    rows = [] if a.only_pepe else ours(rs, radii, a.quick)
     prow = []
     if not a.no_pepe:
         try:
@@ -223,12 +241,14 @@ def main(argv=None) -> int:
         except ImportError as exc:
             print(f"pepe-granular not installed ({exc}): pip install -e '.[pepe]'")
         else:
-            prow = pepe_side_by_side(rs)
+            prow = pepe_side_by_side(rs, a.pepe_disks)
     if a.out:
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
-        _write(out / "scores.csv", rows)
-        _write(out / "pepe.csv", prow)
+        if rows:
+            _write(out / "scores.csv", rows)
+        if prow:
+            _write(out / "pepe.csv", prow)
     return 0
 
 
