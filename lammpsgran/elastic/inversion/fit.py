@@ -6,7 +6,8 @@ Both fits minimise the pixel residual ``I_model - I_observed`` with
 
 * **per disk** (what PeGS and pepe-granular do): each disk's contacts fitted to that disk's
   pixels alone, so a contact gets two estimates, one from each of its disks, and Newton's
-  third law holds only as well as they agree.  The contact's force is their mean.
+  third law holds only as well as they agree.  The contact's force is the estimate under
+  which both disks' pixels fit better.
 * **global**: one fit of every contact to every fitted disk's pixels, each contact's force
   shared by its two disks, so Newton's third law holds by construction; the Jacobian is sparse
   (a disk's pixels depend on its own contacts only).  It starts from the per-disk fit.
@@ -42,11 +43,11 @@ DEFAULT_METHOD = "global"
 DEFAULT_RIM = 1.0          # px of the rim left out: the image jumps to the background there
 DEFAULT_FRICTION = 1.0     # |f_t| <= mu f_n bound when the material's mu is not known
 Q_GRID = np.geomspace(1e-3, 30.0, 40)   # trial normal forces, in units of R q-per-px
-RESTART_ROUNDS = 3
+RESTART_ROUNDS = 3         # rounds of neighbour restarts while they help
 STAGE0_PIXELS = 1500       # pixels of the first (basin-picking) fit of a disk
-STAGE0_TOL = 1e-5
+STAGE0_TOL = 1e-5          # ... at this tolerance: it only picks the basin and the mask
 RANDOM_STARTS = 6          # seeded random restarts of a disk still in a wrong basin
-MASK_MARGIN = 1.5
+MASK_MARGIN = 1.5          # the alias mask of 1.5x the current forces (a low guess is safe)
 GLOBAL_NFEV = 30           # the global fit starts at the per-disk optimum: a few steps
 LSMR_ITER = 20             # inner iterations per global step: inexact steps, fewer matvecs
 RESTART_RMS = 0.02         # a disk fitted worse than this (rms intensity) is restarted
@@ -60,8 +61,6 @@ SWEEPS = 2                 # passes of one-contact scans (scan_guess)
 SCAN_COARSE = np.geomspace(0.02, 20.0, 39)   # x the G^2 force: ~20% steps
 SCAN_WIDE = np.geomspace(0.3, 3.0, 80)      # around a start: 3% steps
 SCAN_FINE = np.linspace(0.96, 1.04, 9)       # around the best: 1% steps
-SMOOTH = 0                 # box-mean passes before G^2 (_smooth; 2 passes lost the fringe
-                           # order of sharp images: measured worse, kept off)
 NEAR = 0.6                 # a contact's scan looks at the pixels within NEAR R of it
 
 
@@ -72,7 +71,7 @@ def _bad_rms(typical: float) -> float:
 
 
 class Interrupted(Exception):
-    """The fit was stopped (KeyboardInterrupt) between disks; ``partial`` has what was done."""
+    """The fit was stopped (KeyboardInterrupt); nothing of it is returned."""
 
 
 @dataclass
@@ -84,7 +83,8 @@ class Inversion:
     was given (else q); sides (M, 2, 2): per-disk estimates ``(q_n, q_t)`` from disk i and disk
     j (NaN where that disk was not fitted); guess (M,) the G^2 initial q_n; fitted (N,) bool;
     rms (N,) per-disk rms intensity residual (NaN for disks not fitted); pixels (N,) pixels
-    used per disk; method; seconds: wall times of the stages; nfev: residual evaluations.
+    used per disk; method; seconds: wall times of the stages and ``cpu``, the CPU time of the
+    whole; nfev: residual evaluations.
     """
 
     candidates: Candidates
@@ -180,20 +180,6 @@ def _g2(values: np.ndarray, nb: np.ndarray) -> np.ndarray:
     return g1 * g1 / 4 + g2 * g2 / 4 + g3 * g3 / 8 + g4 * g4 / 8
 
 
-def _smooth(values: np.ndarray, nb: np.ndarray, passes: int = SMOOTH) -> np.ndarray:
-    """``passes`` 3x3 box means (each ~0.8 px of Gaussian blur) of intensities (..., P) over a
-    disk's pixels (missing neighbours left out).  G^2 is a gradient: an image blurred by its
-    optics has less of it than the sharp model, and the guess would come out low; smoothing
-    model and image alike makes the two comparable (blur of s and of sqrt(s^2 + 1.3) px)."""
-    v = values
-    for _ in range(passes):
-        ext = np.concatenate([v, np.full(v.shape[:-1] + (1,), np.nan)], axis=-1)
-        stack = np.concatenate([v[..., None], ext[..., nb]], axis=-1)
-        with np.errstate(invalid="ignore"):
-            v = np.nanmean(stack, axis=-1)
-    return v
-
-
 def _match(target: float, curve: np.ndarray, grid: np.ndarray) -> float:
     """The smallest grid value (log-interpolated) at which ``curve`` reaches ``target``."""
     above = np.flatnonzero(curve >= target)
@@ -214,13 +200,13 @@ def g2_scale(m: DiskModel, radius: float, W: int, brightfield: bool) -> float:
     observed disk's mean G^2 (module docstring)."""
     from lammpsgran.elastic.inversion.model import intensity_of
     nb = _neighbours(m.pixels, W)
-    obs = _g2(_smooth(m.observed, nb), nb)
+    obs = _g2(m.observed, nb)
     ok = np.isfinite(obs)
     if not ok.any() or not m.contacts.size:
         return 0.1 * radius
     grid = Q_GRID * radius
     Dall = m.U[:, 0::2].sum(axis=1)
-    model = _g2(_smooth(intensity_of(grid[:, None] * Dall[None, :], brightfield), nb), nb)
+    model = _g2(intensity_of(grid[:, None] * Dall[None, :], brightfield), nb)
     q = _match(float(np.mean(obs[ok])), np.nanmean(np.where(ok, model, np.nan), axis=1), grid)
     # again over the pixels whose fringes stay coarse at twice that force: finer fringes are
     # the first an optical blur washes out, and their G^2 would pull the force down
@@ -243,7 +229,7 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
     from lammpsgran.elastic.inversion.model import intensity_of
     K = m.contacts.size
     nb = _neighbours(m.pixels, W)
-    obs = _g2(_smooth(m.observed, nb), nb)
+    obs = _g2(m.observed, nb)
     N = m.U[:, 0::2]
     qs = np.full(K, float(q))
     ok = np.isfinite(obs) & (m.fringe_density(np.full(K, 2 * q), radius) < min(alias, G2_ALIAS))
@@ -262,8 +248,8 @@ def g2_contacts(m: DiskModel, q: float, radius: float, W: int, brightfield: bool
             if near.sum() < 4:
                 continue
             rest = N[rows] @ qs - qs[k] * N[rows, k]
-            vals = _g2(_smooth(intensity_of(rest[None, :] + grid[:, None] * N[None, rows, k],
-                                            brightfield), lnb), lnb)
+            vals = _g2(intensity_of(rest[None, :] + grid[:, None] * N[None, rows, k],
+                                    brightfield), lnb)
             with np.errstate(invalid="ignore"):
                 curve = np.nanmean(np.where(near & np.isfinite(vals), vals, np.nan), axis=1)
             if not np.isfinite(curve).any():
@@ -512,8 +498,8 @@ def invert(image, x, y, r, *, candidates: Candidates, fit=None, brightfield: boo
     (module docstring); newton_per_q: ``f_sigma / P`` [N per q], so that ``fn``, ``ft`` come
     out in newtons; alias: the fringe density [fringes/px] above which pixels are left out
     (lower it for a blurred image: a point-spread function of width s [px] washes out
-    fringes finer than ~2 pi s); progress: a :func:`lammpsgran.progress.bar` over the disks (updated as
-    each is fitted).  A KeyboardInterrupt between two disks raises :class:`Interrupted`.
+    fringes finer than ~2 pi s); progress: a :func:`lammpsgran.progress.bar` over the disks
+    (updated as each is fitted).  A KeyboardInterrupt raises :class:`Interrupted`.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()

@@ -4,9 +4,9 @@
 down, pixel (row j, column i) centred at ``(x, y) = (i, j)`` (scikit-image's, OpenCV's and
 pepe-granular's convention), and optionally ``fit`` (1, the default, or 0): a row with
 ``fit = 0`` is a boundary -- a wall particle, a disk out of view -- that loads its
-neighbours but whose own pixels are not fitted (its centre may lie outside the image).  The image is read with Pillow: greyscale as is, 8- or 16-bit
-scaled to [0, 1]; a colour image by its green channel (the band a green-filtered polariscope
-passes).  Internally the image is turned row 0 at the bottom (y up, :mod:`.model`), so a
+neighbours but whose own pixels are not fitted (its centre may lie outside the image).  The
+image is read with Pillow: greyscale as is, 8- or 16-bit scaled to [0, 1]; a colour image by
+its green channel (the band a green-filtered polariscope passes).  Internally the image is turned row 0 at the bottom (y up, :mod:`.model`), so a
 tangential force counted counter-clockwise internally is counter-clockwise as the image is
 viewed.
 """
