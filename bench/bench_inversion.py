@@ -230,10 +230,13 @@ def main(argv=None) -> int:
     p.add_argument("--only-pepe", action="store_true", help="the pepe comparison alone")
     p.add_argument("--pepe-disks", type=int, default=12)
     p.add_argument("--radii", type=float, nargs="+", default=None)
+    p.add_argument("--frames", nargs="+", choices=("box", "couette"), default=None,
+                   help="only these runs' frames (default both)")
     a = p.parse_args(argv)
     rs = runs(Path(a.runs))
     radii = a.radii or ([30.0] if a.quick else [30.0, 60.0])
-    rows = [] if a.only_pepe else ours(rs, radii, a.quick)
+    chosen = {k: v for k, v in rs.items() if a.frames is None or k in a.frames}
+    rows = [] if a.only_pepe else ours(chosen, radii, a.quick)
     prow = []
     if not a.no_pepe:
         try:
