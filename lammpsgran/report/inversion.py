@@ -299,7 +299,9 @@ def _network_pair(imaged, inv, t, path, shape):
     for ax, (i, j, F), name in ((axes[0], (t["i"], t["j"], Ft), "true"),
                                 (axes[1], (cand.i, cand.j, Ff), "fitted")):
         segs = np.stack([np.c_[x[i], y[i]], np.c_[x[j], y[j]]], axis=1)
-        lc = LineCollection(segs, array=F, cmap="inferno_r", linewidths=0.5 + 3.5 * F / top)
+        # widths and colours on the true forces' scale (a fitted force above it: the widest)
+        lc = LineCollection(segs, array=F, cmap="inferno_r",
+                            linewidths=0.5 + 3.5 * np.minimum(F / top, 1.0))
         lc.set_clim(0, top)
         ax.add_collection(lc)
         ax.set_xlim(-0.5, W - 0.5)
