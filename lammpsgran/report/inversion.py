@@ -128,8 +128,9 @@ def score_rows(s: dict, degraded: bool) -> list:
          bool(s["spurious_rejected_fraction"] >= 0.95)),
         ("per-disk rms residual, median / 90th", f"{_fmt(s['residual_median'])} / "
          f"{_fmt(s['residual_p90'])}", "", None),
-        ("time per disk", f"{s['seconds_per_disk']:.3g} s ({s['disks']} disks, "
-         f"{s['seconds']:.3g} s)", "<= 0.05 s (one core)", bool(s["seconds_per_disk"] <= 0.05)),
+        ("time per disk", f"{s['seconds_per_disk']:.3g} CPU s ({s['disks']} disks, "
+         f"{s['seconds']:.3g} s wall)", "<= 0.05 s (one core)",
+         bool(s["seconds_per_disk"] <= 0.05)),
         ("weak contacts (< 5% of the median force), not in the errors",
          f"{s['weak']}; their error median {_fmt(s['weak_error_median_of_median_force'], True)} "
          "of the median force", "", None),
