@@ -76,14 +76,14 @@ def ours(runs_, radii, quick):
     from lammpsgran.elastic.inversion.benchmark import friction_of, run_case
     from lammpsgran.elastic.inversion.degrade import Degradation
     from lammpsgran.elastic.inversion.frames import image_frame
-    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.elastic.run_stress import read_frame
     from lammpsgran.rundir.reader import Run
     rows = []
     conds = dict(list(CONDITIONS.items())[:3]) if quick else CONDITIONS
     with threadpool_limits(1):
         for name, d in runs_.items():
             fr = read_frame(d, -1)
-            mu = friction_of(Run(d).scene, 1.0)
+            mu = friction_of(Run(d), 1.0)
             for R in radii:
                 for fringes in (1.0, 3.0):
                     for label, kw in conds.items():
@@ -130,10 +130,10 @@ def pepe_side_by_side(runs_, n_disks=12):
     from lammpsgran.elastic.inversion.degrade import Degradation, degrade_image
     from lammpsgran.elastic.inversion.fit import invert
     from lammpsgran.elastic.inversion.frames import image_frame
-    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.elastic.run_stress import read_frame
     from lammpsgran.rundir.reader import Run
     fr = read_frame(runs_["box"], -1)
-    mu = friction_of(Run(runs_["box"]).scene, 1.0)
+    mu = friction_of(Run(runs_["box"]), 1.0)
     imaged = image_frame(fr, radius_px=30, fringes=1.0, region=crop(fr, "box"))
     truth = imaged.truth
     key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(truth["i"], truth["j"]))}

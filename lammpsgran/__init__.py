@@ -8,15 +8,19 @@ Quick use::
     run = lammpsgran.run(scene, "out/couette")            # real LAMMPS
     u = lammpsgran.open_run("out/couette").universe()     # MDAnalysis Universe
 
+    from lammpsgran.sweep import sweep                    # grids of runs on Dask
+    table = sweep("box", {"contact.mu": [0.1, 0.3]}, "sweeps/mu", seeds=3)
+
 Heavy modules (lammps, MDAnalysis, matplotlib) load only when a function needs them.
 """
 
 from lammpsgran._version import __version__  # noqa: E402,F401
 
 from lammpsgran.scene.model import Scene, SceneError, load_scene  # noqa: E402
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
-def run(scene, out, *, engine: str = "lammps", overrides=None, np=1, progress=True,
+def run(scene, out, *, engine: str = DEFAULT_ENGINE, overrides=None, np=1, progress=True,
         exist: str = "replace"):
     """Run a scene (name, path, dict or Scene) into run directory ``out``; returns the manifest.
 
@@ -43,11 +47,4 @@ def open_run(path):
     return Run(path)
 
 
-def sweep(scene, grid=None, out="sweep", **kw):
-    """A grid of a scene's keys run as Dask tasks into ``out``; returns the results table
-    (see :func:`lammpsgran.studies.sweep.sweep`)."""
-    from lammpsgran.studies.sweep import sweep as _sweep
-    return _sweep(scene, grid, out, **kw)
-
-
-__all__ = ["Scene", "SceneError", "load_scene", "run", "open_run", "sweep", "__version__"]
+__all__ = ["Scene", "SceneError", "load_scene", "run", "resume", "open_run", "__version__"]

@@ -1,7 +1,7 @@
 """The one base class of invalid input: :class:`InputError` (``key``, ``value``, ``allowed``).
 
 Every error that means "the user asked for something that cannot be" derives from it -- a
-bad scene key (:class:`~lammpsgran.scene.schema.SceneError`), a bad sweep grid, an
+bad scene key (:class:`~lammpsgran.errors.SceneError`), a bad sweep grid, an
 analysis parameter out of range, a run directory that cannot be used, an unknown integrator
 -- so the command line turns them all into exit status 2 with one ``except`` and the message
 always names the key, the value and what is allowed.  The lowest layer: it imports nothing of
@@ -72,3 +72,10 @@ class MessageInputError(InputError):
 
     def __reduce__(self):
         return (type(self), (self.message, self.key, self.value))
+
+
+class SceneError(InputError):
+    """Invalid scene input: ``key`` is the dotted key, ``value`` the offending value and
+    ``allowed`` what would be accepted.  The command line turns it into exit status 2.
+    Raised by every check of the scene schema and of a contact law's parameters (both below
+    the scene layer: :mod:`lammpsgran.converters`)."""

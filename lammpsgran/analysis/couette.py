@@ -38,7 +38,11 @@ import math
 
 import numpy as np
 
-from .base import AnalysisInputError, axes_for, block_error, cross, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .blocks import block_error
+from .contacts import cross
+from .errors import AnalysisInputError
 from .fields import CUTOFF, CoarseGrainedFields
 from .geometry import polar_basis
 
@@ -102,7 +106,7 @@ class CouetteProfiles(CoarseGrainedFields):
         super()._prepare()
         dom = self.domain
         if not dom.is_annulus:
-            raise AnalysisInputError("domain.shape", self.scene.get("domain", {}).get("shape"),
+            raise AnalysisInputError("domain.shape", self.scene.domain.shape,
                                      "'annulus' (Couette profiles need a wheel and a ring)")
         self.r_mid = 0.5 * (dom.r_in + dom.r_out)
         self.wheel_speed = dom.omega * dom.r_in

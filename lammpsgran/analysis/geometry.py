@@ -2,7 +2,7 @@
 
 ``scene.toml`` gives the domain (``box``: ``[0, W] x [0, H]``; ``annulus``: centred at the
 origin between ``R_in`` and ``R_out``; ``open``: ``[0, W] x [0, H]``).  A hand-made run
-directory may carry no domain (``lammpsgran.elastic.packing.write_rundir`` writes only
+directory may carry no domain (``lammpsgran.rundir.synthetic.write_rundir`` writes only
 ``particles.thickness``): then the domain is the box of the first frame's atoms.
 """
 
@@ -44,7 +44,9 @@ class DomainInfo:
 
 def domain_info(run, frame, free: np.ndarray) -> DomainInfo:
     """:class:`DomainInfo` of ``run`` from its scene and one frame (free: (N,) bool)."""
-    sc = run.scene
+    # the file as written: a run directory made from arrays (rundir.synthetic) gives no
+    # domain, and its frame's extent stands in for it
+    sc = run.scene_data
     dom = sc.get("domain", {})
     shape = dom.get("shape")
     r = frame.radius[free]

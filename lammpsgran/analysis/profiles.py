@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import AnalysisInputError, FrameAnalysis, axes_for, finish_figure
+from lammpsgran.plotting import axes_for, finish_figure
+
+from .base import Analysis
+from .errors import AnalysisInputError
 
 
-class AzimuthalProfile(FrameAnalysis):
+class AzimuthalProfile(Analysis):
     """Time-averaged azimuthal velocity of the free disks in radial bins.
 
     ``AzimuthalProfile(run, bins=12).run(t_start=...)``.  Results: ``distance`` [m] from the
@@ -32,12 +35,12 @@ class AzimuthalProfile(FrameAnalysis):
         self.bins = int(bins)
 
     def _prepare(self) -> None:
-        sc = self.scene
-        if sc.get("domain", {}).get("shape") != "annulus":
-            raise AnalysisInputError("domain.shape", sc.get("domain", {}).get("shape"),
+        dom = self.scene.domain
+        if dom.shape != "annulus":
+            raise AnalysisInputError("domain.shape", dom.shape,
                                      "'annulus' (the profile is measured from the wheel)")
-        self.r_in, self.r_out = sc["domain"]["inner_radius"], sc["domain"]["outer_radius"]
-        self.omega = sc["walls"]["inner_omega"]
+        self.r_in, self.r_out = dom.inner_radius, dom.outer_radius
+        self.omega = self.scene.walls.inner_omega
         self.edges = np.linspace(self.r_in, self.r_out, self.bins + 1)
         self._d = None
 
@@ -76,6 +79,6 @@ class AzimuthalProfile(FrameAnalysis):
 def second_half(run) -> dict:
     """The window ``{"t_start": ...}`` [s] of the second half of ``run``'s frames (a Run or a
     path), for ``AzimuthalProfile(run).run(**second_half(run))``."""
-    from .base import as_run, frame_times
+    from .frames import as_run, frame_times
     first, last, _ = frame_times(as_run(run))
     return {"t_start": first + 0.5 * (last - first)}

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 
-from .base import AnalysisInputError, as_run, frame_times, run_analyses  # noqa: F401
+from .errors import AnalysisInputError  # noqa: F401
+from .frames import as_run, frame_times, run_analyses  # noqa: F401
 
 #: name -> (unit, one-line meaning) of every summary observable: the one table ``analyze``,
 #: the sweep report and its tables read ("1": dimensionless; "d": mean disk diameters)
@@ -103,7 +104,7 @@ def summarize(run_or_path, start: float | None = None) -> dict:
               and first <= start <= last):
         raise AnalysisInputError("start", start, f"a time in [{first:.6g}, {last:.6g}] s "
                                  "(the run's first and last frames)")
-    annulus = run.scene.get("domain", {}).get("shape") == "annulus"
+    annulus = run.scene.domain.shape == "annulus"
     fields = CouetteProfiles(run) if annulus else CoarseGrainedFields(run)
     net = ContactNetwork(run)
     run_analyses([fields, net], t_start=float(start))

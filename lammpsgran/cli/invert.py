@@ -56,7 +56,8 @@ def register(sub) -> None:
                    help=f"global (each contact shared by its two disks, Newton's third law "
                    f"exact) or per-disk (as PeGS and pepe); default {DEFAULT_METHOD}")
     p.add_argument("--friction", type=float, default=None, help="bound |f_t| <= mu f_n "
-                   "(default: the run's contact.mu; 1 for --image)")
+                   "(default: the run's contact.mu, or walls.contact.mu where larger; 1 for "
+                   "--image)")
     p.add_argument("--gap", type=float, default=None, help="candidate contacts: centre "
                    "distance < (1 + gap)(r_i + r_j) (default 0.05)")
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default "

@@ -3,7 +3,7 @@
 
 The registry of engines is :data:`ENGINE_NAMES` and :func:`engine_class`: a name (what
 ``--engine`` takes and the manifest records) to the class whose attributes are its
-capabilities (``runs(integrator)``, ``checkpoint_kind``, ``mpi``; :class:`.base.Engine`).
+capabilities (``runs(integrator)``, ``checkpoint_parts``, ``mpi``; :class:`.base.Engine`).
 Adding an engine means its class and one line in :data:`_CLASSES`.
 """
 
@@ -33,7 +33,7 @@ DEFAULT_ENGINE = ENGINE_NAMES[0]
 
 def engine_class(name: str) -> type[Engine]:
     """The class of the engine called ``name``: ask it capabilities (``runs(integrator)``,
-    ``mpi``, ``checkpoint_kind``) without making one."""
+    ``mpi``, ``checkpoint_parts``) without making one."""
     try:
         load = _CLASSES[name]
     except (KeyError, TypeError):
@@ -41,6 +41,12 @@ def engine_class(name: str) -> type[Engine]:
         raise InputError("--engine", name, "must be one of "
                          + ", ".join(repr(n) for n in ENGINE_NAMES)) from None
     return load()
+
+
+def artifacts() -> tuple[str, ...]:
+    """Every engine's own files in a run directory (``Engine.artifacts``): what replacing a
+    run there clears besides the run directory's own files, whichever engine wrote it."""
+    return tuple(a for name in ENGINE_NAMES for a in engine_class(name).artifacts)
 
 
 def engine_for(name: str, nprocs: int = 1) -> Engine:
@@ -57,10 +63,10 @@ def engine_for(name: str, nprocs: int = 1) -> Engine:
 
 def check_integrator(engine: str, integrator: str) -> str:
     """``integrator`` if ``engine`` runs it, else a
-    :class:`~lammpsgran.scene.schema.SceneError` naming the engines that do (raised before
+    :class:`~lammpsgran.errors.SceneError` naming the engines that do (raised before
     anything is planned or run)."""
     from lammpsgran import integrators
-    from lammpsgran.scene.schema import SceneError
+    from lammpsgran.errors import SceneError
     cls = engine_class(engine)
     integrators.integrator(integrator)         # unknown: lists the registered ones
     if cls.runs(integrator):

@@ -168,12 +168,12 @@ def invert_rundir(rundir, out, *, frame=-1, degradation, radius_px=30.0, fringes
     from lammpsgran.elastic.inversion.fit import DEFAULT_FRICTION
     from lammpsgran.elastic.inversion.frames import image_frame
     from lammpsgran.elastic.inversion.score import match
-    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.elastic.run_stress import read_frame
     from lammpsgran.plotting import write_columns_csv, write_json
     from lammpsgran.progress import bar
     from lammpsgran.rundir.reader import Run
     fr = read_frame(rundir, frame)
-    mu = friction if friction is not None else friction_of(Run(rundir).scene, DEFAULT_FRICTION)
+    mu = friction if friction is not None else friction_of(Run(rundir), DEFAULT_FRICTION)
     imaged = image_frame(fr, radius_px=radius_px, fringes=fringes, width=degradation.width,
                          brightfield=brightfield)
     out = Path(out)
@@ -400,7 +400,7 @@ def report_blocks(run, fig_dir: Path, rel: Path, tag: str) -> list:
     from lammpsgran.elastic.inversion.degrade import Degradation
     from lammpsgran.elastic.inversion.frames import image_frame
     from lammpsgran.elastic.inversion.score import match
-    from lammpsgran.elastic.packing import read_frame
+    from lammpsgran.elastic.run_stress import read_frame
     from lammpsgran.report import blocks
     try:
         fr = read_frame(run.path, -1)
@@ -410,7 +410,7 @@ def report_blocks(run, fig_dir: Path, rel: Path, tag: str) -> list:
                 blocks.note(f"Not inverted: {exc}")]
     with _threads():
         case = run_case(imaged, Degradation(), method="global",
-                        friction=friction_of(run.scene, 1.0))
+                        friction=friction_of(run, 1.0))
     s = case.scores
     t = match(case.inversion, imaged.truth, imaged.fit)["true"]
     name = f"{tag}-inversion-network.png"

@@ -3,7 +3,7 @@
 ``lammpsgran study couette`` measures the jamming transition of a sheared 2D Couette cell
 and sets it against the experiment (Howell, Behringer & Veje, PRL 82, 5241 (1999); Veje,
 Howell & Behringer, PRE 59, 739 (1999)).  The study is a set of *groups*, each one sweep
-(:mod:`lammpsgran.studies.sweep`: one Dask task per run) over packing fractions with
+(:mod:`lammpsgran.sweep`: one Dask task per run) over packing fractions with
 ``seeds`` replicas per fraction (independent packings: ``particles.seed`` = the scene's seed
 + 0, 1, ...):
 
@@ -71,9 +71,10 @@ from pathlib import Path
 
 import numpy as np
 
-from lammpsgran.analysis.base import AnalysisInputError
+from lammpsgran.analysis import AnalysisInputError
 from lammpsgran.engines import ENGINE_NAMES
 from lammpsgran.plotting import write_json
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 SCENE = "couette"
 EXPERIMENT_SCENE = "couette-howell"
@@ -218,7 +219,7 @@ class StudySpec:
     experiment_duration: float | None = None
     experiment_set: list = field(default_factory=list)
     set: list = field(default_factory=list)
-    engine: str = "lammps"
+    engine: str = DEFAULT_ENGINE
     g2_frames: int = G2_FRAMES
     extend: int = DEFAULT_EXTEND    # times a run not steady is continued by its own length
     quick: bool = False
@@ -283,30 +284,17 @@ def experiment_omega(scan_omega: float, overrides=()) -> float:
     return scan_omega * r_scaled / _radius(EXPERIMENT_SCENE, "inner_radius")
 
 
-def flow_dt(scene: str, overrides=(), engine: str = "lammps") -> float | None:
+def flow_dt(scene: str, overrides=(), engine: str = DEFAULT_ENGINE) -> float | None:
     """The explicit flow timestep [s] the study gives its runs, or None when the package's
     ``run.dt = "auto"`` has a flow rule of its own (``lammpsgran.timestep.flow_dt``; then
     "auto" picks it for these sustained flows).  Without it: ``FLOW_FRACTION`` x the
     stability bound of the stiffest pair (the lightest free disk against a wheel disk) for
     the law the engine runs, which is what that rule computes."""
-    try:
-        from lammpsgran.timestep import flow_dt as _has_flow_rule  # noqa: F401
-        return None
-    except ImportError:
-        pass
-    from lammpsgran.plan import law_for, smallest_m_eff
-    from lammpsgran.scene import load_scene
-    from lammpsgran.setup.packing import build_system
-    from lammpsgran.timestep import law_bound
-    sc = load_scene(scene, list(overrides))
-    system = build_system(sc)
-    law, _ = law_for(sc, system)
-    run_law = law.as_run_by(engine)
-    return float(f"{FLOW_FRACTION * law_bound(run_law, smallest_m_eff(system)):.4g}")
+    return None
 
 
 def define(fractions=None, omegas=None, duration=None, *, seeds=None, turns=None, mus=None,
-           scan_omega=None, experiment=None, set=(), engine="lammps", quick=False,
+           scan_omega=None, experiment=None, set=(), engine=DEFAULT_ENGINE, quick=False,
            g2_frames=None, rate_fractions=None, experiment_seeds=None,
            extend=None) -> StudySpec:
     """A validated :class:`StudySpec` (lists or CLI strings; ``mus`` a dict mu -> fractions
@@ -440,18 +428,18 @@ def analyze_point(rundir) -> dict:
                          r["fit_window_d"])
     m = run.manifest
     scene = run.scene
-    rho_2d = float(scene["particles"]["density"]) * float(scene["particles"]["thickness"])
+    rho_2d = float(scene.particles.density) * float(scene.particles.thickness)
     out = {"rundir": str(run.path), "name": run.path.name,
-           "scene": scene.get("name", ""),
-           "phi_nominal": float(scene["particles"]["packing_fraction"]),
-           "omega": float(scene["walls"]["inner_omega"]),
-           "mu": float(scene["contact"]["mu"]), "seed": int(scene["particles"]["seed"]),
+           "scene": scene.name,
+           "phi_nominal": float(scene.particles.packing_fraction),
+           "omega": float(scene.walls.inner_omega),
+           "mu": float(scene.contact.mu), "seed": int(scene.particles.seed),
            "rho_2d": rho_2d,
-           "n_free": int(m.get("n_free", 0)), "n_atoms": int(m.get("n_atoms", 0)),
-           "wall_time": float(m.get("wall_time", 0.0)), "dt": float(m.get("dt", 0.0)),
-           "duration": float(m.get("duration", 0.0)), "steps": int(m.get("steps", 0)),
-           "settle": m.get("notes", {}).get("settle", {}),
-           "dt_rule": str(m.get("notes", {}).get("dt_rule", "")),
+           "n_free": int(m.n_free), "n_atoms": int(m.n_atoms),
+           "wall_time": float(m.wall_time or 0.0), "dt": float(m.dt),
+           "duration": float(m.duration or 0.0), "steps": int(m.steps or 0),
+           "settle": m.notes.get("settle", {}),
+           "dt_rule": str(m.notes.get("dt_rule", "")),
            "t_steady": st.t_steady, "steady_reached": bool(st.reached),
            "steady": st.describe(), "t_start": C.blocks.t_start, "t_end": C.blocks.t_end,
            "n_frames": C.blocks.n_frames, "blocks": C.blocks.describe(),
@@ -526,7 +514,7 @@ def g2_point(rundir, stress_optic: float, frames: int = G2_FRAMES) -> dict:
     """G^2 of the synthetic photoelastic images of ``frames`` frames of the steady part of
     one run (one ``stress_optic`` [1/Pa] for the whole study): per image the mean G^2 over
     the disks' interiors [1/px^2] and the frame's contact pressure [N/m]."""
-    from lammpsgran.analysis.base import frame_times
+    from lammpsgran.analysis.frames import frame_times
     from lammpsgran.analysis.gsquared import GSquared
     from lammpsgran.analysis.summary import default_start
     run = _run(rundir)
@@ -601,8 +589,8 @@ def extend_run(rundir, duration: float) -> dict:
     try:
         m = resume_run(rundir, overrides=[f"run.duration={float(duration)!r}"],
                        progress=False)
-        return {"rundir": str(rundir), "status": m.get("status"),
-                "message": m.get("message", "")}
+        return {"rundir": str(rundir), "status": m.status,
+                "message": m.message}
     except Exception as exc:  # noqa: BLE001 - reported on the page, the study goes on
         return {"rundir": str(rundir), "status": "error",
                 "message": f"{type(exc).__name__}: {exc}"}
@@ -737,7 +725,7 @@ def _results(futures, each=None) -> list:
 def _stopped(session, out, timing, reused, n_runs, t0, jobs=()):
     """Ctrl-C or SIGTERM: stop the workers (the runs they had are interrupted and resume
     next time), log the session, and return the :class:`SweepInterrupted` to raise."""
-    from lammpsgran.studies import sweep as sw
+    from lammpsgran import sweep as sw
     if session.owns_cluster:
         session.stop_workers()
     for job in jobs:
@@ -809,15 +797,17 @@ def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n
 
 def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = False, log=None,
-              finished_only: bool = False) -> dict:
-    """Run the study into ``out`` (a directory) and write its report; returns the study's
-    numbers (also ``out/study.json``).  ``workers``: local Dask worker processes (default:
+              finished_only: bool = False, write_page=None) -> dict:
+    """Run the study into ``out`` (a directory); returns the study's numbers (also
+    ``out/study.json``).  ``write_page(study, out)``: the page's writer, called with them
+    (the command line passes :func:`lammpsgran.report.couette_study_report.write_report`;
+    None: numbers only, no page).  ``workers``: local Dask worker processes (default:
     the cores); ``scheduler``: the address of a running Dask scheduler instead.  Re-running
     into the same ``out`` resumes it (finished runs and their analyses are kept); Ctrl-C or
-    SIGTERM stop the workers and raise :class:`~lammpsgran.studies.sweep.SweepInterrupted`.
+    SIGTERM stop the workers and raise :class:`~lammpsgran.sweep.SweepInterrupted`.
     ``finished_only``: run nothing; analyse the runs finished so far and write the report,
     whose page lists every point not done (a study stopped at a deadline)."""
-    from lammpsgran.studies import sweep as sw
+    from lammpsgran import sweep as sw
     say = log or (lambda line: None)
     spec = resolve_dt(spec or define())
     out = Path(out)
@@ -902,7 +892,6 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
         timing["g2_s"] = time.perf_counter() - t1
     finally:
         session.close()
-    from lammpsgran.studies.couette_study_report import write_report
     t1 = time.perf_counter()
     timing["worker_run_s"] = {role: sum(p["wall_time"] for p in points if p["role"] == role)
                               for role in ROLES}
@@ -913,7 +902,8 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
              "g2": g2, "stress_optic": C, "timing": timing, "missing": missing,
              "expected": len(expected_points(groups)),
              "sessions": [*logged_sessions(out), session_row(timing, reused, _finished(out))]}
-    write_report(study, out)
+    if write_page is not None:
+        write_page(study, out)
     timing["report_s"] = time.perf_counter() - t1
     timing["total_s"] = time.perf_counter() - t0
     sessions = record_session(out, timing, reused, _finished(out))

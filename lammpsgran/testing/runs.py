@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lammpsgran.testing.report import CheckFailed
+from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 #: marker file in a kept run directory: the session that wrote it
 SESSION_FILE = ".lammpsgran-session"
@@ -113,7 +114,7 @@ def check_engine(engine: str) -> str:
     return engine
 
 
-def run_scene(scene, engine: str = "lammps", *, overrides=None, np=None, expect: str | None = "ok"):
+def run_scene(scene, engine: str = DEFAULT_ENGINE, *, overrides=None, np=None, expect: str | None = "ok"):
     """Run ``scene`` (a built-in name, a TOML path, a dict or a Scene, with ``--set``-style
     ``overrides``) on ``engine`` once per session; returns its :class:`lammpsgran.rundir.reader.Run`.
 
@@ -142,7 +143,7 @@ def run_scene(scene, engine: str = "lammps", *, overrides=None, np=None, expect:
     run = Run(outcome)
     if expect is not None and run.status != expect:
         raise CheckFailed(f"the {engine} run of scene {sc.name!r} ended {run.status!r}, not "
-                          f"{expect!r}: {run.manifest.get('message', '')} (run directory "
+                          f"{expect!r}: {run.manifest.message} (run directory "
                           f"{run.path})")
     return run
 
@@ -190,5 +191,5 @@ def _run(sc, engine: str, ranks, out: Path) -> Path | str:
 def stopped(manifest: dict) -> None:
     """A run stopped by Ctrl-C (or SIGTERM) ends ``interrupted`` rather than raising: the
     session must stop as the user asked, not go on to the next test."""
-    if manifest.get("status") == "interrupted":
-        raise KeyboardInterrupt(manifest.get("message", "interrupted"))
+    if manifest.status == "interrupted":
+        raise KeyboardInterrupt(manifest.message)

@@ -16,7 +16,7 @@ import numpy as np
 
 # run.settle=0: these checks were set on the unsettled start, whose released overlaps set the
 # flow going within 0.2 s; a settled start (the default) builds the flow up from rest, more
-# slowly than this 0.5 s run allows (tests/studies/test_settle.py covers it)
+# slowly than this 0.5 s run allows (tests/verify/test_settle.py covers it)
 COUETTE = ["domain.outer_radius=0.1", "particles.packing_fraction=0.8", "run.duration=0.5",
            "run.dump_every=40", "run.settle=0"]
 COUETTE_START = 0.2       # s: the flow has developed (the torque profile is flat after it)
@@ -55,7 +55,7 @@ def radial_chains(path: Path, n: int = 12, m: int = 6, force: float = 0.3):
     """A hand-made annulus: ``n`` radial chains wheel disk - ``m`` free disks - wall disk,
     each compressed by ``force`` [N] (static: every free disk balanced).  Returns (path,
     geometry dict)."""
-    from lammpsgran.elastic.packing import write_rundir
+    from lammpsgran.rundir.synthetic import write_rundir
     R, r_in = 4e-3, 0.05
     th = 2 * np.pi * (np.arange(n) + 0.5) / n
     e = np.c_[np.cos(th), np.sin(th)]

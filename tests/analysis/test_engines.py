@@ -14,7 +14,7 @@ SCENE = ["contact.model=hooke", "contact.gamma_n=2000.0", "domain.outer_radius=0
          "particles.packing_fraction=0.76",
          "run.steps=300", "run.dump_every=30",
          # unsettled: 300 steps after a settled start (the default) the unjammed packing at
-         # 0.76 has hardly a contact left to compare (tests/studies/test_settle.py compares
+         # 0.76 has hardly a contact left to compare (tests/verify/test_settle.py compares
          # the engines on a settled start)
          "run.settle=0"]
 
@@ -26,7 +26,7 @@ def pair(tmp_path_factory):
     for engine in ("lammps", "numpy"):
         m = lammpsgran.run("couette", root / engine, engine=engine, overrides=SCENE,
                            progress=False)
-        assert m["status"] == "ok"
+        assert m.status == "ok"
         out[engine] = root / engine
     return out
 

@@ -3,10 +3,19 @@ outside the laws package asks a law which model it is.
 
 The layers, top to bottom (a module may import its own layer and those below):
 
-    cli -> testing -> studies -> report -> analysis -> engines -> plan, timestep -> elastic
-        -> setup -> scene -> laws, integrators, rundir, jinja, errors, progress, plotting
+    cli -> testing -> report -> studies -> verify -> timestep.evidence -> sweep -> analysis
+        -> engines -> plan, timestep -> elastic.inversion -> elastic -> setup -> rundir.reader
+        -> scene
+        -> laws, integrators, rundir, converters, jinja, errors, progress, plotting
 
-(elastic sits below plan: material constants become Hooke constants through its force law.)
+(elastic sits below plan: material constants become Hooke constants through its force law;
+the photoelastic inversion, ``elastic.inversion``, sits on the disk solution and the images it
+fits, and the rest of elastic never needs it.
+``timestep.evidence`` is the part of the timestep package that runs simulations to show where
+each method breaks; the bounds themselves, ``timestep``, sit below the engines. Every page
+lives in ``report``, above what it shows; a study takes its page writer as an argument.  The
+run-directory reader, ``rundir.reader``, sits above the scene: ``Run.scene`` is a ``Scene``;
+the format, the manifest and the lifecycle are below everything.)
 """
 
 from __future__ import annotations
@@ -21,10 +30,12 @@ PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
 
 # rank of each top-level part of the package: imports may only go to an equal or lower rank
 RANK = {
-    "cli": 9, "testing": 8.5, "studies": 8, "report": 7, "analysis": 6, "engines": 5, "plan": 4,
-    "timestep": 4, "elastic": 3, "setup": 2, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0,
-    "integrators": 0, "errors": 0, "progress": 0, "plotting": 0, "data": 0, "_version": 0,
-    "__init__": 10, "__main__": 10,
+    "cli": 10, "testing": 9, "report": 8, "studies": 7.5, "verify": 7, "timestep.evidence": 6.8,
+    "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4,
+    "elastic.inversion": 3.5, "elastic": 3,
+    "setup": 2, "rundir.reader": 1.5, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
+    "progress": 0, "plotting": 0, "data": 0, "_version": 0, "converters": 0,
+    "__init__": 11, "__main__": 11,
 }
 
 
@@ -70,7 +81,10 @@ def _graph():
 
 
 def _part(module: str) -> str:
+    """The layer a module belongs to: its top-level part, or a sub-part that RANK names."""
     parts = module.split(".")
+    if len(parts) > 2 and ".".join(parts[1:3]) in RANK:
+        return ".".join(parts[1:3])
     return parts[1] if len(parts) > 1 else "__init__"
 
 
@@ -148,9 +162,6 @@ NAME_COMPARISON = re.compile(
     r"""|choices\s*=\s*\(\s*["']lammps""")
 #: the default integrator spelt as a value (its home: lammpsgran/integrators/)
 DEFAULT_LITERAL = re.compile(r"""["']velocity-verlet["']""")
-#: laws/ciamarra.py's as_run_by still takes the engine's name: the law, below the engines,
-#: cannot ask an engine class (left to the change that gives ciamarra a LAMMPS pair style)
-NAME_COMPARISON_PENDING = {"laws/ciamarra.py"}
 
 
 def _package_files():
@@ -163,8 +174,6 @@ def test_code_asks_engines_and_integrators_their_capabilities(path):
     the engine class (``engine_class(name).runs(integrator)``, ``.mpi``, ``.checkpoint_kind``)
     or out of the integrator's file (``integrators.integrator(name).law_bound``...)."""
     rel = str(path.relative_to(PKG))
-    if rel in NAME_COMPARISON_PENDING:
-        return
     hits = [f"{rel}:{k}: {line.strip()}"
             for k, line in enumerate(path.read_text().splitlines(), 1)
             if NAME_COMPARISON.search(line)]
@@ -190,3 +199,54 @@ def test_the_regexes_catch_what_they_guard():
                  'integrator: str = DEFAULT'):
         assert not NAME_COMPARISON.search(line), line
     assert DEFAULT_LITERAL.search('integrator: str = "velocity-verlet"')
+
+
+# ------------------------------------------------- laws and engines: the homes of issue 29
+#: the family flag that dozens of branches once tested (``law.granular``, ``is_granular``,
+#: ``GranularLaw``, ``GRANULAR_MODELS``): a name comparison in disguise
+FAMILY_FLAG = re.compile(r"\b(is_granular\w*|GranularLaw|GRANULAR_MODELS|\w+\.granular\b)")
+#: an engine's own files: LAMMPS's deck, data file, log and checkpoint parts (``forces.*.dump``;
+#: not the inversion's table ``forces.csv``), the NumPy engine's state
+ENGINE_FILES = re.compile(r"""["'`](in\.lammps|atoms\.data|log\.lammps|restart\.|forces\.(?!csv\b)|"""
+                          r"""state\.)|\bin\.lammps\b|\batoms\.data\b|\blog\.lammps\b""")
+
+
+def test_the_family_flag_pattern_sees_what_it_guards():
+    for line in ("if law.granular:", "law.is_granular", "class X(GranularLaw):",
+                 "GRANULAR_MODELS", "model.granular and x"):
+        assert FAMILY_FLAG.search(line), line
+    assert not FAMILY_FLAG.search("from lammpsgran.laws.contact import kinematics")
+    assert ENGINE_FILES.search('DECK = "in.lammps"') and ENGINE_FILES.search("'restart.'")
+    assert not ENGINE_FILES.search("lammpsgran.engines.lammps.deck")
+    assert ENGINE_FILES.search('"forces.*.dump"') and not ENGINE_FILES.search('"forces.csv"')
+
+
+@pytest.mark.parametrize("path", _package_files(), ids=lambda p: str(p.relative_to(PKG)))
+def test_no_law_family_flag(path):
+    """Code asks a law its capabilities (``touching``, ``rotates``, ``history``...)."""
+    hits = [f"{path.relative_to(PKG)}:{k}: {line.strip()}"
+            for k, line in enumerate(path.read_text().splitlines(), 1)
+            if FAMILY_FLAG.search(line)]
+    assert not hits, "ask the law a capability instead:\n" + "\n".join(hits)
+
+
+@pytest.mark.parametrize("path", [p for p in _package_files()
+                                  if p.relative_to(PKG).parts[0] not in ("engines", "cli")],
+                         ids=lambda p: str(p.relative_to(PKG)))
+def test_engine_file_names_live_in_the_engines(path):
+    """Only the engines (and the commands named after LAMMPS's files: ``deck``, ``lmp``)
+    name an engine's files; the run directory, the plan, the analyses and the pages ask the
+    engine (``Engine.write_inputs``, ``artifacts``, ``checkpoint_parts``)."""
+    hits = [f"{path.relative_to(PKG)}:{k}: {line.strip()}"
+            for k, line in enumerate(path.read_text().splitlines(), 1)
+            if ENGINE_FILES.search(line)]
+    assert not hits, "ask the engine instead:\n" + "\n".join(hits)
+
+
+def test_laws_hold_physics_only():
+    """No LAMMPS in the laws: their renderings are lammpsgran/engines/lammps/styles.py's."""
+    hits = [f"{p.relative_to(PKG)}:{k}: {line.strip()}"
+            for p in (PKG / "laws").rglob("*.py")
+            for k, line in enumerate(p.read_text().splitlines(), 1)
+            if re.search(r"\bdef lammps_|pair_style|pair_coeff|lammps_plugin", line)]
+    assert not hits, "\n".join(hits)

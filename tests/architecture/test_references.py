@@ -33,8 +33,8 @@ ELSEWHERE = {
     "lammpsgran/integrators/forward_euler.py": "the README's worked example of a new "
                                                "integrator (tests/integrators/test_registry.py "
                                                "executes it)",
-    "lammpsgran/laws/spring.py": "the README's worked example of a new contact law "
-                                 "(tests/laws/test_laws.py executes it)",
+    "restitution_spring.py": "the README's worked example of a new contact law, a module of "
+                             "the user's project (tests/laws/test_laws.py executes it)",
     "tests/baselines/hopper.json": "the README example's baseline, in a user's project",
 }
 
@@ -107,7 +107,7 @@ def test_the_parsers_see_what_they_must():
     assert "tests/engines/test_resume.py" in paths and "cells.py" in paths
     assert not _resolves("lammpsgran.system.System")
     assert not _resolves("lammpsgran.run.Run")          # a function has no attribute Run
-    assert not _exists("lammpsgran/reference_engine/") and not _exists("contact.py")
+    assert not _exists("lammpsgran/reference_engine/") and not _exists("reference_engine.py")
     assert _exists("templates/TEMPLATE") and not _exists("tests/test_schema.py")
 
 

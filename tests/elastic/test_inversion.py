@@ -24,7 +24,8 @@ from lammpsgran.elastic.inversion.degrade import Degradation, degrade_image
 from lammpsgran.elastic.inversion.frames import image_frame
 from lammpsgran.elastic.inversion.model import intensity_of, unit_fields
 from lammpsgran.elastic.inversion.score import match, score
-from lammpsgran.elastic.packing import read_frame, synthetic_packing, write_rundir
+from lammpsgran.elastic.run_stress import read_frame, synthetic_packing
+from lammpsgran.rundir.synthetic import write_rundir
 
 T = 4e-3
 
@@ -228,8 +229,13 @@ def test_a_real_lammps_frame_is_recovered(lammps_run, tmp_path):
     out = tmp_path / "inv"
     assert main(["invert", str(lammps_run), "--radius-px", "16", "--fringes", "1", "--quiet",
                  "--out", str(out)]) == 0
-    s = json.loads((out / "inversion.json").read_text())["scores"]
+    info = json.loads((out / "inversion.json").read_text())
+    s = info["scores"]
     assert s["resolved"] >= 20
+    # the friction bound is that of the law the run integrated
+    from lammpsgran.rundir.reader import Run
+    law = Run(lammps_run).law
+    assert law.mu > 0 and info["settings"]["friction_bound"] == law.mu
     assert s["normal_median"] < 1e-3 and s["spurious_rejected_fraction"] >= 0.95
 
 

@@ -1,4 +1,4 @@
-"""``elastic.packing.read_frame`` (behind ``lammpsgran photoelastic`` and ``stress``) reads
+"""``elastic.run_stress.read_frame`` (behind ``lammpsgran photoelastic`` and ``stress``) reads
 gzipped dumps as it reads plain ones, parsing only the frame asked for."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 import lammpsgran
 from lammpsgran.elastic.errors import ElasticInputError
-from lammpsgran.elastic.packing import read_frame
+from lammpsgran.elastic.run_stress import read_frame
 
 
 def test_gzip_and_plain_runs_give_the_same_frames(tmp_path):
@@ -16,7 +16,7 @@ def test_gzip_and_plain_runs_give_the_same_frames(tmp_path):
     for name, extra in (("plain", []), ("gz", ["run.dump.compress=gzip"])):
         m = lammpsgran.run("box", tmp_path / name, engine="numpy", progress=False,
                            overrides=over + extra)
-        assert m["status"] == "ok"
+        assert m.status == "ok"
     assert (tmp_path / "gz" / "traj.dump.gz").exists()
     for k in (0, 2, -1, -4):
         a, b = read_frame(tmp_path / "plain", k), read_frame(tmp_path / "gz", k)

@@ -40,12 +40,12 @@ def test_restitution_and_contact_time_match_the_law_even_from_sparse_frames():
     run = two_disk()
     col = assert_restitution(run)
     assert_contact_time(run)
-    m = run.manifest["types"][0]["mass"]
+    m = run.manifest.types[0].mass
     e, tc = C.hooke_collision(3200.0, 2000.0, m / 2)
     assert col.m_eff == pytest.approx(m / 2)
     assert col.restitution == pytest.approx(e, rel=0.01)
     assert col.contact_time == pytest.approx(tc, rel=0.01)
-    interval = run.dt * run.manifest["dump_every"]
+    interval = run.dt * run.manifest.dump_every
     assert interval > 0.45 * tc                 # the frames are coarse indeed
 
 
@@ -194,7 +194,7 @@ def test_a_baseline_round_trip_from_the_command_line_and_in_a_test(tmp_path, cli
 
 # -------------------------------------------------------------------------------- elasticity
 def test_airy_on_a_chain_in_diametral_compression_and_on_a_disk_that_is_not(tmp_path):
-    from lammpsgran.elastic.packing import write_rundir
+    from lammpsgran.rundir.synthetic import write_rundir
     R, F = 5e-3, 0.8
     x = np.array([[0, 0], [2 * R, 0], [4 * R, 0]])
     chain = write_rundir(tmp_path / "chain", x, np.full(3, R),
@@ -212,9 +212,9 @@ def test_airy_on_a_chain_in_diametral_compression_and_on_a_disk_that_is_not(tmp_
 @pytest.mark.lammps
 def test_engines_agree_and_a_disagreement_names_frame_atom_and_law():
     both = assert_engines_agree("two-disk", steps=2000, tol_d=1e-9)
-    assert both.lammps_manifest["status"] == both.numpy_manifest["status"] == "ok"
+    assert both.lammps_manifest.status == both.numpy_manifest.status == "ok"
     # the Lennard-Jones gas is the most chaotic scene: rounding differences between the
-    # engines (the order of force sums) pass 1e-9 d after ~1800 steps here (tests/studies/
+    # engines (the order of force sums) pass 1e-9 d after ~1800 steps here (tests/verify/
     # test_crosscheck.py), a real disagreement of the kind a user meets
     with pytest.raises(CheckFailed) as info:
         assert_engines_agree("lj-gas", steps=2500, tol_d=1e-9, dump_every=100)

@@ -25,13 +25,18 @@ class Case:
     degradation: Degradation
 
 
-def friction_of(run_scene: dict, default: float) -> float:
-    """The contact law's friction coefficient from a resolved scene (the bound |f_t| <= mu
-    f_n), else ``default``."""
+def friction_of(run, default: float) -> float:
+    """The friction coefficient of the contact laws a run integrated
+    (:class:`~lammpsgran.rundir.reader.Run`'s ``law`` and, where the walls have their own,
+    ``wall_law``; the larger of the two: wall contacts are fitted too), the bound
+    ``|f_t| <= mu f_n``; ``default`` for a law without friction (mu = 0, Lennard-Jones) or
+    one this lammpsgran does not know."""
     try:
-        mu = float(run_scene["contact"]["mu"])
-    except (KeyError, TypeError, ValueError):
+        laws = (run.law, run.wall_law)
+    except ValueError:              # manifest.json records an unknown law
         return default
+    mus = [float(getattr(law, "mu", 0.0) or 0.0) for law in laws if law is not None]
+    mu = max(mus, default=0.0)
     return mu if mu > 0 else default
 
 

@@ -52,8 +52,8 @@ class ImagedFrame:
 def true_contacts(fr) -> dict:
     """The run's contacts as local forces: ``{"i", "j", "fn", "ft"}`` (C,) with ``i < j``
     disk rows, ``fn`` the normal force pushing into disk i and ``ft`` the tangential force
-    on disk i along +theta (counter-clockwise) [N], as :func:`~lammpsgran.elastic.packing.
-    contact_loads` loads the disks."""
+    on disk i along +theta (counter-clockwise) [N], as
+    :func:`~lammpsgran.elastic.run_stress.contact_loads` loads the disks."""
     con = fr.contacts
     if not con or con["id1"].size == 0:
         e = np.zeros(0)
@@ -70,7 +70,7 @@ def true_contacts(fr) -> dict:
 
 def image_frame(fr, *, radius_px: float = 30.0, fringes: float = 2.0, width=None,
                 brightfield: bool = False, region=None, wavelength: float = 550e-9) -> ImagedFrame:
-    """Render frame ``fr`` (a :class:`~lammpsgran.elastic.packing.PackingFrame`) for
+    """Render frame ``fr`` (a :class:`~lammpsgran.elastic.run_stress.PackingFrame`) for
     inversion.
 
     radius_px: the median free-disk radius in pixels (sets the pixel size); fringes: the
@@ -80,7 +80,7 @@ def image_frame(fr, *, radius_px: float = 30.0, fringes: float = 2.0, width=None
     (xlo, xhi, ylo, yhi) [m] to image (default the whole frame); wall disks load their
     neighbours and are not drawn (their supports are not in the contact list).
     """
-    from lammpsgran.elastic.packing import solve_packing
+    from lammpsgran.elastic.run_stress import solve_packing
     from lammpsgran.elastic.photoelastic import auto_stress_optic, render
     if fr.wall.all():
         raise ElasticInputError("RUNDIR", "frame", "a frame with free disks")

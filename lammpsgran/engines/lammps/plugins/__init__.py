@@ -1,9 +1,11 @@
 """The C++ pair styles lammpsgran compiles for LAMMPS, and their build.
 
 ``gran/ciamarra`` (``pair_gran_ciamarra.{h,cpp}`` + the plugin entry
-``plugin_gran_ciamarra.cpp``) is the seed's Ciamarra law exactly; a law that needs such a
-style names it (:attr:`lammpsgran.laws.base.ContactLaw.lammps_plugin`) and the deck loads the
-library with ``plugin load PATH`` (the ``lammps`` wheel has the PLUGIN package).
+``plugin_gran_ciamarra.cpp``) is the seed's Ciamarra law exactly, and ``gran/hooke/typed``
+(the same library) is LAMMPS's ``gran/hooke`` with per-type-pair coefficients (a wall's own
+contact, ``[walls.contact]``); the LAMMPS rendering of a law that needs such a style names it
+(:mod:`lammpsgran.engines.lammps.styles`) and the deck loads the library with ``plugin load
+PATH`` (the ``lammps`` wheel has the PLUGIN package).
 
 Built for the user, never by hand: the first deck that needs a style compiles it once per
 LAMMPS version and source hash into a per-user cache, with the system C++ compiler against the
@@ -39,9 +41,11 @@ from importlib import resources
 from pathlib import Path
 
 #: style name -> (library stem, its source files in this package)
+_FILES = ("pair_gran_ciamarra.h", "pair_gran_ciamarra.cpp", "plugin_gran_ciamarra.cpp")
 STYLES = {
-    "gran/ciamarra": ("gran_ciamarra", ("pair_gran_ciamarra.h", "pair_gran_ciamarra.cpp",
-                                        "plugin_gran_ciamarra.cpp")),
+    "gran/ciamarra": ("gran_ciamarra", _FILES),
+    # gran/hooke with per-type-pair coefficients ([walls.contact]): the same library
+    "gran/hooke/typed": ("gran_ciamarra", _FILES),
 }
 FLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
 BUILD_TIMEOUT = 300   # s; a normal build takes ~1 s
@@ -51,10 +55,12 @@ class PluginBuildError(RuntimeError):
     """The plugin could not be built; ``str(exc)`` says why (and what to do)."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class PluginStatus:
     """What the deck can use for one style: ``library`` (absolute path) when ``available``,
-    else ``reason`` says why not."""
+    else ``reason`` says why not; ``warning`` what the fallback LAMMPS runs then costs (set
+    by the deck for its plan).  The manifest records it as ``notes["lammps_plugin"]``
+    (:meth:`to_dict`, :meth:`of`)."""
 
     style: str
     available: bool
@@ -63,9 +69,18 @@ class PluginStatus:
     lammps_version: str = ""
     source_hash: str = ""
     built: bool = False      # compiled by this call (False: found in the cache)
+    warning: str = ""
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def of(cls, record: dict | None) -> "PluginStatus | None":
+        """The status a manifest records (None: the run needed no plugin)."""
+        if not record:
+            return None
+        names = cls.__dataclass_fields__
+        return cls(**{k: v for k, v in record.items() if k in names})
 
 
 def _style(style: str) -> tuple[str, tuple[str, ...]]:
