@@ -5,7 +5,8 @@ import pytest
 
 from lammpsgran.analysis import AnalysisInputError, GSquared
 from lammpsgran.analysis.contacts import Snapshot
-from lammpsgran.analysis.gsquared import gsquare_m, gsquared_image, render_snapshot
+from lammpsgran.analysis.gsquared import gsquare_m, render_snapshot
+from lammpsgran.elastic.photoelastic import gsquared_image
 
 from ._runs import COUETTE_START, box_run, couette_run
 

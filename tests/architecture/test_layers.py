@@ -4,10 +4,13 @@ outside the laws package asks a law which model it is.
 The layers, top to bottom (a module may import its own layer and those below):
 
     cli -> testing -> report -> studies -> verify -> timestep.evidence -> sweep -> analysis
-        -> engines -> plan, timestep -> elastic -> setup -> rundir.reader -> scene
+        -> engines -> plan, timestep -> elastic.inversion -> elastic -> setup -> rundir.reader
+        -> scene
         -> laws, integrators, rundir, converters, jinja, errors, progress, plotting
 
-(elastic sits below plan: material constants become Hooke constants through its force law.
+(elastic sits below plan: material constants become Hooke constants through its force law;
+the photoelastic inversion, ``elastic.inversion``, sits on the disk solution and the images it
+fits, and the rest of elastic never needs it.
 ``timestep.evidence`` is the part of the timestep package that runs simulations to show where
 each method breaks; the bounds themselves, ``timestep``, sit below the engines. Every page
 lives in ``report``, above what it shows; a study takes its page writer as an argument.  The
@@ -28,7 +31,8 @@ PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
 # rank of each top-level part of the package: imports may only go to an equal or lower rank
 RANK = {
     "cli": 10, "testing": 9, "report": 8, "studies": 7.5, "verify": 7, "timestep.evidence": 6.8,
-    "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4, "elastic": 3,
+    "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4,
+    "elastic.inversion": 3.5, "elastic": 3,
     "setup": 2, "rundir.reader": 1.5, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
     "progress": 0, "plotting": 0, "data": 0, "_version": 0, "converters": 0,
     "__init__": 11, "__main__": 11,
@@ -201,9 +205,9 @@ def test_the_regexes_catch_what_they_guard():
 #: the family flag that dozens of branches once tested (``law.granular``, ``is_granular``,
 #: ``GranularLaw``, ``GRANULAR_MODELS``): a name comparison in disguise
 FAMILY_FLAG = re.compile(r"\b(is_granular\w*|GranularLaw|GRANULAR_MODELS|\w+\.granular\b)")
-#: an engine's own files: LAMMPS's deck, data file, log and checkpoint parts, the NumPy
-#: engine's state
-ENGINE_FILES = re.compile(r"""["'`](in\.lammps|atoms\.data|log\.lammps|restart\.|forces\.|"""
+#: an engine's own files: LAMMPS's deck, data file, log and checkpoint parts (``forces.*.dump``;
+#: not the inversion's table ``forces.csv``), the NumPy engine's state
+ENGINE_FILES = re.compile(r"""["'`](in\.lammps|atoms\.data|log\.lammps|restart\.|forces\.(?!csv\b)|"""
                           r"""state\.)|\bin\.lammps\b|\batoms\.data\b|\blog\.lammps\b""")
 
 
@@ -214,6 +218,7 @@ def test_the_family_flag_pattern_sees_what_it_guards():
     assert not FAMILY_FLAG.search("from lammpsgran.laws.contact import kinematics")
     assert ENGINE_FILES.search('DECK = "in.lammps"') and ENGINE_FILES.search("'restart.'")
     assert not ENGINE_FILES.search("lammpsgran.engines.lammps.deck")
+    assert ENGINE_FILES.search('"forces.*.dump"') and not ENGINE_FILES.search('"forces.csv"')
 
 
 @pytest.mark.parametrize("path", _package_files(), ids=lambda p: str(p.relative_to(PKG)))
