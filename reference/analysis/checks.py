@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 
 import lammpsgran  # noqa: E402
 from lammpsgran.analysis import CoarseGrainedFields, CouetteProfiles  # noqa: E402
-from lammpsgran.elastic.packing import write_rundir  # noqa: E402
+from lammpsgran.rundir.synthetic import write_rundir  # noqa: E402
 
 COUETTE = ["particles.packing_fraction=0.82", "run.duration=1.0", "run.dump_every=20"]
 T_START = 0.4
