@@ -58,7 +58,7 @@ def chain_check(tmp: Path) -> dict:
 
 def rings_check(tmp: Path) -> dict:
     sys.path.insert(0, str(ROOT))
-    from tests._analysis_runs import radial_chains
+    from tests.analysis._runs import radial_chains
     d, g = radial_chains(tmp / "rings")
     c = CouetteProfiles(d, width=2e-3).run()
     reach = 3 * c.width + 2 * c.grid.h
@@ -133,8 +133,8 @@ def main(argv=None):
                       "mid_gap_r": float(c.r[k]), "values": plateau}
     (out / "checks.json").write_text(json.dumps(res, indent=2) + "\n")
 
-    from lammpsgran.analysis.base import plt_module
-    plt = plt_module()
+    from lammpsgran.plotting import pyplot, save_figure
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), layout="constrained")
     x = c.results.distance_d
     sel = (x >= 0) & (x <= (dom.r_out - dom.r_in) / d)
@@ -156,7 +156,7 @@ def main(argv=None):
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Kernel-width plateau: the same Couette run coarse-grained at three widths "
                  "(grey: the bulk, 3.5 d from the walls)", fontsize=10)
-    fig.savefig(out / "plateau.png", dpi=110)
+    save_figure(fig, out / "plateau.png", dpi=110, tight=False)
     print(json.dumps(res, indent=2))
 
 
