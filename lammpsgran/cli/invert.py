@@ -123,7 +123,9 @@ def cmd(args) -> int:
                   f"error median {100 * s['normal_median']:.3g}%, 90th percentile "
                   f"{100 * s['normal_p90']:.3g}%; tangential 90th {100 * s['tangential_p90']:.3g}"
                   f"% of |F|; {s['lost']} lost; {s['spurious_kept']} of {s['spurious']} "
-                  f"spurious candidates kept; {s['seconds_per_disk']:.3g} s per disk")
+                  f"spurious candidates kept; {s['gross']} gross errors (worst "
+                  f"{s['worst_of_max_force']:.3g}x the largest true force); "
+                  f"{s['seconds_per_disk']:.3g} s per disk")
             print(f"the same image as an experimenter's: {info['image_command']}")
         else:
             out = Path(args.out) if args.out else Path(args.image).resolve().parent / "inversion"

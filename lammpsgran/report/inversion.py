@@ -126,6 +126,9 @@ def score_rows(s: dict, degraded: bool) -> list:
         ("spurious candidates rejected", f"{s['spurious'] - s['spurious_kept']} of "
          f"{s['spurious']} ({_fmt(s['spurious_rejected_fraction'], True)})", ">= 95%",
          bool(s["spurious_rejected_fraction"] >= 0.95)),
+        ("gross errors: off by more than the median true force (worst, of the largest "
+         "true force)", f"{s.get('gross', 0)} ({_fmt(s.get('worst_of_max_force'))}x)", "0",
+         bool(s.get("gross", 0) == 0)),
         ("per-disk rms residual, median / 90th", f"{_fmt(s['residual_median'])} / "
          f"{_fmt(s['residual_p90'])}", "", None),
         ("time per disk", f"{s['seconds_per_disk']:.3g} CPU s ({s['disks']} disks, "

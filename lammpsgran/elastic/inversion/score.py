@@ -13,6 +13,11 @@ error as a fraction of the median force is quoted apart).
   not a candidate at all.
 * ``spurious``: candidates that are not true contacts; ``kept`` if fitted above ``WEAK`` of
   the median true force.
+* ``gross``: scored true contacts and kept spurious candidates whose fitted normal force is
+  off by more than the median true force (``GROSS``), whatever their size, and the worst such
+  error as a multiple of the largest true force (``worst_of_max_force``): the percentiles
+  above leave out the weak contacts and the top tenth, where a contact at a wall fitted at
+  tens of times the strongest true force would otherwise hide.
 * ``residual``: per fitted disk, the rms intensity residual over its fitted pixels.
 """
 
@@ -22,6 +27,7 @@ import numpy as np
 
 WEAK = 0.05
 LOST = 0.10
+GROSS = 1.0     # an error above this many median true forces
 
 
 def _pct(v, q):
@@ -67,6 +73,9 @@ def score(inv, truth: dict, fit: np.ndarray) -> dict:
         np.zeros(0)
     sp = mt["cand"]["spurious"]
     kept = sp & (inv.fn > WEAK * med)
+    errs = np.concatenate([np.abs(t["fn_fit"] - t["fn"]), inv.fn[kept]])
+    gross = int((errs > GROSS * med).sum()) if med > 0 else 0
+    worst = float(errs.max() / F.max()) if errs.size and F.size and F.max() > 0 else 0.0
     disks = np.flatnonzero(fit & np.isfinite(inv.rms))
     n_fit = int(fit.sum())
     newton = inv.newton_residual()[~sp]
@@ -80,6 +89,7 @@ def score(inv, truth: dict, fit: np.ndarray) -> dict:
         "not_candidates": int((~t["candidate"]).sum()),
         "weak_error_median_of_median_force": _pct(weak_err, 50),
         "spurious": int(sp.sum()), "spurious_kept": int(kept.sum()),
+        "gross": gross, "worst_of_max_force": worst,
         "spurious_rejected_fraction": float(1 - kept.sum() / sp.sum()) if sp.sum() else 1.0,
         "residual_median": _pct(inv.rms[disks], 50), "residual_p90": _pct(inv.rms[disks], 90),
         "newton_median": _pct(newton, 50), "newton_p90": _pct(newton, 90),
