@@ -241,12 +241,26 @@ def test_a_real_lammps_frame_is_recovered(lammps_run, tmp_path):
 
 @pytest.mark.lammps
 def test_ctrl_c_stops_a_long_inversion_cleanly(lammps_run, tmp_path):
+    import threading
     exe = Path(sys.executable).with_name("lammpsgran")
+    # SIGINT as a terminal gives it, whatever this suite inherited (a suite started in the
+    # background, e.g. under nohup, has SIGINT ignored, and its children would inherit that)
     p = subprocess.Popen([str(exe), "invert", str(lammps_run), "--radius-px", "60", "--out",
-                          str(tmp_path / "o")], stderr=subprocess.PIPE, text=True,
-                         env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    time.sleep(6.0)                       # imports, rendering, the first disks
+                          str(tmp_path / "o")], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True,
+                         env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    chunks = []
+    reader = threading.Thread(target=lambda: chunks.extend(iter(lambda: p.stderr.read(1), "")))
+    reader.start()
+    deadline = time.monotonic() + 120
+    while "1/" not in "".join(chunks):   # the progress bar counts a first fitted disk
+        assert p.poll() is None, "".join(chunks)
+        assert time.monotonic() < deadline, "no disk fitted in 120 s"
+        time.sleep(0.05)
     p.send_signal(signal.SIGINT)
-    _out, err = p.communicate(timeout=60)
+    p.wait(timeout=60)
+    reader.join(timeout=10)
+    err = "".join(chunks)
     assert p.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err
