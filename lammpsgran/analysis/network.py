@@ -14,10 +14,13 @@ touching pair is a row of ``contacts.dump`` with a non-zero force):
   mean taken per frame; ``pdf`` is ``P(x)`` on ``force_bins``.  The tail is fitted as the
   experiments do, on the semi-log histogram: ``ln P(x) = ln A - beta x`` by least squares
   over the bins with centres in ``[tail_from, tail_to]`` (default [1, 4]), weighted by their
-  counts (Poisson: ``var ln n = 1/n``); ``force_tail`` = ``beta``.  Howell, Behringer & Veje,
-  PRL 82, 5241 (1999) and Mueth, Jaeger & Nagel, PRE 57, 3164 (1998) report exponential
-  tails with ``beta`` of order 1-2 in jammed packings; collisional flows have heavier
-  tails.
+  counts (Poisson: ``var ln n = 1/n``); ``force_tail`` = ``beta``.  Exponential tails are
+  reported for static jammed packings -- Mueth, Jaeger & Nagel, PRE 57, 3164 (1998) (3D
+  beads); Lovoll, Maloy & Flekkoy, PRE 60 (5) (1999), whose abstract gives ``beta = 1.8``
+  for a static 3D pack.  Howell, Behringer & Veje, PRL 82, 5241 (1999) report (in their
+  abstract) that the force distributions of the sheared 2D disks change near the
+  transition; no exponent of theirs is quoted here, since their paper's body could not be
+  read.
 * **Fabric.** ``F = <n (x) n>`` over the contacts of non-rattlers (Satake 1982; Oda 1982;
   wall contacts included), ``n`` the unit
   normal: Cartesian ``(x, y)`` components for a box, local ``(r, theta)`` at the contact point

@@ -47,6 +47,26 @@ TARGET_OVERLAP = 0.5 * MAX_OVERLAP   # what relaxation aims for (the limit is th
 # of 226 and 401, a fraction of a second; near jamming (0.82) FIRE stalls at ~2e-3 d with
 # the overlaps nearly balanced, and the settling stage of the run does the rest.
 SETTLED_TARGET_OVERLAP = 1e-5
+# Near and above jamming random starts stall with overlaps over the limit (0.83 in the couette
+# cell: 1.5%).  There the packing is compressed in place instead (the O'Hern et al., PRE 68,
+# 011306 (2003) protocol, quasi-statically): the scene's disks, shrunk to COMPRESS_SPAN
+# below the packing fraction, are placed at random and relaxed; then they grow in steps of
+# COMPRESS_STEP, each relaxed by FIRE from the last to force balance (the stall rule
+# COMPRESS_STALL, not the random starts' quicker one), and of COMPRESS_FINE once a step
+# leaves overlaps.  Measured on the
+# couette cell (992-1030 disks, seeds 3-5): the packing stays overlap-free (below the settled
+# target 1e-5 d) up to its frictionless jamming point, 0.823-0.826 -- below the bulk 2D
+# value (~0.84): the walls' layers hold fewer disks -- and above it keeps the force-balanced
+# overlaps that the geometry requires, growing with phi - phi_J (largest 0.3% of the smallest
+# diameter at 0.825, 1.0% at 0.830; mean 0.2% at 0.830).  The limit MAX_OVERLAP applies as
+# to random starts, so the densest couette packing is ~0.830.  Random starts come first, so
+# every packing they reach is unchanged (and its cache entry with it).
+COMPRESS_SPAN = 0.03
+COMPRESS_STEP = 0.002
+COMPRESS_FINE = 0.0005
+COMPRESS_STALL = (5000, 0.99)        # FIRE's stall rule once jamming is near: to force balance
+COMPRESS_MAX_STEPS = 200000          # FIRE steps per compression step
+COMPRESS_STREAM = 1000               # the random stream of the compression's start
 PROGRESS_MIN_DISKS = 5000            # a progress bar on stderr from this many disks on
 MAX_STEPS = 20000                    # FIRE steps per attempt, whatever N
 STALL_WINDOW = 500                   # steps over which the largest overlap must fall by
@@ -232,17 +252,21 @@ class _Relaxation:
             X[k] = c
 
     # ----------------------------------------------------------------------- FIRE
-    def fire(self, X: np.ndarray, tol: float, bar=None) -> tuple[np.ndarray, float]:
-        """Minimise until the largest overlap is below ``tol`` [units], or until it stalls
-        (the caller judges the result).  Returns (X, largest overlap [units])."""
+    def fire(self, X: np.ndarray, tol: float, bar=None, *, stall=(STALL_WINDOW, STALL_FACTOR),
+             max_steps: int = MAX_STEPS) -> tuple[np.ndarray, float]:
+        """Minimise until the largest overlap is below ``tol`` [units], or until it stalls:
+        ``stall = (window, factor)``, the largest overlap has not fallen below ``factor``
+        times its value ``window`` steps before (the caller judges the result).  Returns
+        (X, largest overlap [units])."""
         n, w, c = self.n, self.work, _FIRE
+        window, factor = stall
         V = np.zeros_like(X)
         F = np.empty_like(X)
         dt, alpha, n_pos = c["dt0"], c["alpha0"], 0
         ref = X.copy()
         i, j, sr = self.pairs(X, SKIN)
         worst, history = math.inf, []
-        for step in range(MAX_STEPS):
+        for step in range(max_steps):
             moved = (X[0] - ref[0]) ** 2 + (X[1] - ref[1]) ** 2
             if float(moved.max()) > (0.5 * SKIN) ** 2:
                 ref = X.copy()
@@ -260,8 +284,8 @@ class _Relaxation:
             if worst < tol:
                 break
             history.append(worst)
-            if len(history) > STALL_WINDOW:
-                if worst > STALL_FACTOR * history[-STALL_WINDOW - 1]:
+            if len(history) > window:
+                if worst > factor * history[-window - 1]:
                     break   # no longer improving: below the limit it will do, else jammed
             g = ov[k] / np.maximum(d[k], 1e-30)
             ik, jk = i[k], j[k]
@@ -393,19 +417,25 @@ def generate_packing(scene: Scene, *, progress: bool | None = None, work: dict |
     work["cached"] = False
     check_memory(scene, n)
     show = n >= PROGRESS_MIN_DISKS if progress is None else progress
-    best = None
+    packed, refused, attempts = None, None, 0
     for attempt in range(3):   # near jamming a few random starts fail; the seed picks them all
         rng = np.random.default_rng([scene.particles.seed, attempt])
+        attempts += 1
         try:
-            x, radii = _pack_once(scene, rng, work, show)
+            packed = _pack_once(scene, rng, work, show)
+            work["method"] = "random"
             break
         except SceneError as exc:
-            best = exc
+            refused = exc
             if getattr(exc, "overlap_ratio", 0.0) > 3 * MAX_OVERLAP:
-                raise   # hopelessly jammed: another start will not rescue it
-    else:
-        raise best
-    work["attempts"] = attempt + 1
+                break   # hopelessly jammed: another random start will not rescue it
+    if packed is None:
+        # beyond the random starts' reach (near and above jamming): compress in place
+        rng = np.random.default_rng([scene.particles.seed, COMPRESS_STREAM])
+        packed = _compress(scene, rng, work, show, refused)
+        work["method"] = "compressed"
+    x, radii = packed
+    work["attempts"] = attempts
     if cache:
         packing_cache.store(fields, x, radii)
     return x, radii
@@ -444,6 +474,69 @@ def _pack_once(scene: Scene, rng, work: dict, show: bool) -> tuple[np.ndarray, n
         exc.overlap_ratio = worst
         raise exc
     return np.ascontiguousarray(X.T) * relax.unit, radii
+
+
+def _compress(scene: Scene, rng, work: dict, show: bool, refused: SceneError
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """A packing at the scene's packing fraction by compression in place (the comment at
+    ``COMPRESS_SPAN``): the scene's disks shrunk to ``COMPRESS_SPAN`` below it, placed at
+    random and relaxed, then grown back in steps, each relaxed by FIRE to force balance from
+    the last.  Raises ``refused`` (the random starts' error, with this method's result) when
+    the largest overlap left exceeds :data:`MAX_OVERLAP`."""
+    radii = _species_radii(scene, rng)
+    n = len(radii)
+    area = scene.domain.area
+    phi = float(np.sum(math.pi * radii ** 2) / area)
+    cur = max(phi - COMPRESS_SPAN, 0.5 * phi)
+    scale = math.sqrt(cur / phi)
+    relax = _Relaxation(scene, radii * scale, work)
+    X = np.ascontiguousarray(_random_points(n, radii * scale, scene, rng).T) / relax.unit
+    strip = np.floor((X[1] - relax.lo[1]) / (4.0 * relax.R.max())).astype(np.intp)
+    order = np.lexsort((X[0], strip))      # memory order along strips, as _pack_once
+    X, radii = np.ascontiguousarray(X[:, order]), radii[order]
+    target = relax_target(scene)
+    history = []
+    bar = None
+    if show:
+        from lammpsgran.progress import bar as progress_bar
+        bar = progress_bar(max(1, int(math.ceil((phi - cur) / COMPRESS_FINE))),
+                           f"compressing {n:,} disks to {phi:.4f}", "step", leave=False)
+    pos = None
+    try:
+        while True:
+            relax = _Relaxation(scene, radii * scale, work)
+            X = X if pos is None else np.ascontiguousarray(pos) / relax.unit
+            relax.confine(X, None)
+            X, worst = relax.fire(X, target * 2.0, stall=COMPRESS_STALL,
+                                  max_steps=COMPRESS_MAX_STEPS)
+            pos = X * relax.unit
+            history.append((cur, relax.worst_overlap(X) / 2.0 * scale))
+            if bar is not None:
+                bar.update()
+            if cur >= phi:
+                break
+            # overlaps that no longer relax away: jamming is near, finer steps
+            cur = min(phi, cur + (COMPRESS_FINE if history[-1][1] > target else COMPRESS_STEP))
+            scale = math.sqrt(cur / phi)
+    finally:
+        if bar is not None:
+            bar.close()
+    worst = history[-1][1]
+    # the first step whose force-balanced packing keeps overlaps: the jamming point of the
+    # frictionless compression (the largest overlap beyond it grows with phi - phi_J)
+    jammed = next((c for c, w in history if w > target), math.nan)
+    work.update(largest_overlap=worst, compression=history, phi_jammed=jammed)
+    if worst > MAX_OVERLAP:
+        ok = [c for c, w in history if w <= MAX_OVERLAP]
+        key, val = _count_key(scene)
+        exc = SceneError(key, val, f"out of reach here: random starts leave overlaps of "
+                         f"{getattr(refused, 'overlap_ratio', math.nan):.1%}, and compressed in "
+                         f"place the packing jams near {jammed:.4f} and keeps overlaps of "
+                         f"{worst:.1%} of the smallest diameter (limit {MAX_OVERLAP:.0%}); "
+                         f"at most {max(ok, default=math.nan):.4f} here")
+        exc.overlap_ratio = worst
+        raise exc
+    return np.ascontiguousarray(pos.T), radii
 
 
 def initial_velocities(n: int, speed: float, rng) -> np.ndarray:
