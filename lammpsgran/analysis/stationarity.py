@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .base import FrameAnalysis
+from .base import Analysis
 from .geometry import domain_info, polar_basis
 from .network import rattlers
 from .steady import Z, SteadyState, steady_from_series, steady_state
@@ -48,7 +48,7 @@ SERIES = ("kinetic_energy", "pressure", "coordination")
 UNITS = {"kinetic_energy": "J", "pressure": "N/m", "coordination": "1"}
 
 
-class ObservableSeries(FrameAnalysis):
+class ObservableSeries(Analysis):
     """Per-frame pressure and coordination of a run (module docstring).
 
     Results: ``pressure``, ``pressure_contact``, ``pressure_kinetic`` [N/m] and
@@ -61,7 +61,7 @@ class ObservableSeries(FrameAnalysis):
 
     def _prepare(self) -> None:
         first = next(self._run.frames(), None)
-        from .base import Snapshot
+        from .contacts import Snapshot
         self.domain = domain_info(self._run, first, Snapshot(first, None, 0, 0.0,
                                                              self._run.roles()).free)
 
@@ -198,7 +198,7 @@ def steadiness(run, series: ObservableSeries | None = None) -> Steadiness:
     """Steadiness of a run on its kinetic energy, pressure and coordination (module
     docstring).  ``series``: an :class:`ObservableSeries` already run over every frame
     (else it is run here)."""
-    from .base import as_run
+    from .frames import as_run
     run = as_run(run)
     ke = steady_state(run)
     if series is None:

@@ -160,7 +160,7 @@ def g2_point(rundir, stress_optic: float, t_start: float, frames: int = G2_FRAME
     (from ``t_start`` [s]) of one run (one ``stress_optic`` [1/Pa] for the whole study): per
     image the mean G^2 over the disks' interiors [1/px^2] and the frame's contact pressure
     [N/m]."""
-    from lammpsgran.analysis.base import frame_times
+    from lammpsgran.analysis.frames import frame_times
     from lammpsgran.analysis.gsquared import GSquared
     run = _run(rundir)
     first, last, n = frame_times(run)
