@@ -21,6 +21,8 @@ def _shown(value) -> str:
                         for k, v in value.items()) or "none"
     if isinstance(value, (list, tuple)):
         return ",".join(f"{x:g}" for x in value) or "none"
+    if value == "":
+        return "none"
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
@@ -74,14 +76,15 @@ def register(sub) -> None:
 
 def cmd(args) -> int:
     from lammpsgran.errors import InputError
-    from lammpsgran.studies.couette.design import OPTIONS, define, describe_plan
+    from lammpsgran.studies.couette.design import OPTION, OPTIONS, define, describe_plan
     if args.report_only:
         from lammpsgran.plotting import write_json
         from lammpsgran.report.couette_study_report import write_report
         from lammpsgran.studies.couette import results
         try:
-            res = results.recompute(args.out)
-        except FileNotFoundError as exc:
+            note = None if args.note is None else OPTION["note"].value(args.note)
+            res = results.recompute(args.out, note=note)
+        except (FileNotFoundError, InputError) as exc:
             error(f"study couette: {exc}")
             return EXIT_INPUT
         write_json(f"{args.out}/study.json", res)

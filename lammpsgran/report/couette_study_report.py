@@ -898,6 +898,25 @@ def _worker_split(res) -> str:
     return ", ".join(f"{k} {v / 3600:.2f} h ({v / total:.0%})" for k, v in kinds.items() if v)
 
 
+def design_sentence(res) -> str:
+    """The design run, beside the command's default one, and the study's own note on why
+    (``--note``)."""
+    from lammpsgran.studies.couette.design import define
+    groups = res["groups"]
+    n = sum(len(g["fractions"]) * g["seeds"] for g in groups)
+    slow = sorted({g["omega"] for g in groups if g.get("slow")})
+    default = define()
+    dslow = sorted(default.slow_omegas)
+    text = (f"{n} runs in {len(groups)} groups"
+            + (f", slow wheels {', '.join(f'{w:g}' for w in slow)} rad/s" if slow else
+               ", no slow wheel")
+            + f"; the command's default design asks for {default.n_runs} runs in "
+            f"{len(default.groups())} groups"
+            + (f", its slow wheels down to {dslow[0]:g} rad/s" if dslow else ""))
+    note = str(res["spec"].get("note") or "").strip()
+    return text + (f". Why this design: {note}" if note else "")
+
+
 def facts(res) -> list[tuple[str, str]]:
     spec = res["spec"]
     runs = res["runs"]
@@ -921,6 +940,7 @@ def facts(res) -> list[tuple[str, str]]:
                             f"{spec['wall_mu']:g} in every group ([walls.contact] mu): only "
                             "the grains' friction varies across the friction scan; rough "
                             "wheels in the experiments drag the first layer"),
+        ("design", design_sentence(res)),
         ("groups", "; ".join(f"{g['name']}: {len(g['fractions'])} fractions x {g['seeds']} "
                              f"replicas, {g['duration']:.4g} s ({g['turns']:.3g} turns)"
                              for g in res["groups"])),

@@ -12,7 +12,12 @@ The layers, top to bottom (a module may import its own layer and those below):
 each method breaks; the bounds themselves, ``timestep``, sit below the engines. Every page
 lives in ``report``, above what it shows; a study takes its page writer as an argument.  The
 run-directory reader, ``rundir.reader``, sits above the scene: ``Run.scene`` is a ``Scene``;
-the format, the manifest and the lifecycle are below everything.)
+the format, the manifest and the lifecycle are below everything.  Inside ``studies``, the
+Couette study's parts are ranked too: ``design`` (options, groups) and ``analysis`` (one
+run's numbers, on a worker) at the bottom, ``results`` (the study's numbers from the
+analyses) above them, ``runs`` (Dask: submits, continues, analyses, computes the results)
+on top; the analyses it uses -- ``analysis.regime``, ``analysis.stationarity``,
+``analysis.transition`` -- are in ``analysis``, below every study.)
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ PKG = Path(__file__).resolve().parents[2] / "lammpsgran"
 # rank of each top-level part of the package: imports may only go to an equal or lower rank
 RANK = {
     "cli": 10, "testing": 9, "report": 8, "studies": 7.5, "verify": 7, "timestep.evidence": 6.8,
+    "studies.couette": 7.45, "studies.couette.runs": 7.4, "studies.couette.results": 7.3,
+    "studies.couette.design": 7.2, "studies.couette.analysis": 7.2,
     "sweep": 6.5, "analysis": 6, "engines": 5, "plan": 4, "timestep": 4, "elastic": 3,
     "setup": 2, "rundir.reader": 1.5, "scene": 1, "jinja": 0, "rundir": 0, "laws": 0, "integrators": 0, "errors": 0,
     "progress": 0, "plotting": 0, "data": 0, "_version": 0, "converters": 0,
@@ -79,8 +86,9 @@ def _graph():
 def _part(module: str) -> str:
     """The layer a module belongs to: its top-level part, or a sub-part that RANK names."""
     parts = module.split(".")
-    if len(parts) > 2 and ".".join(parts[1:3]) in RANK:
-        return ".".join(parts[1:3])
+    for depth in (4, 3):           # the longest sub-part that RANK names
+        if len(parts) >= depth and ".".join(parts[1:depth]) in RANK:
+            return ".".join(parts[1:depth])
     return parts[1] if len(parts) > 1 else "__init__"
 
 

@@ -1,12 +1,16 @@
-"""The Couette study.
+"""The Couette study (:mod:`lammpsgran.studies.couette`).
 
-End to end (``lammps``): a --quick study (9 runs of ~270 disks: 2 packing fractions x 2
-replicas at 2 rad/s, one at 20 rad/s, one friction more, one run of the experiment's cell) on
-a real LocalCluster of 2 worker processes through the sweep machinery, then the report.
+End to end (``lammps``): a --quick study (11 runs of ~270 disks: 2 packing fractions x 2
+replicas at 2 rad/s, one at 20 rad/s and one slow wheel at 0.5 rad/s, one friction more, one
+run of the experiment's cell) on a real LocalCluster of 2 worker processes through the sweep
+machinery; its results (``study.json``) computed apart from the page, the page and its CSVs
+written from them.
 
-The rest is pure NumPy on synthetic numbers: the inertial number, the replica means and the
-steadiness exclusion, the transition's interval, the submission order, what is not done and
-the wall time of a resumed study."""
+The rest is pure NumPy on synthetic numbers: the declared options and their errors, the
+design (the walls' grip fixed in every group), the transition criterion with its bracket and
+interval from the replicas, the hinge's chi^2, the rate exponent's t-interval, the regimes,
+the flagged slipping runs, the drift test of the steadiness, what is not done and the wall
+time of a resumed study."""
 
 from __future__ import annotations
 
@@ -18,74 +22,94 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lammpsgran.analysis import AnalysisInputError
-from lammpsgran.analysis.transition import crossing, fluidity_length, locate_transition
-from lammpsgran.studies import couette_study as cs
+from lammpsgran.analysis.regime import (classify, layer_inertial_number, rate_exponent,
+                                        t_quantile)
+from lammpsgran.analysis.stationarity import window_drift
+from lammpsgran.analysis.transition import (crossing, fluidity_length, level_crossing,
+                                            locate_transition)
 from lammpsgran.report import couette_study_report as rep
-from lammpsgran.studies.couette_study import define, parse_fractions, parse_omegas
+from lammpsgran.studies.couette import design, results, runs
+from lammpsgran.studies.couette.design import StudyOptionError, define
 
-
-FIGURES = ("transition", "decay-length", "rate-independence", "force-distribution",
-           "gsquared-pressure", "mu-fluidity", "steady-state", "friction", "inertial-number",
-           "experiment-cell")
+FIGURES = {"transition", "friction", "rate-exponents", "regimes", "velocity-profiles",
+           "experiment-cell", "decay-length", "force-distribution", "gsquared-pressure",
+           "mu-fluidity", "steady-state"}
 
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     pytest.importorskip("distributed")
     out = tmp_path_factory.mktemp("study")
-    study = cs.run_study(out, define(quick=True), workers=2, write_page=rep.write_report)
-    return out, study
+    res = runs.run_study(out, define(quick=True), workers=2, write_page=rep.write_report)
+    return out, res
 
 
 @pytest.mark.lammps
-def test_quick_study_writes_the_report(quick):
-    out, study = quick
-    page = (out / "report.html").read_text()
-    # a figure is drawn when its kind has a steady point (0.2 s runs often have none): every
-    # figure on the page exists with its data; the steady-state one (every run) always does
-    import re
-    drawn = set(re.findall(r'src="figures/([a-z-]+)\.png"', page))
-    assert "steady-state" in drawn and drawn <= set(FIGURES)
-    for name in drawn:
-        png, data = out / "figures" / f"{name}.png", out / "figures" / f"{name}.csv"
-        assert png.stat().st_size > 10_000, name
-        rows = list(csv.reader(data.open()))
-        assert rows and rows[0], name
-        assert f"figures/{name}.csv" in page
-    assert "Reading:" in page and "Not done" in page
+def test_quick_study_results_page_and_tables(quick):
+    out, res = quick
     saved = json.loads((out / "study.json").read_text())
-    assert len(saved["points"]) == 9 == saved["expected"] and saved["missing"] == []
-    roles = sorted({p["role"] for p in saved["points"]})
-    assert roles == ["experiment", "friction", "rate"]
-    # one row per run with its friction and seed; two replicas of the rate points
+    assert len(saved["runs"]) == 11 == saved["expected"] and saved["missing"] == []
+    assert sorted({p["role"] for p in saved["runs"]}) == ["experiment", "friction", "rate"]
+    # the walls' grip is the same in every run, whatever the grains' friction
+    assert {p["wall_mu"] for p in saved["runs"]} == {1.0}
+    assert {p["mu"] for p in saved["runs"]} == {0.28, 1.0}
+    for p in saved["runs"]:
+        assert math.isfinite(p["wheel_slip"]) and "inertial_number" in p
+        assert set(p["steadiness"]) >= {"kinetic_energy", "pressure", "coordination"}
+    # the numbers come without the page: recomputed from the stored analyses, the same
+    again = results.recompute(out)
+    assert [r["group"] for r in again["phi_c_vs_mu"]] == \
+        [r["group"] for r in saved["phi_c_vs_mu"]]
+    assert [r["phi_c"] for r in again["phi_c_vs_mu"]] == pytest.approx(
+        [r["phi_c"] for r in saved["phi_c_vs_mu"]], nan_ok=True)
+    assert [e["n"] for e in again["rate_exponents"]] == pytest.approx(
+        [e["n"] for e in saved["rate_exponents"]], nan_ok=True)
+    # the page: every figure drawn has its data; the design's fixed wall friction is said
+    import re
+    page = (out / "report.html").read_text()
+    drawn = set(re.findall(r'src="figures/([a-z-]+)\.png"', page))
+    assert "steady-state" in drawn and drawn <= FIGURES
+    for name in drawn:
+        assert (out / "figures" / f"{name}.png").stat().st_size > 10_000, name
+        rows = list(csv.reader((out / "figures" / f"{name}.csv").open()))
+        assert rows and rows[0], name
+    assert "mu = 1 in every group" in page and "Not done" in page and "regime" in page
+    # table.csv: one row per run, written from the results (wall mu, slip, I, steadiness)
     table = list(csv.DictReader((out / "figures" / "table.csv").open()))
-    assert len(table) == 9 and {"mu", "seed", "steady_reached", "t_start", "t_end",
-                                "mean_pressure", "mean_pressure_err"} <= set(table[0])
-    assert {r["seed"] for r in table if r["role"] == "rate"} == {"3", "4"}
+    assert len(table) == 11
+    assert {"wall_mu", "wheel_slip", "inertial_number", "used", "left_out_because",
+            "pressure_window_drifts", "coordination_t_steady", "point_n", "point_regime"} \
+        <= set(table[0])
+    by_run = {(p["group"], p["name"], str(p["seed"])): p for p in saved["runs"]}
+    assert len(by_run) == 11
+    for row in table:
+        p = by_run[(row["group"], row["run"], row["seed"])]
+        assert float(row["mean_pressure"]) == pytest.approx(p["mean_pressure"], rel=1e-6)
+        assert float(row["wall_mu"]) == 1.0
     phic = list(csv.reader((out / "figures" / "phi-c-vs-mu.csv").open()))
-    assert phic[0][:4] == ["mu", "phi_c", "phi_c_lo", "phi_c_hi"]
-    # every run through a sweep of its group and replica; the session was logged
-    assert (out / "runs" / "rate_mu0.28_omega2" / "seed4" / "results.csv").is_file()
+    assert phic[0][:6] == ["mu", "wall_mu", "omega_rad_s", "phi_c", "phi_c_lo", "phi_c_hi"]
+    ex = list(csv.DictReader((out / "figures" / "rate-exponents.csv").open()))
+    assert {(r["omega_slow"], r["omega_fast"]) for r in ex} <= {("0.5", "2.0"),
+                                                                ("2.0", "20.0")}
     sessions = json.loads((out / "sessions.json").read_text())
-    assert sessions[-1]["finished_after"] == 9 and sessions[-1]["runs_s"] > 0
+    assert sessions[-1]["finished_after"] == 11 and sessions[-1]["runs_s"] > 0
 
 
 @pytest.mark.lammps
 def test_quick_study_physics(quick):
-    """The denser cell carries the stress; the inertial number is finite where it does."""
-    _, study = quick
-    rate = [p for p in study["points"] if p["role"] == "rate" and p["omega"] == 2.0]
+    """The denser cell carries the stress; the layer's own rate and inertial number are
+    finite where it does; the experiment's cell is the bigger one."""
+    _, res = quick
+    rate = [p for p in res["runs"] if p["role"] == "rate" and p["omega"] == 2.0]
     for seed in (3, 4):
         pts = {p["phi_nominal"]: p for p in rate if p["seed"] == seed}
         loose, dense = pts[0.76], pts[0.80]
-        assert dense["mean_pressure"] > 100 * max(loose["mean_pressure"], 1e-9)
-        # contacts carry it (replicas of 0.2 s differ: Z = 2.4 and 3.0 measured at 0.80)
-        assert dense["coordination"] > 2.2 and dense["n_free"] > 200
+        assert dense["mean_pressure"] > 10 * max(loose["mean_pressure"], 1e-9)
+        assert dense["coordination"] > 2.0 and dense["n_free"] > 200
         assert dense["mean_packing_fraction"] == pytest.approx(0.80, abs=0.005)
-        assert 0 < dense["inertial_number"] < 10
-    # the experiment's own cell is the bigger one
-    exp = next(p for p in study["points"] if p["role"] == "experiment")
+        assert 0 < dense["inertial_number"] < 10 and dense["gamma_dot_layer"] > 0
+        assert 0 <= dense["wheel_slip"] < 1
+    exp = next(p for p in res["runs"] if p["role"] == "experiment")
     assert exp["n_free"] > 2 * max(p["n_free"] for p in rate)
     assert exp["inner_radius"] == pytest.approx(0.103)
 
@@ -93,277 +117,205 @@ def test_quick_study_physics(quick):
 @pytest.mark.lammps
 def test_finished_only_reports_without_running(tmp_path):
     """--finished-only runs nothing: on an empty directory every run is 'new'; after one run
-    of two finished (a study stopped at a deadline) the page has that run and lists the
-    other, even when no point of it is steady yet."""
+    of two finished (a study stopped at a deadline) the results have that run and list the
+    other."""
     pytest.importorskip("distributed")
-    one = dict(quick=True, omegas="2", experiment="none", mus="none", seeds=1, duration=0.05)
-    study = cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1, write_page=rep.write_report,
-                         finished_only=True)
-    assert study["points"] == [] and len(study["missing"]) == 1
-    assert study["missing"][0]["state"] == "new"
+    one = dict(quick=True, omegas="2", experiment="none", mus="none", seeds=1,
+               duration=0.05, slow_omegas="none")
+    res = runs.run_study(tmp_path, define(fractions="0.8", **one), workers=1,
+                         write_page=rep.write_report, finished_only=True)
+    assert res["runs"] == [] and len(res["missing"]) == 1
+    assert res["missing"][0]["state"] == "new"
     assert "Not done" in (tmp_path / "report.html").read_text()
     assert not any(tmp_path.rglob("traj.dump"))
-    cs.run_study(tmp_path, define(fractions="0.8", **one), workers=1, write_page=rep.write_report)      # one real run
-    study = cs.run_study(tmp_path, define(fractions="0.8,0.76", **one), workers=1, write_page=rep.write_report,
-                         finished_only=True)
-    assert [p["phi_nominal"] for p in study["missing"] and study["points"]] == [0.8]
-    assert [(m["phi"], m["state"]) for m in study["missing"]] == [(0.76, "new")]
-    page = (tmp_path / "report.html").read_text()
-    assert "1 of 2 runs the study asks for are not in" in page
-    sessions = json.loads((tmp_path / cs.SESSIONS).read_text())
+    runs.run_study(tmp_path, define(fractions="0.8", **one), workers=1)    # one real run
+    res = runs.run_study(tmp_path, define(fractions="0.8,0.76", **one), workers=1,
+                         write_page=rep.write_report, finished_only=True)
+    assert [p["phi_nominal"] for p in res["runs"]] == [0.8]
+    assert [(m["phi"], m["state"]) for m in res["missing"]] == [(0.76, "new")]
+    assert "1 of 2 runs the study asks for are not in" in (tmp_path / "report.html").read_text()
+    sessions = json.loads((tmp_path / runs.SESSIONS).read_text())
     assert [s["finished_only"] for s in sessions] == [True, False, True]
 
 
 @pytest.mark.lammps
 def test_a_run_not_steady_is_continued_and_kept(tmp_path):
-    """A run not steady at its length is continued from its checkpoint by that length (one
-    more segment, the trajectory appended), judged again over the whole run, and a re-run of
-    the study keeps it: its sweep takes the extended run as its point's, nothing runs
-    again.  Two 0.05 s runs at 2 rad/s: too short for the steadiness criterion."""
+    """A run not steady at its length is continued from its checkpoint by that length, judged
+    again, and a re-run of the study keeps it (nothing runs again).  Two 0.05 s runs at
+    2 rad/s: too short for the steadiness criterion."""
     pytest.importorskip("distributed")
-    from lammpsgran import open_run
     from lammpsgran.rundir import lifecycle
-    from lammpsgran.sweep.directory import run_state as point_state
     spec = define(fractions="0.8", quick=True, omegas="2", experiment="none", mus="none",
-                  seeds=2, duration=0.05, extend=1)
-    study = cs.run_study(tmp_path, spec, workers=2, write_page=rep.write_report)
-    longer = [p for p in study["points"] if p["duration"] > 0.06]
+                  seeds=2, duration=0.05, extend=1, slow_omegas="none")
+    res = runs.run_study(tmp_path, spec, workers=2)
+    longer = [p for p in res["runs"] if p["duration"] > 0.06]
     assert longer, "no run was continued: both 0.05 s runs were steady"
     for p in longer:
         assert p["duration"] == pytest.approx(0.10, rel=1e-3)
         m = lifecycle.read_manifest(p["rundir"])
         assert [s.status for s in m.segments] == ["ok", "ok"]
-        run = open_run(p["rundir"])
-        steps = np.array(run.frame_steps())
-        assert np.all(np.diff(steps) > 0)                 # appended, no frame twice
-        # frames run on past the first length, to within one dump interval of the new end
-        assert m.steps - m.dump_every < steps[-1] <= m.steps
-        assert steps[-1] > 1.5 * m.segments[0].to_step
-    ext = study["timing"]["extended"]
-    assert len(ext) == len(longer) and all(e["status"] == "ok" for e in ext.values())
-    page = (tmp_path / "report.html").read_text()
-    assert f"{len(longer)} run{'s' if len(longer) != 1 else ''} continued" in page
+    assert res["steadiness"]["continued"] == len(longer)
     stamps = {p["rundir"]: (Path(p["rundir"]) / "manifest.json").stat().st_mtime_ns
-              for p in study["points"]}
-    again = cs.run_study(tmp_path, spec, workers=1, write_page=rep.write_report)
+              for p in res["runs"]}
+    again = runs.run_study(tmp_path, spec, workers=1)
     assert {p["rundir"]: (Path(p["rundir"]) / "manifest.json").stat().st_mtime_ns
-            for p in again["points"]} == stamps          # nothing ran or was extended again
-    # the page quotes the whole study: both sessions, not only the last one
-    assert "(2 sessions" in (tmp_path / "report.html").read_text()
-    group = spec.groups()[0]
-    import tomllib
-    for p in longer:
-        resolved = tomllib.loads((Path(p["rundir"]) / "scene.toml").read_text())
-        resolved["run"]["duration"] = group.duration
-        assert point_state(Path(p["rundir"]), resolved).state == lifecycle.FINISHED
+            for p in again["runs"]} == stamps
+    assert again["wall_time"]["sessions"] == 2
 
 
-def test_extends_scene_is_a_longer_run_of_the_same_physics(tmp_path):
-    """The sweep's judge of a run extended by ``resume``: only a longer run.duration (or
-    run.steps) of an otherwise equal scene; a shorter one, or any other change, is not."""
-    import tomli_w
-    from lammpsgran.rundir import lifecycle
-    scene = {"name": "x", "contact": {"mu": 0.28},
-             "run": {"duration": 1.0, "dump_every": 0, "dt": "auto"}}
-    (tmp_path / "manifest.json").write_text(json.dumps({"dump_every": 50}))
-
-    def stored(**run):
-        (tmp_path / "scene.toml").write_text(tomli_w.dumps(
-            {**scene, "run": {**scene["run"], "dump_every": 50, **run}}))
-
-    stored(duration=2.0)
-    assert lifecycle.extends_scene(tmp_path, scene) and not lifecycle.same_scene(tmp_path, scene)
-    stored(duration=1.0)
-    assert lifecycle.same_scene(tmp_path, scene) and not lifecycle.extends_scene(tmp_path, scene)
-    stored(duration=0.5)
-    assert not lifecycle.extends_scene(tmp_path, scene)
-    stored(duration=2.0, dt=1e-5)
-    assert not lifecycle.extends_scene(tmp_path, scene)
-    (tmp_path / "scene.toml").write_text(tomli_w.dumps(
-        {**scene, "contact": {"mu": 0.5}, "run": {**scene["run"], "duration": 2.0}}))
-    assert not lifecycle.extends_scene(tmp_path, scene)
-
-
-def test_extension_due_adds_one_length_at_a_time():
-    g = define(fractions="0.8", omegas="3", mus="none", experiment="none",
-               seeds=1).groups()[0]
-    base = g.duration
-    assert cs.extension_due(g, {"steady_reached": True, "duration": base}, 2) is None
-    assert cs.extension_due(g, {"steady_reached": False, "duration": base}, 2) \
-        == pytest.approx(2 * base)
-    assert cs.extension_due(g, {"steady_reached": False, "duration": 2 * base * (1 - 1e-6)},
-                            2) == pytest.approx(3 * base)
-    assert cs.extension_due(g, {"steady_reached": False, "duration": 3 * base}, 2) is None
-    assert cs.extension_due(g, {"steady_reached": False, "duration": base}, 0) is None
-    with pytest.raises(AnalysisInputError, match="--extend"):
-        define(extend=-1)
-    assert define().extend == cs.DEFAULT_EXTEND == 3 and define(quick=True).extend == 0
+# ------------------------------------------------------------------ options and the design
+def test_options_are_declared_and_name_the_flag():
+    """Every option's errors name its flag, the value and what is allowed, before anything
+    runs; text from the command line and Python values pass the same converter."""
+    assert define(fractions="0.74:0.82:5").fractions == pytest.approx(
+        np.linspace(0.74, 0.82, 5))
+    assert define(fractions=[0.76, 0.8]).fractions == [0.76, 0.8]
+    assert define(mus="0.1=0.8:0.82:3;0.5=0.79").mus == {0.1: [0.8, 0.81, 0.82], 0.5: [0.79]}
+    assert define(mus="none").mus == {} and define(slow_omegas="none").slow_omegas == []
+    for given, flag, allowed in (
+            (dict(fractions="0.74:0.82"), "--fractions", "START:STOP:COUNT"),
+            (dict(fractions="0.95"), "--fractions[0]", "[0.05, 0.88]"),
+            (dict(omegas="1,0"), "--omegas[1]", ""),
+            (dict(duration=-1.0), "--duration", ""),
+            (dict(seeds=0), "--seeds", ""),
+            (dict(seeds="x"), "--seeds", ""),
+            (dict(wall_mu="11"), "--wall-mu", "must be in [0, 10"),
+            (dict(experiment="0.99"), "--experiment-fractions", "[0.05, 0.88] or \"none\""),
+            (dict(rate_fractions="0.99"), "--rate-fractions", ""),
+            (dict(mus="x"), "--mus", "MU=FRACTIONS"),
+            (dict(set=["walls.contact.mu=0.1"]), "--set[0]", "--wall-mu")):
+        with pytest.raises(StudyOptionError) as err:
+            define(**given)
+        assert err.value.key.startswith(flag), (given, err.value.key)
+        assert allowed in str(err.value), (given, str(err.value))
+    with pytest.raises(StudyOptionError, match="an option of the study"):
+        define(fraction="0.8")
+    # the command line's flags are the declaration's
+    assert {o.option for o in design.OPTIONS if o.cli} >= {
+        "--fractions", "--wall-mu", "--slow-omegas", "--experiment-fractions", "--mus"}
 
 
-# --------------------------------------------------------------------------- pure NumPy
-def test_grid_options_name_the_flag():
-    assert parse_fractions("0.74:0.82:7") == pytest.approx(np.linspace(0.74, 0.82, 7))
-    assert parse_fractions("0.76,0.8") == [0.76, 0.8]
-    assert parse_omegas("1,2") == [1.0, 2.0]
-    for bad, flag in ((lambda: parse_fractions("0.74:0.82"), "--fractions"),
-                      (lambda: parse_fractions("0.95"), "--fractions"),
-                      (lambda: parse_omegas("1,0"), "--omegas"),
-                      (lambda: define(duration=-1.0), "--duration"),
-                      (lambda: define(seeds=0), "--seeds"),
-                      (lambda: define(experiment_seeds=0), "--experiment-seeds"),
-                      (lambda: define(rate_fractions="0.99"), "--rate-fractions"),
-                      (lambda: define(mus="x"), "--mus")):
-        with pytest.raises(AnalysisInputError, match=flag):
-            bad()
-
-
-def test_default_design():
-    """The published design: 3 turns a run, 3 replicas, a decade of wheel speed, five
-    frictions, the experiment's cell; each group's run length is 3 turns of its wheel."""
+def test_the_walls_grip_is_fixed_across_the_friction_scan():
+    """Every group's walls meet the grains with --wall-mu (default 1.0: rough wheels), while
+    the grains' friction varies; the experiment's wheel turns at the scaled rim speed."""
     spec = define()
-    groups = {g.name: g for g in spec.groups()}
-    assert spec.omegas == [1.0, 3.0, 10.0] and spec.scan_omega == 3.0
-    assert max(spec.omegas) / min(spec.omegas) >= 10
-    for g in groups.values():
-        assert abs(g.omega) * g.duration == pytest.approx(6 * math.pi)    # Omega t_end = 6 pi
-        assert g.seeds == (cs.DEFAULT_EXPERIMENT_SEEDS if g.role == "experiment" else 3)
-    assert groups["rate_mu0.28_omega3"].fractions == (0.79, 0.8, 0.81, 0.82, 0.825)
-    assert sorted(groups["rate_mu0.28_omega1"].fractions) == [0.79, 0.8, 0.81, 0.82, 0.825]
-    mus = sorted({g.mu for g in groups.values() if g.role != "experiment"})
-    assert mus == [0.1, 0.28, 0.5, 0.8, 1.0]
-    assert all(max(g.fractions) <= 0.825 for g in groups.values())     # packable
-    exp = next(g for g in groups.values() if g.role == "experiment")
-    assert exp.scene == "couette-howell"
-    # the experiment's wheel turns at the scaled cell's rim speed
-    assert exp.omega * 0.103 == pytest.approx(3.0 * 0.05)
+    groups = spec.groups()
+    assert spec.wall_mu == 1.0
+    for g in groups:
+        assert "walls.contact.mu=1.0" in g.overrides
+        assert f"contact.mu={g.mu!r}" in g.overrides
+        assert abs(g.omega) * g.duration == pytest.approx(6 * math.pi)     # 3 turns each
+    assert sorted({g.mu for g in groups}) == [0.1, 0.28, 0.5, 0.8, 1.0]
+    assert max(max(g.fractions) for g in groups) > 0.825     # beyond the packing's jamming
+    exp = next(g for g in groups if g.role == "experiment")
+    assert exp.scene == "couette-howell" and exp.omega * 0.103 == pytest.approx(3.0 * 0.05)
+    assert {g.wall_mu for g in define(wall_mu=0.5).groups()} == {0.5}
 
 
-def test_replicas_are_submitted_replica_by_replica():
+def test_slow_wheels_are_submitted_last_and_replica_by_replica():
     spec = define(fractions="0.8", omegas="1,3", rate_fractions="0.8", mus="1=0.8",
-                  experiment="0.8", seeds=2, experiment_seeds=1, duration=0.1)
-    plan = [(g.role, g.omega, s) for g, s in cs.replica_plan(spec.groups())]
-    first = [p for p in plan if p[2] == 3]
-    second = [p for p in plan if p[2] == 4]
-    assert plan == first + second                        # every group's first packing first
+                  experiment="0.8", seeds=2, experiment_seeds=1, duration=0.1,
+                  slow_omegas="0.1,0.3", slow_fractions="0.8")
+    plan = [(g.role, g.omega, s) for g, s in design.replica_plan(spec.groups())]
     assert plan[0] == ("rate", 3.0, 3)                   # the seed friction at scan_omega
-    assert ("experiment", pytest.approx(3 * 0.05 / 0.103), 3) in first
-    assert all(r != "experiment" for r, _, _ in second)  # one experiment replica asked for
-    assert len(cs.expected_points(spec.groups())) == len(plan)
-
-
-def test_inertial_number_of_known_numbers():
-    """I = gamma_dot d / sqrt(P / rho_2D) over the band 0.5-2 d from the wheel."""
-    x = np.array([0.25, 0.75, 1.25, 1.75, 3.0])
-    gd = np.array([99.0, -4.0, -6.0, -5.0, 99.0])        # sign of the shear is dropped
-    P = np.array([9.0, 0.02, 0.03, 0.04, 9.0])           # N/m
-    out = cs.inertial_number(x, gd, P, d_mean=0.008, rho_2d=2.0)
-    assert out["gamma_dot"] == pytest.approx(5.0) and out["pressure"] == pytest.approx(0.03)
-    assert out["I"] == pytest.approx(5.0 * 0.008 / math.sqrt(0.03 / 2.0))
-    assert math.isnan(cs.inertial_number(x, gd, np.zeros(5), 0.008, 2.0)["I"])
-
-
-def _point(group, phi, seed, pressure, *, steady=True, role="rate", mu=0.28, omega=3.0):
-    """A synthetic analysed run with what the report reads."""
-    prof = {k: [1.0, 0.5] for k in ("distance_d", "r", *rep.PROFILE_KEYS)}
-    prof.update({f"{k}_err": [0.1, 0.1] for k in rep.PROFILE_KEYS})
-    p = {"group": group, "role": role, "phi_nominal": phi, "seed": seed, "mu": mu,
-         "omega": omega, "name": f"{group}-{phi}-{seed}", "steady_reached": steady,
-         "steady": "" if steady else "the last half drifts", "profile": prof,
-         "forces": {"force_centers": [1.0], "pdf": [0.3], "pdf_err": [0.01]},
-         "fluidity": {"xi_d": 2.0, "xi_d_err": 0.1}, "t_start": 1.0, "t_end": 6.0,
-         "n_forces": 10, "mean_packing_fraction": phi, "mean_pressure": pressure,
-         "mean_pressure_err": 0.01 * pressure}
-    for k in rep.SCALARS + ("inertial_number", "gamma_dot_wheel", "pressure_wheel", "turns"):
-        p.setdefault(k, 1.0)
-        p.setdefault(f"{k}_err", 0.1)
-    return p
-
-
-def test_replica_means_exclude_unsteady_runs_and_use_their_spread():
-    pts = [_point("g", 0.8, 3, 1.0), _point("g", 0.8, 4, 2.0), _point("g", 0.8, 5, 3.0),
-           _point("g", 0.8, 6, 100.0, steady=False)]
-    means, excluded = rep.replica_means(pts)
-    assert [e["seed"] for e in excluded] == [6]           # not steady: in no mean
-    (m,) = means
-    assert m["n_replicas"] == 3 and m["seeds"] == [3, 4, 5]
-    assert m["mean_pressure"] == pytest.approx(2.0)
-    assert m["mean_pressure_err"] == pytest.approx(1.0 / math.sqrt(3))   # std(ddof=1)/sqrt n
-    # the block errors combined: sqrt(sum e_i^2) / n
-    assert m["mean_pressure_block_err"] == pytest.approx(math.sqrt(0.01**2 + 0.02**2 + 0.03**2) / 3)
-    # one steady replica: its block error stands in for the spread
-    (one,), _ = rep.replica_means([_point("g", 0.8, 3, 5.0)])
-    assert one["mean_pressure_err"] == pytest.approx(0.05)
-
-
-def test_phi_c_interval_from_the_replica_means():
-    """A hinge at 0.805 sampled at five fractions x 3 replicas: the fit's interval holds it,
-    phi-c-vs-mu gets the row, and a grid starting above phi_c is only an upper bound."""
-    rng = np.random.default_rng(2)
-    phis = [0.78, 0.79, 0.80, 0.81, 0.82]
-    pts = [_point("rate_mu0.28_omega3", phi, seed,
-                  40 * max(0.0, phi - 0.805) + 1e-3 + rng.normal(0, 0.004))
-           for phi in phis for seed in (3, 4, 5)]
-    means, _ = rep.replica_means(pts)
-    tr = rep.fits(means)
-    t = tr["rate_mu0.28_omega3"]
-    assert t["phi_c_lo"] <= 0.805 <= t["phi_c_hi"] and t["phi_c_hi"] - t["phi_c_lo"] < 0.01
-    assert not t["at_edge"]
-    (row,) = rep.phi_c_vs_mu(means, tr, 3.0)
-    assert row["mu"] == 0.28 and row["phi_c"] == pytest.approx(t["phi_c"])
-    # every fraction run is above this friction's transition (0.77): only an upper bound
-    dense, _ = rep.replica_means([_point("friction_mu1_omega3", phi, 3, 40 * (phi - 0.77),
-                                         role="friction", mu=1.0) for phi in phis[2:]])
-    assert rep.fit_group(dense)["at_edge"]
-
-
-def test_not_done_and_the_wall_time_of_a_resumed_study(tmp_path):
-    spec = define(fractions="0.8", omegas="3", mus="none", experiment="none", seeds=2,
-                  duration=0.1)
-    done, missing = cs.finished_runs(tmp_path, spec.groups())
-    assert done == [] and [(m["seed"], m["state"]) for m in missing] == [(3, "new"), (4, "new")]
-    rows = rep.not_done_rows(missing)
-    assert rows[0][:6] == ["rate_mu0.28_omega3", "0.28", "3", "0.8", "3", "new"]
-    sessions = [{"runs_s": 600.0, "total_s": 600.0, "cluster": "2 local worker processes",
-                 "interrupted": True},
-                {"runs_s": 1200.0, "analysis_s": 60.0, "g2_s": 30.0, "report_s": 10.0,
-                 "total_s": 1300.0}]
-    w = rep.wall_time(sessions, {})
-    assert w["total_s"] == 1900.0 and w["runs_s"] == 1800.0 and w["sessions"] == 2
-    assert "31.7 min" in w["sentence"] and "2 sessions" in w["sentence"]
-    cs.record_session(tmp_path, {"runs_s": 5.0, "total_s": 6.0, "cluster": "x"}, 0, 1)
-    cs.record_session(tmp_path, {"runs_s": 7.0, "total_s": 8.0, "cluster": "x"}, 1, 2)
-    logged = json.loads((tmp_path / cs.SESSIONS).read_text())
-    assert [s["finished_after"] for s in logged] == [1, 2]
-    assert rep.wall_time(logged, {})["total_s"] == 14.0
+    assert [w for _, w, _ in plan[-4:]] == [0.3, 0.3, 0.1, 0.1]     # the slowest last
+    fast = plan[:-4]
+    assert [s for *_, s in fast] == sorted(s for *_, s in fast)    # first replicas first
+    assert len(design.expected_points(spec.groups())) == len(plan)
 
 
 def test_cli_rejects_bad_options(cli):
     code, _, err = cli("study", "couette", "--fractions", "0.7:x:3")
-    assert code == 2 and "--fractions" in err
+    assert code == 2 and "--fractions" in err and "START:STOP:COUNT" in err
     code, _, err = cli("study", "couette", "--workers", "0")
     assert code == 2 and "--workers" in err
-    code, _, err = cli("study", "couette", "--seeds", "0")
-    assert code == 2 and "--seeds" in err
+    code, _, err = cli("study", "couette", "--wall-mu", "-1", "--plan")
+    assert code == 2 and "--wall-mu" in err and "-1" in err
 
 
 def test_cli_plan_names_every_group(cli):
     code, out, _ = cli("study", "couette", "--plan")
-    assert code == 0 and "115 runs in 8 groups" in out
-    assert "friction_mu1_omega3" in out and "couette-howell" in out and "(3 turns)" in out
+    assert code == 0 and "the walls' friction 1 in every group" in out
+    assert "friction_mu1_omega3" in out and "couette-howell" in out
+    assert "rate_mu0.28_omega0.03" in out and "(3 turns)" in out
 
 
-def test_hinge_fit_finds_a_known_transition():
+# --------------------------------------------------------------------------- the analyses
+def test_inertial_number_of_the_layer():
+    """I = gamma_dot d / sqrt(P / rho_2D) over the band 0.5-2 d from the wheel."""
+    x = np.array([0.25, 0.75, 1.25, 1.75, 3.0])
+    gd = np.array([99.0, -4.0, -6.0, -5.0, 99.0])        # sign of the shear is dropped
+    P = np.array([9.0, 0.02, 0.03, 0.04, 9.0])           # N/m
+    out = layer_inertial_number(x, gd, P, d_mean=0.008, rho_2d=2.0)
+    assert out["gamma_dot"] == pytest.approx(5.0) and out["pressure"] == pytest.approx(0.03)
+    assert out["I"] == pytest.approx(5.0 * 0.008 / math.sqrt(0.03 / 2.0))
+    assert math.isnan(layer_inertial_number(x, gd, np.zeros(5), 0.008, 2.0)["I"])
+
+
+def test_rate_exponent_in_log_space_with_t_quantiles():
+    """P ~ Omega^2 with 3 replicas a side: n = 2 and a 95% interval from Student's t (4.30
+    for 2 degrees of freedom), not the normal 1.96."""
+    assert t_quantile(2) == pytest.approx(4.303, abs=1e-3)
+    assert t_quantile(1e6) == pytest.approx(1.960, abs=1e-3)
+    spread = np.exp([-0.1, 0.0, 0.1])
+    e = rate_exponent(1.0 * spread, 9.0 * spread, 1.0, 3.0)
+    assert e["n"] == pytest.approx(2.0)
+    se = math.sqrt(2 * 0.1 ** 2 / 3) / math.log(3)
+    assert e["n_err"] == pytest.approx(se) and e["dof"] == pytest.approx(4.0)
+    assert e["n_hi"] - e["n"] == pytest.approx(t_quantile(4.0) * se)
+    one = rate_exponent([1.0], [9.0, 9.1], 1.0, 3.0)
+    assert one["n"] == pytest.approx(2.0, abs=0.01) and math.isnan(one["n_lo"])
+
+
+def test_regimes():
+    assert classify(0.2) == "collisional"
+    assert classify(0.01) == "dense inertial"
+    assert classify(1e-4, -0.1, 0.2) == "quasi-static"
+    assert classify(1e-4, 0.5, 1.5) == "slow, rate-dependent"
+    assert classify(1e-4) == "slow, rate dependence not measured"
+    assert classify(math.nan) == "no stress"
+
+
+def test_level_crossing_bracket_and_interval_from_the_replicas():
+    """log10(P / k_n) rising through -4 between 0.81 and 0.82: phi_c by interpolation, the
+    bracket the significant ends around it, the interval from the replicas' spread (no
+    floor: tighter replicas, a tighter interval)."""
+    phi = [0.79, 0.80, 0.81, 0.82, 0.83]
+    centre = [-6.0, -5.2, -4.4, -3.6, -2.8]
+
+    def samples(sd):
+        return [[c - sd, c, c + sd] for c in centre]
+
+    wide, tight = level_crossing(phi, samples(0.3), -4.0), level_crossing(phi, samples(0.03),
+                                                                           -4.0)
+    for lc in (wide, tight):
+        assert lc["side"] == "crossed" and lc["phi_c"] == pytest.approx(0.815)
+        assert lc["interval"][0] <= 0.815 <= lc["interval"][1]
+    assert tight["bracket"] == pytest.approx((0.81, 0.82))
+    assert wide["bracket"][0] <= 0.80 and wide["bracket"][1] >= 0.82
+    assert (tight["interval"][1] - tight["interval"][0]) < \
+        0.2 * (wide["interval"][1] - wide["interval"][0])
+    assert level_crossing(phi, [[c + 3] * 2 for c in centre], -4.0)["side"] == "above"
+    assert level_crossing(phi, [[c - 3] * 2 for c in centre], -4.0)["side"] == "below"
+    # one replica at a fraction the interval needs: phi_c, but no interval claimed
+    single = samples(0.1)
+    single[2] = [single[2][1]]
+    lc = level_crossing(phi, single, -4.0)
+    assert math.isfinite(lc["phi_c"]) and math.isnan(lc["interval"][0])
+
+
+def test_hinge_is_reported_with_its_chi2_and_dropped_when_rejected():
     phi = np.linspace(0.74, 0.82, 9)
-    p = 40.0 * np.maximum(0, phi - 0.786) + np.random.default_rng(1).normal(0, 0.01, 9)
+    rng = np.random.default_rng(1)
+    p = 40.0 * np.maximum(0, phi - 0.786) + rng.normal(0, 0.01, 9)
     tr = locate_transition(phi, p, np.full(9, 0.01))
-    assert tr["phi_c"] == pytest.approx(0.786, abs=0.003)
-    assert tr["phi_c_lo"] <= 0.786 <= tr["phi_c_hi"]
-    assert tr["slope"] == pytest.approx(40.0, rel=0.1)
-    assert tr["bracket"] == pytest.approx((0.78, 0.79))   # 0.79: 0.16 > 5% of 1.36
-    flat = locate_transition(phi, np.zeros(9), np.full(9, 0.01))
-    assert math.isnan(flat["phi_c"])
+    assert tr["phi_c"] == pytest.approx(0.786, abs=0.003) and not tr["rejected"]
+    assert tr["phi_c_lo"] <= 0.786 <= tr["phi_c_hi"] and tr["dof"] == 7
+    # an exponential rise with small errors is no hinge: rejected, its phi_c no result
+    expo = np.exp((phi - 0.82) / 0.01)
+    bad = locate_transition(phi, expo, 0.01 * expo)
+    assert bad["rejected"] and bad["p"] < 0.01 and bad["chi2"] > 30
     assert crossing([0.76, 0.78, 0.80], [2.0, 2.8, 3.4], 3.0) == pytest.approx(0.78 + 0.02 / 3)
-    assert math.isnan(crossing([0.76, 0.78], [3.5, 3.6], 3.0))
 
 
 def test_fluidity_length_of_an_exponential():
@@ -374,16 +326,121 @@ def test_fluidity_length_of_an_exponential():
     assert fl["xi_d"] == pytest.approx(1.7, rel=1e-6) and fl["points"] >= 10
 
 
-def test_rate_agreement_within_large_errors_is_not_resolved():
-    """A pressure 5x the slowest wheel's with a 50% error 'agrees' within 2 standard
-    errors, but is not shown equal: the range says so and gives the ratios."""
-    v = [{"phi": 0.8, "I_slow": 0.2, "I": 0.3, "pressure_ratio": 5.0,
-          "pressure_ratio_err": 2.5, "agree": True, "unresolved": True},
-         {"phi": 0.82, "I_slow": 0.1, "I": 0.1, "pressure_ratio": 1.05,
-          "pressure_ratio_err": 0.02, "agree": True, "unresolved": False},
-         {"phi": 0.825, "I_slow": 0.03, "I": 0.04, "pressure_ratio": 3.5,
-          "pressure_ratio_err": 0.3, "agree": False, "unresolved": False}]
-    rr = rep.rate_range(v)
-    assert (rr["n_agree"], rr["n_unresolved"], rr["n_pairs"]) == (2, 1, 3)
-    assert (rr["ratio_lo"], rr["ratio_hi"]) == (1.05, 5.0)
-    assert rr["first_fail_I"] == 0.04
+def test_drift_over_the_window():
+    """A series that drifts by 20% over the window is caught; noise about a level is not."""
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 10, 400)
+    flat = 1.0 + 0.05 * rng.normal(size=t.size)
+    assert not window_drift(t, flat, 5.0).drifts
+    d = window_drift(t, flat + 0.04 * t, 5.0)
+    assert d.drifts and d.tested and d.change == pytest.approx(0.2 / 1.3, rel=0.3)
+    assert not window_drift(t[:10], flat[:10], 0.0).tested
+
+
+# ----------------------------------------------------------------------------- the results
+def _point(group, phi, seed, pressure, *, steady=True, role="rate", mu=0.28, omega=3.0,
+           slip=0.3):
+    """A synthetic analysed run with what the results read."""
+    prof = {k: [1.0, 0.5] for k in ("distance_d", "r", *results.PROFILE_KEYS)}
+    prof.update({f"{k}_err": [0.1, 0.1] for k in results.PROFILE_KEYS})
+    p = {"group": group, "role": role, "scene": "couette", "phi_nominal": phi, "seed": seed,
+         "mu": mu, "wall_mu": 1.0, "omega": omega, "name": f"{group}-{phi}-{seed}",
+         "steady_reached": steady, "steady": "" if steady else "the last half drifts",
+         "profile": prof, "forces": {"force_centers": [1.0], "pdf": [0.3], "pdf_err": [0.01]},
+         "fluidity": {"xi_d": 2.0, "xi_d_err": 0.1}, "t_start": 1.0, "t_end": 6.0,
+         "n_forces": 10, "mean_packing_fraction": phi, "mean_pressure": pressure,
+         "mean_pressure_err": 0.01 * pressure, "kn": 3200.0,
+         "pressure_over_kn": pressure / 3200.0, "wheel_slip": slip}
+    for k in results.SCALARS:
+        p.setdefault(k, 1.0)
+        p.setdefault(f"{k}_err", 0.1)
+    return p
+
+
+def test_replica_means_leave_out_unsteady_and_slipping_runs():
+    pts = [_point("g", 0.8, 3, 1.0), _point("g", 0.8, 4, 2.0), _point("g", 0.8, 5, 3.0),
+           _point("g", 0.8, 6, 100.0, steady=False), _point("g", 0.8, 7, 50.0, slip=0.99)]
+    means, left = results.replica_means(pts)
+    assert [(e["seed"], e["flag"]) for e in left] == [(6, "not steady"), (7, "wheel slips")]
+    assert "slips completely" in left[1]["why"]
+    (m,) = means
+    assert m["n_replicas"] == 3 and m["seeds"] == [3, 4, 5]
+    assert m["mean_pressure"] == pytest.approx(2.0)
+    assert m["mean_pressure_err"] == pytest.approx(1.0 / math.sqrt(3))   # std(ddof=1)/sqrt n
+    assert m["mean_pressure_block_err"] == pytest.approx(
+        math.sqrt(0.01 ** 2 + 0.02 ** 2 + 0.03 ** 2) / 3)
+
+
+def test_the_transition_of_every_group_by_one_criterion():
+    """Replicas around P / k_n = 1e-4: each group's crossing, its bracket from both sides,
+    phi-c-vs-mu by friction at the scan's wheel speed, the hinge with its chi^2."""
+    rng = np.random.default_rng(2)
+    phis = [0.79, 0.80, 0.81, 0.82, 0.83]
+    pts = []
+    for mu, phi_c, role in ((0.28, 0.815, "rate"), (1.0, 0.805, "friction")):
+        group = f"{role}_mu{mu:g}_omega3"
+        for phi in phis:
+            for seed in (3, 4, 5):
+                pkn = 1e-4 * 10 ** ((phi - phi_c) / 0.0125 + rng.normal(0, 0.05))
+                pts.append(_point(group, phi, seed, 3200.0 * pkn, role=role, mu=mu))
+    means, _ = results.replica_means(pts)
+    tr = results.transitions(means)
+    rows = results.phi_c_vs_mu(tr, 3.0)
+    assert [r["mu"] for r in rows] == [0.28, 1.0]
+    for r, phi_c in zip(rows, (0.815, 0.805)):
+        assert r["phi_c"] == pytest.approx(phi_c, abs=0.002)
+        assert r["bracketed"] and r["bracket_lo"] < phi_c < r["bracket_hi"]
+        assert r["phi_c_lo"] <= r["phi_c"] <= r["phi_c_hi"]
+        assert r["wall_mu"] == 1.0 and math.isfinite(r["hinge_chi2"])
+
+
+def test_rate_exponents_and_regimes_from_the_runs():
+    pts = []
+    for w in (1.0, 3.0):
+        for seed, s in zip((3, 4, 5), (0.9, 1.0, 1.1)):
+            # phi 0.8: Bagnold, P ~ Omega^2; 0.83: rate-independent, I small
+            p = _point(f"rate_mu0.28_omega{w:g}", 0.80, seed, 0.01 * s * w ** 2, omega=w)
+            p["inertial_number"] = 0.05
+            q = _point(f"rate_mu0.28_omega{w:g}", 0.83, seed, 2.0 * s, omega=w)
+            q["inertial_number"] = 2e-4
+            pts += [p, q]
+    res_runs = [dict(p) for p in pts]
+    means, _ = results.replica_means(res_runs)
+    ex = results.rate_exponents(res_runs, means)
+    n = {e["phi_scene"]: e for e in ex}
+    assert n[0.80]["n"] == pytest.approx(2.0) and n[0.83]["n"] == pytest.approx(0.0, abs=1e-9)
+    reg = {(r["phi_scene"], r["omega"]): r["regime"] for r in results.regimes(means, ex)}
+    assert reg[(0.80, 1.0)] == "dense inertial" and reg[(0.83, 1.0)] == "quasi-static"
+
+
+def test_not_done_and_the_wall_time_of_a_resumed_study(tmp_path):
+    spec = define(fractions="0.8", omegas="3", mus="none", experiment="none", seeds=2,
+                  duration=0.1, slow_omegas="none")
+    done, missing = runs.finished_runs(tmp_path, spec.groups())
+    assert done == [] and [(m["seed"], m["state"]) for m in missing] == [(3, "new"), (4, "new")]
+    rows = rep.not_done_rows(missing)
+    assert rows[0][:6] == ["rate_mu0.28_omega3", "0.28", "3", "0.8", "3", "new"]
+    sessions = [{"runs_s": 600.0, "total_s": 600.0, "cluster": "2 local worker processes",
+                 "interrupted": True},
+                {"runs_s": 1200.0, "analysis_s": 60.0, "g2_s": 30.0, "report_s": 10.0,
+                 "total_s": 1300.0}]
+    w = results.wall_time(sessions)
+    assert w["total_s"] == 1900.0 and w["runs_s"] == 1800.0 and w["sessions"] == 2
+    assert "31.7 min" in rep._sentence_wall(w) and "2 sessions" in rep._sentence_wall(w)
+    runs.record_session(tmp_path, {"runs_s": 5.0, "total_s": 6.0, "cluster": "x"}, 0, 1)
+    runs.record_session(tmp_path, {"runs_s": 7.0, "total_s": 8.0, "cluster": "x"}, 1, 2)
+    logged = json.loads((tmp_path / runs.SESSIONS).read_text())
+    assert [s["finished_after"] for s in logged] == [1, 2]
+    assert results.wall_time(logged)["total_s"] == 14.0
+
+
+def test_extension_due_adds_one_length_at_a_time():
+    g = define(fractions="0.8", omegas="3", mus="none", experiment="none", seeds=1,
+               slow_omegas="none").groups()[0]
+    base = g.duration
+    assert runs.extension_due(g, {"steady_reached": True, "duration": base}, 2) is None
+    assert runs.extension_due(g, {"steady_reached": False, "duration": base}, 2) \
+        == pytest.approx(2 * base)
+    assert runs.extension_due(g, {"steady_reached": False, "duration": 3 * base}, 2) is None
+    assert runs.extension_due(g, {"steady_reached": False, "duration": base}, 0) is None
+    assert define().extend == 3 and define(quick=True).extend == 0

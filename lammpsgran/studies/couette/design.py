@@ -46,7 +46,7 @@ from typing import Any, Callable
 import numpy as np
 
 from lammpsgran.converters import (Converter, Either, Integer, Invalid, Keyword, ListOf,
-                                   Real, Registered, in_range, positive_real)
+                                   Real, Registered, Text, in_range, positive_real)
 from lammpsgran.errors import InputError
 
 SCENE = "couette"
@@ -334,6 +334,9 @@ OPTIONS: tuple[Option, ...] = (
            quick=0.04, none=True, metavar="S"),
     Option("g2_frames", Integer(lo=0, hi=100), G2_FRAMES,
            "frames per run rendered as photoelastic images for G^2", quick=1, metavar="N"),
+    Option("note", Text(nonempty=False, max_len=1000), "",
+           "one line for the page's design row: why this design (what the compute allowed, "
+           "what was left out)", metavar="TEXT"),
     Option("engine", Registered(names=_engines), None, "the engine of every run",
            none=True, cli=False),
     Option("set", Overrides(), [], "an override for every run", cli=False),
@@ -399,6 +402,7 @@ class StudySpec:
     experiment_seeds: int = 2
     experiment_duration: float | None = None
     g2_frames: int = G2_FRAMES
+    note: str = ""
     engine: str = ""
     set: list = field(default_factory=list)
     quick: bool = False

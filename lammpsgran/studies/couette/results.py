@@ -697,10 +697,13 @@ def load(out) -> dict:
     return json.loads(path.read_text())
 
 
-def recompute(out) -> dict:
+def recompute(out, note: str | None = None) -> dict:
     """:func:`compute` again from the analyses ``out/study.json`` holds (after a change to
-    this module; nothing is run or analysed)."""
+    this module; nothing is run or analysed).  ``note``: replaces the design's note (the
+    ``--note`` option) when given."""
     saved = load(out)
+    if note is not None:
+        saved["spec"]["note"] = note
     return compute({"spec": saved["spec"], "groups": saved["groups"],
                     "points": saved["runs"], "g2": saved.get("g2", []),
                     "stress_optic": saved.get("stress_optic", math.nan),
