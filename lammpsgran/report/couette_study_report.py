@@ -732,6 +732,13 @@ def fig_steady(res, fig_dir: Path) -> dict:
         ax.grid(alpha=0.3, which="both")
     axes[0].set_yscale("log")
     axes[1].set_yscale("log")
+    # the wheel's start (from rest: 1e-12 J) would take most of the energy axis; show the
+    # flow, from a decade below the smallest energy of any run's second half
+    late = [e for p in shown for t_, e in zip(_arr(p["series"]["energy_time"]),
+                                              _arr(p["series"]["energy"]))
+            if t_ >= 0.5 * p["t_end"] and e > 0]
+    if late:
+        axes[0].set_ylim(bottom=0.1 * min(late))
     axes[0].legend(fontsize=6.5)
     st = res["steadiness"]
     lim = ", ".join(f"{n} by the {k.replace('_', ' ')}" for k, n in sorted(st["limiting"].items())

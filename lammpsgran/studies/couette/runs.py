@@ -72,13 +72,16 @@ def finished_runs(out: Path, groups) -> tuple[list[tuple], list[dict]]:
         found = {}
         for rd in sorted(d.glob("*/scene.toml")) if d.is_dir() else []:
             try:
-                phi = float(load_scene(rd).particles.packing_fraction)
+                phi = round(float(load_scene(rd).particles.packing_fraction), 6)
             except Exception:  # noqa: BLE001 - a half-written run dir is simply not done
                 continue
-            found[round(phi, 6)] = rd.parent
+            st = run_state(rd.parent)
+            # a sweep whose grid changed may leave a stale directory at the same fraction
+            # (an interrupted point of the old grid): the finished one is the point's
+            if phi not in found or (st.state == FINISHED and found[phi][1].state != FINISHED):
+                found[phi] = (rd.parent, st)
         for phi in g.fractions:
-            rd = found.get(round(float(phi), 6))
-            st = run_state(rd) if rd is not None else None
+            rd, st = found.get(round(float(phi), 6), (None, None))
             if st is not None and st.state == FINISHED:
                 done.append((g, rd))
             else:
