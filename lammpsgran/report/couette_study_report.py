@@ -54,6 +54,15 @@ def _iv(lo, hi, digits=4) -> str:
         else "-"
 
 
+def _n_iv(n, lo, hi) -> str:
+    """An exponent with its 95% interval, or why it has none."""
+    if not math.isfinite(_f(n)):
+        return "-"
+    if math.isfinite(_f(lo)) and math.isfinite(_f(hi)):
+        return f"{_f(n):.2f} [{_f(lo):.2f}, {_f(hi):.2f}]"
+    return f"{_f(n):.2f} (no interval: a speed with one replica)"
+
+
 def _by_omega(points, role="rate"):
     ws = sorted({p["omega"] for p in points if p.get("role") == role})
     return {w: sorted([p for p in points if p.get("role") == role and p["omega"] == w],
@@ -280,7 +289,7 @@ def fig_rate(res, fig_dir: Path) -> dict:
     a2.legend(fontsize=6.5)
     rs = res["regime_summary"]
     dense = "; ".join(f"phi = {e['phi_scene']:g}, {e['omega_slow']:g}-{e['omega_fast']:g} "
-                      f"rad/s: n = {e['n']:.2f} [{_f(e['n_lo']):.2f}, {_f(e['n_hi']):.2f}]"
+                      f"rad/s: n = {_n_iv(e['n'], e['n_lo'], e['n_hi'])}"
                       for e in rs["exponents_densest"])
     reading = (f"below the densest fractions n = {rs['n_range_below'][0]:.2f}-"
                f"{rs['n_range_below'][1]:.2f}; at the densest, {dense}" if dense
@@ -1004,8 +1013,13 @@ def facts(res) -> list[tuple[str, str]]:
 def phi_c_rows(res) -> list[list[str]]:
     rows = []
     for r in res["phi_c_vs_mu"]:
-        h = ("rejected" if r["hinge_rejected"] else f"{_f(r['hinge_phi_c']):.4f}") \
-            + f" (chi^2 {_f(r['hinge_chi2']):.3g} / {r['hinge_dof']}, p = {_f(r['hinge_p']):.2g})"
+        if not math.isfinite(_f(r["hinge_chi2"])):
+            h = "no fit (fewer than 3 fractions with 2 or more replicas)"
+        else:
+            h = (("rejected" if r["hinge_rejected"] else f"{_f(r['hinge_phi_c']):.4f}")
+                 + f" (chi^2 {_f(r['hinge_chi2']):.3g} / {r['hinge_dof']}, "
+                 + (f"p = {_f(r['hinge_p']):.2g})" if math.isfinite(_f(r["hinge_p"]))
+                    else "no degree of freedom)"))
         rows.append([f"{r['mu']:g}", _phi_c_label(r), _iv(r["phi_c_lo"], r["phi_c_hi"])
                      + (" (open)" if r["open_below"] or r["open_above"] else ""),
                      _iv(r["bracket_lo"], r["bracket_hi"]),
@@ -1030,8 +1044,7 @@ def point_rows(res) -> list[list[str]]:
                      _fmt(p["coordination"], p["coordination_err"]),
                      _fmt(p["wheel_slip"], p["wheel_slip_err"], 2),
                      _fmt(p["inertial_number"], p["inertial_number_err"], 2),
-                     (f"{_f(r.get('n')):.2f} [{_f(r.get('n_lo')):.2f}, {_f(r.get('n_hi')):.2f}]"
-                      if math.isfinite(_f(r.get("n"))) else "-"), r.get("regime", ""),
+                     _n_iv(r.get("n"), r.get("n_lo"), r.get("n_hi")), r.get("regime", ""),
                      _fmt(p["decay_length_d"], p["decay_length_d_err"]),
                      f"{_f(p.get('turns')):.2g}"])
     return rows
@@ -1086,7 +1099,7 @@ def write_report(res: dict, out) -> Path:
                   published=res["published"]["jamming"], phi_c_rows=phi_c_rows(res),
                   howell=res["constants"]["howell_phi_c"], level=res["constants"]["level"],
                   not_done=not_done_rows(res["missing"]), expected=res["expected"],
-                  wall_mu=res["spec"]["wall_mu"])
+                  wall_mu=f"{_f(res['spec']['wall_mu']):g}")
     page = out / "report.html"
     page.write_text(html)
     return page

@@ -596,9 +596,13 @@ def comparison(res) -> list[dict]:
                 "why": why, "comparable": bool(qs_phic)})
     ex = res["rate_exponents"]
     dense = rs["exponents_densest"]
-    n_text = ", ".join(f"{e['n']:.2f} [{e['n_lo']:.2f}, {e['n_hi']:.2f}] at phi = "
-                       f"{e['phi_scene']:g}, {e['omega_slow']:g}-{e['omega_fast']:g} rad/s"
-                       for e in dense) or "none measured"
+    def n_iv(e):
+        if math.isfinite(_f(e["n_lo"])) and math.isfinite(_f(e["n_hi"])):
+            return f"{e['n']:.2f} [{e['n_lo']:.2f}, {e['n_hi']:.2f}]"
+        return f"{e['n']:.2f} (no interval: one replica)"
+
+    n_text = ", ".join(f"{n_iv(e)} at phi = {e['phi_scene']:g}, {e['omega_slow']:g}-"
+                       f"{e['omega_fast']:g} rad/s" for e in dense) or "none measured"
     lo, hi = rs["n_range_below"]
     out.append({"quantity": "rate dependence of the stress: n = d ln P / d ln Omega",
                 "ours": (f"n = {lo:.2f}-{hi:.2f} below the densest fractions; at the densest "
@@ -608,10 +612,14 @@ def comparison(res) -> list[dict]:
                              "none)",
                 "source": "Howell et al. (1999), abstract; Behringer, Bi, Chakraborty, Henkes "
                           "& Hartley, arXiv:0810.4891 (abstract)",
-                "why": (f"n near 2 is Bagnold's inertial scaling of a volume-controlled flow: "
-                        f"below the transition the cell is inertial at any wheel speed run "
-                        f"(I = {rs['I_range'][0]:.2g}-{rs['I_range'][1]:.2g} over every "
-                        f"point); {qs_text}")})
+                "why": (f"the sheared layers' inertial numbers are I = {rs['I_range'][0]:.2g}-"
+                        f"{rs['I_range'][1]:.2g} over every point, "
+                        + (f"{rs['I_range'][0] / 1e-3:.0f} times the quasi-static bound 1e-3 "
+                           "or more" if rs['I_range'][0] >= 1e-3 else
+                           "some below the quasi-static bound 1e-3")
+                        + ", so the stress carries the grains' inertia "
+                        "(Bagnold's n = 2 for a volume-controlled inertial flow) wherever "
+                        f"n is well above 0; {qs_text}")})
     lam = res["decay_lengths"]
     out.append({"quantity": "shear band: decay length of v_theta, in mean diameters",
                 "ours": (f"{lam['range_scaled'][0]:.2f}-{lam['range_scaled'][1]:.2f} d in the "
@@ -625,8 +633,10 @@ def comparison(res) -> list[dict]:
                              "diameters'",
                 "source": "Veje, Howell & Behringer, PRE 59, 739 (1999) (not read); Fenistein, "
                           "van de Meent & van Hecke, cond-mat/0310409, introduction",
-                "why": "no number of the experiment to set it against; see the experiment's "
-                       "cell below for how the band changes with the cell's size"})
+                "why": "no number of the experiment to set it against"
+                       + ("; see the experiment's cell below for how the band changes with "
+                          "the cell's size" if math.isfinite(lam["range_experiment"][0])
+                          else "")})
     ft = res["force_tails"]
     top = ft["most_loaded"]
     out.append({"quantity": "force distribution's tail: P(f/<f>) ~ exp(-beta f/<f>) on [1, 4]",
