@@ -403,13 +403,26 @@ def fig_profiles(res, fig_dir: Path) -> dict:
         ax.set_ylim(1e-3, 1.5)
         ax.set_title(f"phi = {phi:g}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-    for ax in axes.flat[len(phis):]:
-        ax.set_visible(False)
+    # one legend for every wheel speed (a panel may lack some): in a spare panel if any
+    handles = {}
+    for ax in axes.flat[:len(phis)]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    order = sorted(handles, key=lambda lab: float(lab.split("=")[1].split()[0]))
+    spare = list(axes.flat[len(phis):])
+    for ax in spare:
+        ax.axis("off")
     for ax in axes[-1]:
         ax.set_xlabel("(r - R_i) / d")
     for ax in axes[:, 0]:
         ax.set_ylabel("v_theta / (Omega R_i)")
-    axes.flat[0].legend(fontsize=6)
+    for k in range(len(phis), nrow * ncol):     # the panel above a spare one: its own axis
+        above = axes.flat[k - ncol]
+        above.set_xlabel("(r - R_i) / d")
+        above.xaxis.set_tick_params(labelbottom=True)
+    (spare[0] if spare else axes.flat[0]).legend([handles[k] for k in order], order,
+                                                 fontsize=7, loc="center" if spare else "best",
+                                                 title="wheel speed")
     name = "velocity-profiles"
     return {"src": _save(fig, fig_dir / f"{name}.png"), "csv": _csv(fig_dir / f"{name}.csv",
                                                                   cols),
