@@ -82,7 +82,7 @@ def finished_runs(out: Path, groups) -> tuple[list[tuple], list[dict]]:
                 found[phi] = (rd.parent, st)
         for phi in g.fractions:
             rd, st = found.get(round(float(phi), 6), (None, None))
-            if st is not None and st.state == FINISHED:
+            if st is not None and (st.state == FINISHED or continuation_stopped(rd, st)):
                 done.append((g, rd))
             else:
                 missing.append({"group": g.name, "role": g.role, "mu": g.mu,
@@ -90,6 +90,21 @@ def finished_runs(out: Path, groups) -> tuple[list[tuple], list[dict]]:
                                 "state": st.state if st is not None else "new",
                                 "message": getattr(st, "message", "") if st else ""})
     return done, missing
+
+
+def continuation_stopped(rundir, state) -> bool:
+    """A finished run whose continuation (:func:`extend_run`) was stopped -- a study stopped
+    at a deadline while it extended runs not steady: its first segment ran its whole length
+    and ended ok, a later one was interrupted.  Such a run is used as it stands (every frame
+    written so far is analysed; it is not continued again)."""
+    from lammpsgran.rundir.lifecycle import INTERRUPTED, read_manifest
+    if state.state != INTERRUPTED or state.segments < 2:
+        return False
+    try:
+        segs = read_manifest(rundir).segments
+    except (OSError, ValueError):
+        return False
+    return segs[0].status == "ok"
 
 
 def extend_run(rundir, duration: float) -> dict:
