@@ -63,6 +63,18 @@ def _n_iv(n, lo, hi) -> str:
     return f"{_f(n):.2f} (no interval: a speed with one replica)"
 
 
+def _bracket(r) -> str:
+    """A transition's bracket, or the side it has."""
+    lo, hi = _f(r.get("bracket_lo")), _f(r.get("bracket_hi"))
+    if math.isfinite(lo) and math.isfinite(hi):
+        return _iv(lo, hi)
+    if math.isfinite(lo):
+        return f"above {lo:.4f} (no fraction significantly above the level)"
+    if math.isfinite(hi):
+        return f"below {hi:.4f} (no fraction significantly below the level)"
+    return "-"
+
+
 def _by_omega(points, role="rate"):
     ws = sorted({p["omega"] for p in points if p.get("role") == role})
     return {w: sorted([p for p in points if p.get("role") == role and p["omega"] == w],
@@ -261,12 +273,15 @@ def fig_rate(res, fig_dir: Path) -> dict:
         cols["n_replicas"] += [p["n_replicas"] for p in ps]
         ex = [e for e in res["rate_exponents"] if e["phi_scene"] == phi]
         if ex:
-            xm = [math.sqrt(e["omega_slow"] * e["omega_fast"]) for e in ex]
+            # dodged a little per fraction so that overlapping intervals stay readable
+            dodge = 1.0 + 0.025 * (phis.index(phi) - 0.5 * (len(phis) - 1))
+            xm = [math.sqrt(e["omega_slow"] * e["omega_fast"]) * dodge for e in ex]
             n = _arr([e["n"] for e in ex])
             lo, hi = _arr([e["n_lo"] for e in ex]), _arr([e["n_hi"] for e in ex])
             yerr = np.array([np.where(np.isfinite(lo), n - lo, 0),
                              np.where(np.isfinite(hi), hi - n, 0)])
-            a2.errorbar(xm, n, yerr=yerr, fmt="o-", color=c, ms=4, capsize=2, lw=1)
+            a2.errorbar(xm, n, yerr=yerr, fmt="o-", color=c, ms=4, capsize=2, lw=1,
+                        label=f"phi = {phi:g}")
     if rate:
         ww = np.array([min(p["omega"] for p in rate), max(p["omega"] for p in rate)])
         ref = np.nanmax([_pkn(p)[0] for p in rate])
@@ -283,7 +298,7 @@ def fig_rate(res, fig_dir: Path) -> dict:
     a2.axhline(2, color="k", ls="--", lw=0.8, label="n = 2: Bagnold (inertial)")
     a2.axhline(0, color="k", lw=0.6)
     a2.set_xscale("log")
-    a2.set_xlabel("wheel speed, geometric middle of the pair [rad/s]")
+    a2.set_xlabel("wheel speed, geometric middle of the pair [rad/s] (dodged per phi)")
     a2.set_ylabel("local exponent n = d ln P / d ln Omega (95% interval)")
     a2.grid(alpha=0.3, which="both")
     a2.legend(fontsize=6.5)
@@ -994,10 +1009,15 @@ def facts(res) -> list[tuple[str, str]]:
                        "group; bracket and 95% interval from the replicas, no error floor"),
         ("phi_c(mu)", "; ".join(f"mu = {r['mu']:g}: {_phi_c_label(r)}"
                                 + (f" ({_iv(r['phi_c_lo'], r['phi_c_hi'])}; bracket "
-                                   f"{_iv(r['bracket_lo'], r['bracket_hi'], 4)})"
+                                   f"{_bracket(r)})"
                                    if math.isfinite(_f(r["phi_c"])) else "")
                                 for r in res["phi_c_vs_mu"]) or "no friction scan"),
-        ("slow-wheel limit", (f"reached: phi_c = {sl['phi_c']:.4f} at {sl['omega']:g} rad/s"
+        ("slow-wheel limit", (f"reached by this study's rule: phi_c = {sl['phi_c']:.4f} at "
+                              f"{sl['omega']:g} rad/s, which agrees within the 95% intervals "
+                              f"with {_f(sl.get('next_phi_c')):.4f} at "
+                              f"{_f(sl.get('next_omega')):g} rad/s (the two slowest speeds "
+                              "that cross; no slower wheel was run, so this is agreement "
+                              "within wide intervals, not a limit shown to hold)"
                               if sl["reached"] else
                               "not reached (" + (f"the slowest crossing, {sl['omega']:g} rad/s"
                                                  f": {sl['phi_c']:.4f}" if
@@ -1035,7 +1055,7 @@ def phi_c_rows(res) -> list[list[str]]:
                     else "no degree of freedom)"))
         rows.append([f"{r['mu']:g}", _phi_c_label(r), _iv(r["phi_c_lo"], r["phi_c_hi"])
                      + (" (open)" if r["open_below"] or r["open_above"] else ""),
-                     _iv(r["bracket_lo"], r["bracket_hi"]),
+                     _bracket(r),
                      _iv(r["grid_lo"], r["grid_hi"], 3), h,
                      f"{_f(r['z_crossing']):.4f}" if math.isfinite(_f(r["z_crossing"]))
                      else "-"])

@@ -580,8 +580,10 @@ def comparison(res) -> list[dict]:
     why = (f"the transition points at {res['spec']['scan_omega']:g} rad/s are not "
            f"quasi-static: their layers' inertial numbers span I = {I_lo:.2g}-{I_hi:.2g} "
            f"(quasi-static needs I < 1e-3 and n near 0); {qs_text}. "
-           + ("The slow-wheel limit of phi_c is reached (the two slowest crossing speeds "
-              "agree)" if sl["reached"] else
+           + (f"phi_c at the two slowest speeds that cross ({sl['omega']:g} and "
+              f"{_f(sl.get('next_omega')):g} rad/s) agrees within their 95% intervals, "
+              "the study's rule for the slow-wheel limit; no slower wheel was run"
+              if sl["reached"] else
               "The slow-wheel limit of phi_c is not reached: it still moves between the "
               "slowest speeds that cross, or too few cross")
            + (". So no number of ours is set against 0.776" if not qs else
