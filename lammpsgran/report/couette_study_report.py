@@ -634,8 +634,9 @@ def fig_g2(res, fig_dir: Path) -> dict:
     if math.isfinite(_f(fit["slope"])):
         xx = np.linspace(0, np.nanmax(cols["pressure_N_per_m"]), 20)
         ax.plot(xx, fit["slope"] * xx + fit["intercept"], "r-",
-                label=f"G^2 = ({fit['slope']:.3g} +- {fit['slope_err']:.2g}) P + "
-                      f"{fit['intercept']:.2g}, r = {fit['r']:.3f}")
+                label=f"G^2 = ({fit['slope']:.3g} +- {fit['slope_err']:.2g}) P "
+                      f"{'-' if fit['intercept'] < 0 else '+'} {abs(fit['intercept']):.2g}, "
+                      f"r = {fit['r']:.3f}")
         ax.legend(fontsize=8)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(min(phis), max(phis)))
     fig.colorbar(sm, ax=ax, label="packing fraction phi")
