@@ -89,8 +89,11 @@ def test_quick_study_results_page_and_tables(quick):
     phic = list(csv.reader((out / "figures" / "phi-c-vs-mu.csv").open()))
     assert phic[0][:6] == ["mu", "wall_mu", "omega_rad_s", "phi_c", "phi_c_lo", "phi_c_hi"]
     ex = list(csv.DictReader((out / "figures" / "rate-exponents.csv").open()))
-    assert {(float(r["omega_slow"]), float(r["omega_fast"])) for r in ex} <= {(0.5, 2.0),
-                                                                             (2.0, 20.0)}
+    # neighbouring speeds among those with used replicas at the fraction (0.2 s runs are
+    # often not steady, so 2 rad/s may drop out and 0.5 pair with 20)
+    for r in ex:
+        lo, hi = float(r["omega_slow"]), float(r["omega_fast"])
+        assert lo < hi and {lo, hi} <= {0.5, 2.0, 20.0}
     sessions = json.loads((out / "sessions.json").read_text())
     assert sessions[-1]["finished_after"] == 11 and sessions[-1]["runs_s"] > 0
 
