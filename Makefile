@@ -8,9 +8,9 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 LOCK    := constraints.txt
-EXTRAS  := test
+EXTRAS  := test,docs
 
-.PHONY: demo test test-fast test-latest architecture browser test-browser bench install lock clean
+.PHONY: demo docs test test-fast test-latest architecture browser test-browser bench install lock clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -30,6 +30,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup tests
+
+# the documentation site, docs/_build/html/index.html (works from file://, offline): warnings are
+# errors and every cross-reference must resolve (-n); tests/docs/test_build.py builds it too
+docs: $(STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -n -q docs docs/_build/html
 
 # the unit layer: no LAMMPS (the NumPy engine's runs included), nothing slow; a test that
 # starts LAMMPS unmarked, in process or in a child, fails (tests/conftest.py)
@@ -70,4 +75,4 @@ bench: $(STAMP)
 	for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) .venv-latest .venv-lock demo-out runs .pytest_cache
+	rm -rf $(VENV) .venv-latest .venv-lock demo-out runs .pytest_cache docs/_build docs/reference/api/generated docs/_generated

@@ -14,7 +14,7 @@ disks ``i`` and over contacts ``c`` touching a free disk; 2D, so densities are p
   count, as in the experiments' delta v); granular temperature ``T = tr(sigma^k) / (2 rho)``
   [m^2/s^2] (per degree of freedom) and ``delta v = sqrt(tr(sigma^k) / rho)`` [m/s].
 * contact stress ``sigma^c_ab(x) = sum_c f_a b_b int_0^1 W(x - x_start - s b) ds`` [N/m] with
-  ``f`` the force on the free disk and ``b`` its branch vector (:class:`.base.ContactGeometry`):
+  ``f`` the force on the free disk and ``b`` its branch vector (:class:`.contacts.ContactGeometry`):
   ``x_i - x_j`` between free disks (the segment between centres), ``x_i - c`` for a wall
   contact, ``c`` the contact point: Weinhart's **boundary term** -- the wall is not part of
   the material, so its contacts integrate only over the free disk's half of the branch.
@@ -101,8 +101,8 @@ class Grid:
         return int(np.prod(self.shape))
 
     def deposit(self, points: np.ndarray, values: np.ndarray, out: np.ndarray) -> None:
-        """Cloud-in-cell: add values (S, q) at points (S,) radii or (S, 2) into out (q,
-        *shape)."""
+        """Cloud-in-cell: add values (S, q) at points (S,) radii or (S, 2) into out
+        ``(q, *shape)``."""
         if values.shape[0] == 0:
             return
         flat = out.reshape(out.shape[0], -1)
@@ -136,7 +136,7 @@ class Grid:
                                    minlength=self.size)
 
     def smooth(self, arr: np.ndarray, width: float) -> np.ndarray:
-        """Gaussian smoothing of (q, *shape) to a total kernel variance ``width^2``."""
+        """Gaussian smoothing of ``(q, *shape)`` to a total kernel variance ``width^2``."""
         from scipy import ndimage
         s = math.sqrt(max(width * width - self.h * self.h / 6.0, 0.0)) / self.h
         if s == 0:

@@ -91,7 +91,7 @@ class Window:
 
     def circle_fraction(self, centre: np.ndarray, r: np.ndarray) -> np.ndarray:
         """Fraction of the circle of radius ``r`` (M,) about ``centre`` (M, 2) inside an
-        annulus: on the circle |p + r e(t)|^2 = rho^2 + r^2 + 2 rho r cos t, so the arc
+        annulus: on the circle ``|p + r e(t)|^2 = rho^2 + r^2 + 2 rho r cos t`` so the arc
         inside is where cos t lies between (a^2 - rho^2 - r^2) / (2 rho r) and the same with
         b; its length over 2 pi is the fraction."""
         a, b = self.params

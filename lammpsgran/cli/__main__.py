@@ -1,5 +1,7 @@
+"""``python -m lammpsgran.cli``: the ``lammpsgran`` command."""
 import sys
 
 from lammpsgran.cli.main import main
 
-sys.exit(main())
+if __name__ == "__main__":   # importing it (the API reference does) runs nothing
+    sys.exit(main())

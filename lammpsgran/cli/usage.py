@@ -1,7 +1,7 @@
-"""The command line's options as a README table, generated from the parser itself.
+"""The command line's options as a markdown table (docs/reference/cli.md), generated from the parser itself.
 
 One row per command, one spelling per option (the long form; aliases kept for old scripts,
-such as ``deck -o``, are not listed).  ``python -m lammpsgran.cli.usage --write README.md``
+such as ``deck -o``, are not listed).  ``python -m lammpsgran.cli.usage --write docs/reference/cli.md``
 rewrites the block between :data:`BEGIN` and :data:`END`; a test checks it is current.
 """
 

@@ -36,7 +36,7 @@ class Assembly:
 
     centres (N, 2) [m], radii (N,) [m], contacts (C, 2) disk indices, normal (C,) and
     tangential (C,) contact forces [N/m], rigid (N, 3) rigid motions ``(t_x, t_y, omega)`` [m,
-    m, rad], solutions: N DiskSolution, residual: max |equation residual| (relative).
+    m, rad], solutions: N DiskSolution, residual: max ``|equation residual|`` (relative).
     """
 
     centres: np.ndarray
@@ -62,7 +62,7 @@ class Assembly:
         return ux + tx - w * (np.asarray(y) - cy), uy + ty + w * (np.asarray(x) - cx)
 
     def continuity_gap(self) -> np.ndarray:
-        """(C,) |u_i - u_j| [m] at the contact points (zero when continuity holds)."""
+        """(C,) ``|u_i - u_j|`` [m] at the contact points (zero when continuity holds)."""
         P = self.contact_points()
         gaps = []
         for (i, j), p in zip(self.contacts, P):

@@ -558,6 +558,10 @@ def solve_disk(radius, loads, *, modes=None, youngs_modulus=None, poisson_ratio=
                balance="strict") -> DiskSolution:
     """Stress field of a disk of radius ``radius`` [m] loaded on its rim by ``loads``.
 
+    Parameters
+    ----------
+    radius : float
+        The disk's radius [m].
     loads : Load or sequence of Load
         Forces per unit thickness [N/m]; point loads (``width=None``) in closed form (Flamant),
         Gaussian loads through the Airy series (their Fourier coefficients are exact; the
@@ -565,14 +569,19 @@ def solve_disk(radius, loads, *, modes=None, youngs_modulus=None, poisson_ratio=
     modes : int, optional
         Number of Fourier modes of the series.  Default: 8 with point loads only (exact), else
         ``7 / min(width)`` rounded up to a power of two (last coefficient ~ 1e-11 of the first).
-    youngs_modulus [Pa], poisson_ratio : needed only for displacements (plane stress).
+    youngs_modulus, poisson_ratio : float, optional
+        Young's modulus [Pa] and Poisson's ratio: needed only for displacements (plane
+        stress).
     balance : "strict" or "inertial"
         "strict": loads with non-zero net force or torque are an error naming the residual.
         "inertial": the residual is balanced by the d'Alembert body force of the disk's
         rigid-body acceleration (uniform) and angular acceleration (linear in r), see module
         docstring; use this for a disk in a dynamic packing.
 
-    Returns a :class:`DiskSolution` with ``.stress(x, y)`` and ``.displacement(x, y)``.
+    Returns
+    -------
+    DiskSolution
+        With ``.stress(x, y)`` [Pa] and ``.displacement(x, y)`` [m].
     """
     R = positive("radius", radius, "m")
     balance = one_of("balance", balance, BALANCES)
@@ -609,12 +618,28 @@ def solve_disk_traction(radius, normal, tangential=None, *, modes=None, samples=
                         loads=()) -> DiskSolution:
     """Traction problem with boundary data as functions of the polar angle.
 
-    normal : callable theta -> T_rr(R, theta) [Pa] or array of samples at ``2 pi j / N``
-        Normal traction, tension positive (a pressure p is ``-p``).
-    tangential : same, ``T_rtheta(R, theta)`` [Pa]; default zero.
-    modes : Fourier modes kept (default 256); samples : FFT grid size (default 8 modes, a
-        power of two; discontinuous data alias as 1 / samples).
-    loads : extra :class:`Load` objects (point or Gaussian) superposed on the data.
+    Parameters
+    ----------
+    radius : float
+        The disk's radius [m].
+    normal : callable or array
+        ``theta -> T_rr(R, theta)`` [Pa], or its samples at ``2 pi j / N``: the normal
+        traction, tension positive (a pressure p is ``-p``).
+    tangential : callable or array, optional
+        The same for ``T_rtheta(R, theta)`` [Pa]; default zero.
+    modes : int, optional
+        Fourier modes kept (default 256).
+    samples : int, optional
+        FFT grid size (default 8 modes, a power of two; discontinuous data alias as
+        1 / samples).
+    youngs_modulus, poisson_ratio, balance
+        As for :func:`solve_disk`.
+    loads : sequence of Load
+        Extra :class:`Load` objects (point or Gaussian) superposed on the data.
+
+    Returns
+    -------
+    DiskSolution
     """
     R = positive("radius", radius, "m")
     balance = one_of("balance", balance, BALANCES)

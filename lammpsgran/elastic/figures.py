@@ -42,7 +42,7 @@ def polar_fields(centres, radii, solutions, *, pixels=400, extent=None):
 
 def stress_figure(centres, radii, solutions, path, *, pixels=400, title="", clip=98.0):
     """Write a PNG with ``T_rr - T_thetatheta`` and ``T_rtheta`` maps side by side.  Colour
-    limits are symmetric at the ``clip`` percentile of |value| (the fields are singular at point
+    limits are symmetric at the ``clip`` percentile of ``|value|`` (the fields are singular at point
     loads)."""
     from lammpsgran.plotting import pyplot
     plt = pyplot()

@@ -140,7 +140,7 @@ def solve_packing(frame: PackingFrame, *, width=None, modes=None, youngs_modulus
     is disk ``k``'s :class:`~lammpsgran.elastic.disk.DiskSolution` (None: no contact).
 
     With point loads (``width=None``, what contact forces are) every disk is solved at once,
-    vectorised over the disks (:func:`_solve_point_loads`); Gaussian loads go disk by disk
+    vectorised over the disks (``_solve_point_loads``); Gaussian loads go disk by disk
     through :func:`~lammpsgran.elastic.disk.solve_disk`."""
     if width is None:
         return _solve_point_loads(frame, modes=modes, youngs_modulus=youngs_modulus,

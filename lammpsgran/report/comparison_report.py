@@ -148,8 +148,8 @@ def difference_rows(res) -> list[tuple]:
 
 def collision_rows(res, law) -> tuple[list[str], list[tuple]] | None:
     """(header, rows): the restitution and contact time of the window's first binary
-    collision, measured in each engine's run (:func:`lammpsgran.analysis.collision.
-    first_collision`), beside the exact law's values at that pair's m_eff (and those of the
+    collision, measured in each engine's run
+    (:func:`lammpsgran.analysis.collision.first_collision`), beside the exact law's values at that pair's m_eff (and those of the
     law LAMMPS ran, when it ran a mapping; the NumPy engine's run of the exact law then has
     a column too).  In brackets: each run's difference from the law it ran, i.e. its
     timestep's error.  Row 0 describes the pair.  None when no run had one to measure."""

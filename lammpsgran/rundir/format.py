@@ -22,7 +22,7 @@ the manifest's ``types`` table.  Gzipped dumps are inflated by ISA-L when the op
 ``contacts.dump`` rows: ``fn`` [N] is the signed normal force (positive repulsive), ``(fnx,
 fny)`` the normal force *on* ``id1``, ``(ftx, fty)`` the tangential force on ``id1``.  LAMMPS
 lists every pair inside the neighbour cutoff, so rows with no force are pairs that do not
-touch; :func:`read_contacts` drops them.  Frozen wall disks are atoms, so wall contacts are
+touch; :func:`iter_contacts` drops them.  Frozen wall disks are atoms, so wall contacts are
 ordinary rows.  ``dist`` is the centre distance [m].
 """
 

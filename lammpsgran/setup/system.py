@@ -37,15 +37,24 @@ class System:
 
     Attributes
     ----------
-    x : (N, 2) array [m]      centre positions.
-    v : (N, 2) array [m/s]    velocities (wheel disks: ``omega x (x - center)``).
-    omega : (N,) array [rad/s] angular velocity about z.
+    x : (N, 2) array [m]
+        Centre positions.
+    v : (N, 2) array [m/s]
+        Velocities (wheel disks: ``omega x (x - center)``).
+    omega : (N,) array [rad/s]
+        Angular velocity about z.
     radius : (N,) array [m]
-    mass : (N,) array [kg]    ``density * pi * r**2 * thickness`` (walls included).
-    role : (N,) int array     FREE, WALL or WHEEL.
-    box : (xlo, xhi, ylo, yhi) [m]  simulation box; a disk leaving it is lost.
+        Radii.
+    mass : (N,) array [kg]
+        ``density * pi * r**2 * thickness`` (walls included).
+    role : (N,) int array
+        ``FREE``, ``WALL`` or ``WHEEL``.
+    box : tuple of four floats [m]
+        The simulation box ``(xlo, xhi, ylo, yhi)``; a disk leaving it is lost.
     wheel_center : (2,) array [m]
-    wheel_omega : float [rad/s]  counter-clockwise positive.
+        The wheel's centre.
+    wheel_omega : float [rad/s]
+        The wheel's angular velocity, counter-clockwise positive.
     """
 
     x: np.ndarray

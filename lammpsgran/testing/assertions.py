@@ -355,8 +355,8 @@ def assert_observable(run, key: str, value: float, sigma: float = 3.0, *, rel: f
 def assert_airy(run, frame: int = -1, atom: int | None = None, rtol: float = 0.03, *,
                 angle_tol: float = 0.02, balance_tol: float = 0.01, points: int = 200):
     """The elastic (Airy series) solution of the disks of a frame that are in diametral
-    compression (:func:`lammpsgran.elastic.solve_packing`, inertial balance) agrees with Frocht's closed form (:func:`lammpsgran.elastic.closed_forms.
-    frocht_diametral`) within ``rtol`` of the Brazilian stress ``P / (pi R)``.
+    compression (:func:`lammpsgran.elastic.solve_packing`, inertial balance) agrees with Frocht's
+    closed form (:func:`lammpsgran.elastic.closed_forms.frocht_diametral`) within ``rtol`` of the Brazilian stress ``P / (pi R)``.
 
     A disk qualifies with exactly two contacts within ``angle_tol`` [rad] of opposite whose
     normal forces agree within ``balance_tol`` (``atom``: that disk only, which must

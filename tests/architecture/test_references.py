@@ -1,4 +1,4 @@
-"""What the README and the docstrings point a reader to exists: every dotted
+"""What the README, the docs pages and the docstrings point a reader to exists: every dotted
 ``lammpsgran.`` name imports and resolves, every repository path is a file or directory of
 the repository (issue 18: about 20 of them named modules, packages and test files that had
 moved or gone: ``reference_engine/``, ``contact.py``, ``analysis.stability``,
@@ -25,21 +25,24 @@ PKG = ROOT / "lammpsgran"
 #: paths that exist, but not in a source checkout
 ELSEWHERE = {
     "lammpsgran/_templates": "the wheel's copy of templates/ (setup.py's package_dir)",
-    # a user's project, as the README's "Testing your own scenes" and lammpsgran.testing
+    # a user's project, as the tutorial's "Testing your own scenes" and lammpsgran.testing
     # describe it (make test builds it in a temporary directory)
-    "tests/test_hopper.py": "the README's example test file, in a user's project",
+    "tests/test_hopper.py": "the testing tutorial's example test file, in a user's project",
     "tests/test_x.py": "a user's test file (lammpsgran.testing.baseline)",
     "tests/baselines": "a user's baselines directory (lammpsgran.testing.baseline)",
-    "lammpsgran/integrators/forward_euler.py": "the README's worked example of a new "
+    "lammpsgran/integrators/forward_euler.py": "the how-to page's worked example of a new "
                                                "integrator (tests/integrators/test_registry.py "
                                                "executes it)",
-    "restitution_spring.py": "the README's worked example of a new contact law, a module of "
+    "restitution_spring.py": "the how-to page's worked example of a new contact law, a module of "
                              "the user's project (tests/laws/test_laws.py executes it)",
-    "tests/baselines/hopper.json": "the README example's baseline, in a user's project",
+    "tests/baselines/hopper.json": "the testing tutorial's baseline, in a user's project",
+    "docs/_build/html": "the built site (make docs)",
+    "docs/_build/html/index.html": "the built site's front page (make docs)",
+    "docs/_generated": "the tables docs/_ext/generate.py writes at build time",
 }
 
 _DOTTED = re.compile(r"(?<![\w./-])lammpsgran(?:\.[A-Za-z_]\w*)+")
-_TOP = ("lammpsgran", "tests", "bench", "templates", "reference",
+_TOP = ("lammpsgran", "tests", "bench", "templates", "reference", "docs",
         *sorted(p.name for p in PKG.iterdir() if p.is_dir() and not p.name.startswith("_")))
 _PATH = re.compile(r"(?<![\w./$~-])(?:(?:%s)/[\w.*/-]*|[\w*-]+(?:\.[\w*-]+)*\.(?:py|j2)\b)"
                    % "|".join(map(re.escape, _TOP)))
@@ -47,8 +50,12 @@ _PATH = re.compile(r"(?<![\w./$~-])(?:(?:%s)/[\w.*/-]*|[\w*-]+(?:\.[\w*-]+)*\.(?
 
 @lru_cache(maxsize=1)
 def _texts() -> tuple[tuple[str, str], ...]:
-    """(where, text) of the README and of every module, class and function docstring."""
+    """(where, text) of the README, of every page of the docs site and of every module, class
+    and function docstring."""
     out = [("README.md", (ROOT / "README.md").read_text())]
+    out += [(str(p.relative_to(ROOT)), p.read_text())
+            for p in sorted((ROOT / "docs").rglob("*.md"))
+            if "_build" not in p.parts and "_generated" not in p.parts]
     for f in sorted(PKG.rglob("*.py")):
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
@@ -86,7 +93,7 @@ def _resolves(name: str) -> bool:
 def _file_names() -> frozenset[str]:
     """The name of every file of the repository (hidden directories, .venv, left out)."""
     names = set()
-    for top in _TOP[:5]:
+    for top in _TOP[:6]:
         for p in (ROOT / top).rglob("*"):
             names.add(p.name)
     return frozenset(names | {p.name for p in ROOT.iterdir()})

@@ -1,4 +1,4 @@
-"""The command line, consistent: one spelling per option (the README's table is generated
+"""The command line, consistent: one spelling per option (the CLI reference page's table, docs/reference/cli.md, is generated
 from the parser and must be current), help on every option, ``--force`` only overwrites, one
 ``--np`` parser, ``--debug`` shows the traceback, and every kind of invalid input exits 2."""
 
@@ -14,7 +14,7 @@ from lammpsgran.cli.common import ranks
 from lammpsgran.cli.main import _exit_status, build_parser
 from lammpsgran.errors import InputError
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "reference" / "cli.md"
 COMMANDS = dict(usage.commands(build_parser()))
 
 
@@ -24,10 +24,10 @@ def _options(sp):
             and not isinstance(a, argparse._HelpAction)]
 
 
-def test_readme_lists_the_options_as_the_parser_has_them():
-    """Regenerate with `python -m lammpsgran.cli.usage --write README.md`."""
-    block = usage.readme_block(README.read_text())
-    assert block is not None, f"README.md lacks {usage.BEGIN} ... {usage.END}"
+def test_cli_page_lists_the_options_as_the_parser_has_them():
+    """Regenerate with `python -m lammpsgran.cli.usage --write docs/reference/cli.md`."""
+    block = usage.readme_block(PAGE.read_text())
+    assert block is not None, f"{PAGE.name} lacks {usage.BEGIN} ... {usage.END}"
     assert block == usage.markdown()
 
 

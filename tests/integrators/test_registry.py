@@ -1,5 +1,5 @@
-"""The integrator registry: one file and one registry line make an integrator.  The README's
-worked example (forward Euler) is executed here, registered at run time, and then has to show
+"""The integrator registry: one file and one registry line make an integrator.  The how-to
+page's (docs/howto/add-integrator.md) worked example (forward Euler) is executed here, registered at run time, and then has to show
 up everywhere an integrator matters -- the scene schema, the engines' capabilities, the
 stability bound, the collision model of ``dt = "auto"`` and the NumPy engine -- with no other
 module touched."""
@@ -22,24 +22,24 @@ from lammpsgran.scene import schema as S
 from lammpsgran.scene.schema.readme import markdown
 from tests.engines.numpy.test_integrators import M_EFF, V_REL, engine_velocities, law
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "howto" / "add-integrator.md"
 NAME = "forward-euler"
 
 
 def readme_example() -> str:
-    """The README's ``# adding an integrator`` code block."""
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    """The how-to page's ``# adding an integrator`` code block."""
+    blocks = re.findall(r"```python\n(.*?)```", PAGE.read_text(), re.S)
     found = [b for b in blocks if b.startswith("# adding an integrator")]
-    assert len(found) == 1, "README.md lacks its '# adding an integrator' example"
+    assert len(found) == 1, f"{PAGE.name} lacks its '# adding an integrator' example"
     return found[0]
 
 
 @pytest.fixture
 def forward_euler():
-    """The README's example, registered for one test, then removed."""
+    """The page's example, registered for one test, then removed."""
     assert NAME not in integrators.names()
     space: dict = {}
-    exec(compile(readme_example(), "README.md", "exec"), space)
+    exec(compile(readme_example(), str(PAGE), "exec"), space)
     try:
         yield space["ForwardEuler"]
     finally:

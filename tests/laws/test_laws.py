@@ -238,22 +238,23 @@ def test_lennard_jones_frequency_is_the_curvature_at_the_minimum():
 
 
 def readme_law_example() -> str:
-    """The README's ``# adding a contact law`` code block."""
+    """The how-to page's (docs/howto/add-contact-law.md) ``# adding a contact law`` code
+    block."""
     import re
     from pathlib import Path
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs" / "howto" / "add-contact-law.md").read_text()
     found = [b for b in re.findall(r"```python\n(.*?)```", text, re.S)
              if b.startswith("# adding a contact law")]
-    assert len(found) == 1, "README.md lacks its '# adding a contact law' example"
+    assert len(found) == 1, "add-contact-law.md lacks its '# adding a contact law' example"
     return found[0]
 
 
 @pytest.mark.lammps
 def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
-    """A law added in one file -- the README's worked example, run here as written: a spring
+    """A law added in one file -- the how-to page's worked example, run here as written: a spring
     whose dashpot gives every pair the same restitution, with a parameter no other law has
     (``contact.restitution``), and its LAMMPS rendering (pair granular) -- is a scene's
-    ``contact.model`` like the others: the schema has its key (checked, in the README's
+    ``contact.model`` like the others: the schema has its key (checked, in the schema page's
     rendering), ``check`` shows it and its dt, ``tradeoff`` sweeps it, both engines run it
     and agree, and the report reads it.  Nothing else changes."""
     from lammpsgran.engines.orchestrator import run_scene
@@ -263,7 +264,7 @@ def test_a_new_law_needs_only_its_own_file(tmp_path, cli):
     from lammpsgran.timestep.evidence.tradeoff import LAWS
 
     assert "restitution-spring" not in REGISTRY
-    exec(compile(readme_law_example(), "README.md", "exec"), {"__name__": "restitution_spring"})
+    exec(compile(readme_law_example(), "add-contact-law.md", "exec"), {"__name__": "restitution_spring"})
     try:
         cls = REGISTRY["restitution-spring"]
         assert cls.__mro__[1] is ContactLaw and "restitution-spring" in tuple(LAWS)

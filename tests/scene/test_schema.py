@@ -1,5 +1,5 @@
 """The scene schema declared once: the field table drives the dataclasses, validation, defaults,
-``scene.toml`` write-back, error messages, typed replace() and the README's schema section."""
+``scene.toml`` write-back, error messages, typed replace() and the schema page's block (docs/reference/scene-schema.md)."""
 
 from __future__ import annotations
 
@@ -20,14 +20,14 @@ from lammpsgran.scene import schema as S
 from lammpsgran.scene.schema import cli as schema_cli
 from lammpsgran.scene.schema import readme as R
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "reference" / "scene-schema.md"
 
 
-# ------------------------------------------------------------------------- the README
-def test_readme_holds_exactly_the_rendered_schema():
-    """Regenerate with `python -m lammpsgran.scene --write README.md`."""
-    block = R.readme_block(README.read_text())
-    assert block is not None, f"README.md lacks {R.BEGIN} ... {R.END}"
+# -------------------------------------------------------------- the schema page
+def test_schema_page_holds_exactly_the_rendered_schema():
+    """Regenerate with `python -m lammpsgran.scene --write docs/reference/scene-schema.md`."""
+    block = R.readme_block(PAGE.read_text())
+    assert block is not None, f"{PAGE.name} lacks {R.BEGIN} ... {R.END}"
     assert block == R.markdown()
 
 

@@ -1,5 +1,5 @@
-"""The README's "Testing your own scenes" example, run as a user's project runs it: copied
-from the README (its single source) into a temporary directory outside the repository and run
+"""The tutorial's (docs/tutorials/testing.md) "Testing your own scenes" example, run as a user's project runs it: copied
+from the page (its single source) into a temporary directory outside the repository and run
 by ``python -m pytest`` of this environment in a subprocess, where only the installed package
 (and its pytest plugin, through the entry point) is there to help.
 
@@ -21,14 +21,14 @@ import pytest
 
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "tutorials" / "testing.md"
 
 
 def example() -> str:
-    text = README.read_text()
+    text = PAGE.read_text()
     block = re.search(r"<!-- testing-example:begin -->\n```python\n(.*?)```\n"
                       r"<!-- testing-example:end -->", text, re.S)
-    assert block, "README.md lost its testing-example block"
+    assert block, f"{PAGE.name} lost its testing-example block"
     return block.group(1)
 
 

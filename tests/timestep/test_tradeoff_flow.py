@@ -1,7 +1,7 @@
 """The flow trade-off with the statistical floor (``tradeoff SCENE --from-converge``): on
 hand-made evidence whose answer is known (where the systematic error sinks below the floor,
 which dt is cheapest there), the command line's refusals, and the shipped couette evidence
-rendered as the README quotes it.  No simulation runs."""
+rendered as docs/explanation/choosing-dt.md quotes it.  No simulation runs."""
 
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def test_the_shipped_couette_evidence_renders(cli, tmp_path):
     res = json.loads(out)
     assert (tmp_path / "tradeoff.png").stat().st_size > 50_000
     win = {r["observable"]: r for r in res["winners"]}
-    # the README's reading (the exact law): one run's noise hides the timestep error of
+    # the choosing-dt page's reading (the exact law): one run's noise hides the timestep error of
     # every observable up to 1/2 of the stability bound; at the 200 s budget 1/8 for five of
     # them, 1/16 for coordination and rattlers, 1/32 for the force tail
     assert {r["dt"] for r in win.values()} == {7.608e-5}

@@ -88,8 +88,8 @@ def choices(plan: Plan) -> list[dict]:
 
 
 def skin(plan: Plan) -> tuple[float, float]:
-    """(interaction range, skin) [m]: the law's reach (:meth:`~lammpsgran.laws.ContactLaw.
-    reach`) and a quarter of the smallest free diameter for a touching law, a tenth of the
+    """(interaction range, skin) [m]: the law's reach
+    (:meth:`~lammpsgran.laws.ContactLaw.reach`) and a quarter of the smallest free diameter for a touching law, a tenth of the
     range for a potential."""
     s = plan.system
     rng = plan.law.reach(float(s.radius.max()))

@@ -438,8 +438,8 @@ class LammpsEngine(Engine):
 
     @classmethod
     def runs(cls, integrator: str) -> bool:
-        """The integrators LAMMPS has a fix for (:data:`lammpsgran.engines.lammps.deck.
-        NATIVE_INTEGRATORS`: velocity Verlet, ``fix nve/sphere``)."""
+        """The integrators LAMMPS has a fix for
+        (:data:`lammpsgran.engines.lammps.deck.NATIVE_INTEGRATORS`: velocity Verlet, ``fix nve/sphere``)."""
         from lammpsgran import integrators
         from lammpsgran.engines.lammps.deck import NATIVE_INTEGRATORS
         return integrators.integrator(integrator) in NATIVE_INTEGRATORS
@@ -457,8 +457,8 @@ class LammpsEngine(Engine):
     @classmethod
     def laws_run(cls, plan) -> tuple:
         """The plan's laws, or the stock stand-in where the plugin style they need cannot be
-        built (ciamarra: its gran/hooke mapping; :func:`lammpsgran.engines.lammps.deck.
-        laws_run`)."""
+        built (ciamarra: its gran/hooke mapping;
+        :func:`lammpsgran.engines.lammps.deck.laws_run`)."""
         from lammpsgran.engines.lammps.deck import laws_run
         return laws_run(plan)
 

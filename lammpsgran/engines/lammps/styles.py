@@ -20,24 +20,24 @@ only, and says so before anything runs).  What it produces is a :class:`PairLine
 Per law (checked against the wheel's LAMMPS, 22 Jul 2025; ``pair granular``'s conventions
 were read in its sources and reproduced bit for bit, ``lammpsgran/laws/hertz_mindlin.py``):
 
-=================  ============================  ======================================
-law                without ``[walls.contact]``    with it (per-type-pair coefficients)
-=================  ============================  ======================================
-hooke              ``gran/hooke``                ``gran/hooke/typed`` (lammpsgran's:
-                                                 gran/hooke's doubles; fallback
-                                                 ``granular``, torques about the contact
-                                                 point)
-cundall-strack     ``gran/hooke/history``         ``granular hooke ... linear_history``
-                   (``gran/hooke`` at mu = 0)     for every pair (both engines follow its
-                                                 conventions, see :class:`CundallStrackStyle`)
-ciamarra           ``gran/ciamarra`` (plugin;     ``gran/ciamarra`` with ``pair_coeff I J
-                   fallback: the gran/hooke       kn gamma_n gamma_t mu``
+=================  ===============================  ===============================================
+law                without ``[walls.contact]``      with it (per-type-pair coefficients)
+=================  ===============================  ===============================================
+hooke              ``gran/hooke``                   ``gran/hooke/typed`` (lammpsgran's:
+                                                    gran/hooke's doubles; fallback
+                                                    ``granular``, torques about the contact
+                                                    point)
+cundall-strack     ``gran/hooke/history``           ``granular hooke ... linear_history``
+                   (``gran/hooke`` at mu = 0)       for every pair (both engines follow its
+                                                    conventions, see :class:`CundallStrackStyle`)
+ciamarra           ``gran/ciamarra`` (plugin;       ``gran/ciamarra`` with ``pair_coeff I J
+                   fallback: the gran/hooke         kn gamma_n gamma_t mu``
                    mapping)
-hertz-mindlin      ``granular hertz/material ...  a second ``pair_coeff``
+hertz-mindlin      ``granular hertz/material ...    a second ``pair_coeff``
                    coeff_restitution ...
                    mindlin``
-lennard-jones      ``lj/cut``                     (walls take the law's own contact)
-=================  ============================  ======================================
+lennard-jones      ``lj/cut``                       (walls take the law's own contact)
+=================  ===============================  ===============================================
 """
 
 from __future__ import annotations

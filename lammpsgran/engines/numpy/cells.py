@@ -114,14 +114,21 @@ def neighbor_pairs(x: np.ndarray, cutoff: float, radius: np.ndarray | None = Non
                    split: np.ndarray | None = None) -> NeighborList:
     """All pairs with ``|x_i - x_j| < cutoff (+ r_i + r_j if radius is given)``.
 
-    x : (2, N) array [m] (component-major) or (N, 2) -- centre positions.
-    cutoff : [m] interaction range beyond contact (the skin for granular laws; the LJ
-        cutoff plus the skin for Lennard-Jones).
-    radius : (N,) [m] or None.
-    exclude : (N,) bool or None -- pairs with *both* disks flagged are left out (LAMMPS
-        ``neigh_modify exclude`` between wall and wheel groups: they never interact).
-    split : (N,) bool or None -- pairs with *one* disk flagged go after all the others
-        (:attr:`NeighborList.first`); None keeps the plain ``i * N + j`` order.
+    Parameters
+    ----------
+    x : (2, N) array [m] (component-major) or (N, 2)
+        Centre positions.
+    cutoff : float
+        Interaction range beyond contact [m] (the skin for granular laws; the LJ cutoff
+        plus the skin for Lennard-Jones).
+    radius : (N,) array [m] or None
+        The disks' radii.
+    exclude : (N,) bool array or None
+        Pairs with *both* disks flagged are left out (LAMMPS ``neigh_modify exclude``
+        between wall and wheel groups: they never interact).
+    split : (N,) bool array or None
+        Pairs with *one* disk flagged go after all the others (:attr:`NeighborList.first`);
+        None keeps the plain ``i * N + j`` order.
     """
     x = np.asarray(x, dtype=float)
     if x.ndim == 2 and x.shape[0] != 2 and x.shape[1] == 2:

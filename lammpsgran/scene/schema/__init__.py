@@ -4,10 +4,11 @@ values, the rules across keys, and the README's schema section rendered from the
 Everything about a key lives in its entry of :data:`FIELDS`: section, name, converter (type and
 allowed range), default, unit, when it applies, and what it means.  :mod:`lammpsgran.scene.model`
 builds the Scene dataclasses, validates input, fills defaults and writes ``scene.toml`` back
-from this table; :func:`markdown` renders it for the README (``tests/scene/test_schema.py``
-checks that the README holds exactly that rendering).  Regenerate the README block with::
+from this table; :func:`markdown` renders it for the schema page (``tests/scene/test_schema.py``
+checks that docs/reference/scene-schema.md holds exactly that rendering).  Regenerate the
+block (the docs site's schema page, once the README's) with::
 
-    python -m lammpsgran.scene --write README.md
+    python -m lammpsgran.scene --write docs/reference/scene-schema.md
 
 Adding a key is one entry in :data:`FIELDS` (and, if it depends on other keys, one
 :class:`Rule`); the dataclass attribute, its default, its check, its error message, its

@@ -1,5 +1,5 @@
-"""``python -m lammpsgran.scene --markdown | --write README | --check README``: print the
-README's schema block, replace it in a file, or exit 1 if the file's block is stale."""
+"""``python -m lammpsgran.scene --markdown | --write FILE | --check FILE``: print the
+schema block (docs/reference/scene-schema.md), replace it in a file, or exit 1 if the file's block is stale."""
 
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ from .readme import markdown, readme_block, write_readme
 def main(argv: Iterable[str] | None = None) -> int:
     import argparse
     ap = argparse.ArgumentParser(prog="python -m lammpsgran.scene",
-                                 description="The scene schema as markdown for the README.")
+                                 description="The scene schema as markdown for docs/reference/scene-schema.md.")
     g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--markdown", action="store_true", help="print the README block")
-    g.add_argument("--write", metavar="README", help="replace the block in this file")
-    g.add_argument("--check", metavar="README", help="exit 1 if the file's block is stale")
+    g.add_argument("--markdown", action="store_true", help="print the markdown block")
+    g.add_argument("--write", metavar="FILE", help="replace the block in this file")
+    g.add_argument("--check", metavar="FILE", help="exit 1 if the file's block is stale")
     args = ap.parse_args(list(argv) if argv is not None else None)
     if args.markdown:
         print(markdown(), end="")

@@ -1,4 +1,5 @@
-"""The README's schema section, rendered from the table and the rules: ``markdown`` (one
+"""The schema reference page's block (docs/reference/scene-schema.md, once the README's
+schema section), rendered from the table and the rules: ``markdown`` (one
 markdown table per section and the rules across keys, between the ``BEGIN``/``END``
 markers), ``readme_block`` (the block of a README's text) and ``write_readme`` (replace it in
 a file).  ``tests/scene/test_schema.py`` checks that the README holds exactly this rendering."""
@@ -45,11 +46,11 @@ def markdown() -> str:
     """The schema as markdown: one table per section (key, type, default, unit, allowed,
     meaning) and the rules across keys, between the README markers."""
     out = [BEGIN, "<!-- generated from lammpsgran/scene/schema/ by "
-           "`python -m lammpsgran.scene --write README.md`; do not edit by hand -->", ""]
+           "`python -m lammpsgran.scene --write docs/reference/scene-schema.md`; do not edit by hand -->", ""]
     for sec in SECTIONS:
         title = ("top level" if not sec.name else
                  f"`[[{sec.name}]]`" if sec.kind == "entries" else f"`[{sec.name}]`")
-        out += [f"#### {title}", "", "| key | type | default | unit | allowed | meaning |",
+        out += [f"## {title}", "", "| key | type | default | unit | allowed | meaning |",
                 "|---|---|---|---|---|---|"]
         for f in fields_of(sec.name):
             meaning = f.doc
@@ -63,7 +64,7 @@ def markdown() -> str:
                 f"`{f.name}`", f.check.type_name, _default_text(f), f.unit or "-",
                 f.check.describe(), meaning)) + " |")
         out.append("")
-    out += ["#### Rules across keys", ""]
+    out += ["## Rules across keys", ""]
     out += [f"- {g.doc}" for g in EXCLUSIVE]
     out += [f"- `[{r.section}]` {r.doc}" for r in RULES]
     out += ["- A key marked \"only with\" is an error elsewhere (e.g. `kn` for lennard-jones, "
