@@ -69,7 +69,7 @@ nitpick_ignore_regex = [
                r"Sequence|Mapping|MutableMapping|Any|Literal|Self|Generator|IO|TextIO|"
                r"Figure|Axes|Universe|AtomGroup|Client|Future|DataFrame|Namespace|"
                r"ArgumentParser|Popen|Enum|IntEnum|Protocol|TypeVar|ClassVar|"
-               r"optional|array|array-like|callable|iterable|mapping|sequence|path-like)"),
+               r"optional|array|array-like|callable|iterable|iterator|mapping|sequence|path-like)"),
 ]
 
 html_theme = "furo"

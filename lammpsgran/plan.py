@@ -60,6 +60,8 @@ class Plan:
 
     @property
     def duration(self) -> float:
+        """The simulated time the plan covers [s]: ``dt * steps`` (the settling stage not
+        counted)."""
         return self.dt * self.steps
 
     @property
@@ -423,7 +425,44 @@ def make_plan(scene: Scene) -> Plan:
     """Resolve a validated scene into what an engine runs (the same plan for every engine:
     each runs every law exactly).  Whether an engine runs the scene's ``run.integrator`` is
     the engine's capability, checked before this
-    (:func:`lammpsgran.engines.check_integrator`)."""
+    (:func:`lammpsgran.engines.check_integrator`).
+
+    The steps, in order: the integrator; the :class:`~lammpsgran.setup.system.System` (walls
+    built, disks placed or packed); the contact law and, with ``[walls.contact]``, the walls'
+    own; the stiffest pair at the scene's impact speed; dt (given, or ``"auto"``: the flow
+    rule for a sustained flow, else the per-collision accuracy rule, see
+    :mod:`lammpsgran.timestep`); the steps (``run.steps`` or ``run.duration / dt``, within one
+    LAMMPS ``run``); the dump interval (``run.dump_every``, 0: about 100 frames); the energy
+    limit past which a run counts as blown up; the settling stage.
+
+    Parameters
+    ----------
+    scene : lammpsgran.scene.model.Scene
+        A validated scene (:func:`lammpsgran.load_scene`).
+
+    Returns
+    -------
+    Plan
+        With ``notes`` recording every choice for the manifest (``dt_rule``,
+        ``dt_auto.predicted_errors``, the stiffest and reference pairs, ``settle``).
+
+    Raises
+    ------
+    lammpsgran.scene.SceneError
+        The scene gives no disk, or its run is longer than one LAMMPS ``run``.
+
+    Examples
+    --------
+    >>> from lammpsgran import load_scene
+    >>> from lammpsgran.plan import make_plan
+    >>> plan = make_plan(load_scene("two-disk"))
+    >>> plan.system.n, plan.law.name
+    (2, 'hooke')
+    >>> plan.notes["dt_rule"].split(",")[0]     # how dt was chosen, for the manifest
+    'auto'
+    >>> round(plan.dt * plan.steps, 6) == round(plan.duration, 6)
+    True
+    """
     integrator = integrator_for(scene)
     system = build_system(scene)
     if system.n == 0:

@@ -13,7 +13,7 @@ A scheme is written once per concern, all in its own file:
 * its **NumPy engine step** (:meth:`Integrator.setup`, :meth:`Integrator.step`, and
   :meth:`Integrator.saved` / :meth:`Integrator.restore` for checkpoints).  The engine hands
   the integrator its operations (``ops``: the module
-  :mod:`lammpsgran.engines.numpy.integrate`, with ``setup``, ``step``, ``_free``,
+  :mod:`lammpsgran.engines.numpy.integrate`, with ``setup``, ``step``, ``free_slices``,
   ``place_wheel``, ``needs_rebuild``, ``build_neighbors``, ``compute_forces``...), so this
   package imports nothing of the engine and sits in the lowest layer beside the laws;
 

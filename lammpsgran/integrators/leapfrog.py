@@ -59,7 +59,7 @@ class Leapfrog(Integrator):
 
     def step(self, state, model, *, energy: bool = False):
         ops = self.ops
-        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = ops._free(state, model)
+        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = ops.free_slices(state, model)
         kick = 1.0 if self.started else 0.5     # the first kick starts the stagger
         self.started = True
         np.multiply(dtfm, f, out=t2)             # dtfm = h/2 / m

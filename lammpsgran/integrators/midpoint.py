@@ -116,7 +116,7 @@ class Midpoint(Integrator):
 
     def step(self, state, model, *, energy: bool = False):
         ops = self.ops
-        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = ops._free(state, model)
+        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = ops.free_slices(state, model)
         if self.prev is None:
             # starter: one velocity Verlet step, then the force at the full-step velocity
             # (history not advanced twice: that evaluation is setup-like)

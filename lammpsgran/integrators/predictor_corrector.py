@@ -238,7 +238,7 @@ class PredictorCorrector(Integrator):
         self.forces(state, model, setup=True, energy=True)
 
     def step(self, state, model, *, energy: bool = False):
-        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = self.ops._free(state, model)
+        v, f, x, omega, torque, dtfm, dtirot, t2, t1 = self.ops.free_slices(state, model)
         vh = v + dtfm * f                        # v_{n+1/2}
         x += model.dt * vh
         v += 2.0 * dtfm * f                      # the predictor v_p = v_n + h a_n

@@ -40,7 +40,31 @@ class Run:
     """A run directory: its :class:`~lammpsgran.rundir.manifest.Manifest`, its
     :class:`~lammpsgran.scene.Scene`, the contact law that ran, and its frames, contacts and
     thermo; ``universe()`` for MDAnalysis.  Directories lammpsgran 0.1 wrote (manifest
-    version 0) open too."""
+    version 0) open too.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A run directory (one holding ``manifest.json``), finished, failed, interrupted or
+        still running.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` holds no ``manifest.json``.
+
+    Examples
+    --------
+    >>> import lammpsgran
+    >>> run = lammpsgran.open_run("runs/couette")          # doctest: +SKIP
+    >>> run.status, run.steps_done, run.dt                   # doctest: +SKIP
+    ('ok', 41876, 7.16e-06)
+    >>> for frame in run.frames():                           # doctest: +SKIP
+    ...     frame.x.shape                                    # (N, 2) [m]
+
+    Every property reads its file once (``manifest``, ``scene``, ``law`` and ``thermo`` are
+    cached on the object); the frame and contact iterators parse one frame at a time.
+    """
 
     def __init__(self, path):
         self.path = Path(path)
@@ -103,6 +127,8 @@ class Run:
 
     @property
     def steps_done(self) -> int | None:
+        """The steps integrated so far (the manifest's; for a killed run, the last step its
+        heartbeat reached); None before the first step."""
         return self.manifest.steps_done
 
     @property
@@ -111,9 +137,21 @@ class Run:
         return self.manifest.simulated_time
 
     def frames(self, frames=None):
-        """Iterator over :class:`lammpsgran.rundir.Frame` (sorted by atom id), one in memory
-        at a time; ``frames``: a set of 0-based indices to parse (the others are skipped
-        unparsed and not yielded)."""
+        """The frames of ``traj.dump`` (or ``traj.dump.gz``), one in memory at a time.
+
+        Parameters
+        ----------
+        frames : set of int, optional
+            0-based indices of the frames to parse; the others are skipped unparsed and not
+            yielded.  Default: every complete frame (a torn last frame is skipped).
+
+        Returns
+        -------
+        iterator of lammpsgran.rundir.format.Frame
+            Each sorted by atom id: ``x`` (N, 2) [m], ``v`` (N, 2) [m/s], ``omega`` (N,)
+            [rad/s], ``radius`` [m], ``mass`` [kg], ``f`` (N, 2) [N] where dumped, and the
+            frame's ``step`` and ``box``.
+        """
         return R.iter_frames(self.path, frames)
 
     def frame_steps(self) -> list[int]:
@@ -121,16 +159,31 @@ class Run:
         return R.frame_steps(self.path)
 
     def contacts(self, frames=None):
-        """Iterator over :class:`lammpsgran.rundir.ContactFrame` (touching pairs only);
-        ``frames`` as for :meth:`frames`."""
+        """The frames of ``contacts.dump``, touching pairs only (wall contacts included).
+
+        Parameters
+        ----------
+        frames : set of int, optional
+            As for :meth:`frames`.
+
+        Returns
+        -------
+        iterator of lammpsgran.rundir.format.ContactFrame
+            Each with ``id1``, ``id2``, the centre distance ``dist`` [m], the signed normal
+            force ``fn`` [N] (positive repulsive), ``fn_vec`` and ``ft_vec`` (M, 2) [N], the
+            forces on ``id1``.
+        """
         return R.iter_contacts(self.path, frames=frames)
 
     @cached_property
     def thermo(self) -> dict:
+        """``thermo.csv`` as columns: ``step``, ``time`` [s], ``ke_trans``, ``ke_rot`` and
+        ``pe`` [J] of the free disks, each a NumPy array."""
         return R.read_thermo(self.path)
 
     @property
     def dt(self) -> float:
+        """The timestep the run used [s] (``run.dt``, or what ``"auto"`` chose)."""
         return float(self.manifest.dt)
 
     def roles(self) -> dict[int, str]:
@@ -142,7 +195,15 @@ class Run:
 
         A gzipped dump (``run.dump.compress = "gzip"``: ``traj.dump.gz``) is read as it is:
         MDAnalysis opens ``.gz`` files itself.  Radii and masses come from the dump, or from
-        the manifest's per-type table when ``run.dump.columns`` left them out."""
+        the manifest's per-type table when ``run.dump.columns`` left them out.
+
+        Returns
+        -------
+        MDAnalysis.Universe
+            Positions in metres (labelled Å by MDAnalysis, unconverted), frame times
+            ``u.trajectory[k].time`` in seconds, ``u.atoms.masses`` [kg] and
+            ``u.atoms.radii`` [m] the real ones.
+        """
         import MDAnalysis as mda
         from MDAnalysis.transformations import translate
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -111,10 +112,29 @@ def _attr(f: S.Field):
 
 
 def _docstring(sec: S.Section) -> str:
-    lines = [sec.doc.replace("``", "`"), "", "Attributes (units SI; see the README's schema):"]
+    """The class's docstring from the table: the section's doc and one attribute per key
+    (type, unit, meaning: the schema reference page, docs/reference/scene-schema.md, has
+    their defaults and allowed values)."""
+    def rst(text: str) -> str:   # the table's markdown `code` as reST ``code``
+        return re.sub(r"(?<!`)`([^`]+)`(?!`)", r"``\1``", text)
+
+    lines = [rst(sec.doc), "", "Every key is an attribute (SI units)."]
+    if not sec.name:
+        lines += ["", "Made by :func:`load_scene` (a built-in name, a TOML path, a dict, with "
+                  "``--set``-style overrides), validated on construction; a changed copy "
+                  "comes from ``scene.replace({\"contact.mu\": 0.5})`` (:func:`replace`); "
+                  ":func:`lammpsgran.plan.make_plan` resolves it into what an engine runs.",
+                  "", "Examples", "--------",
+                  ">>> from lammpsgran import load_scene",
+                  ">>> scene = load_scene(\"box\", [\"contact.mu=0.5\"])",
+                  ">>> scene.contact.mu, scene.domain.shape",
+                  "(0.5, 'box')",
+                  ">>> scene.replace({\"contact.mu\": 0.1}).contact.mu",
+                  "0.1"]
+    lines += ["", "Attributes", "----------"]
     for f in S.fields_of(sec.name):
-        unit = f" [{f.unit}]" if f.unit else ""
-        lines.append(f"    {f.name}{unit}: {f.doc}")
+        unit = f", [{f.unit}]" if f.unit else ""
+        lines += [f.name, f"    {rst(f.doc)} ({f.check.type_name}{unit})"]
     return "\n".join(lines)
 
 

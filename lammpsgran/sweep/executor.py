@@ -75,13 +75,16 @@ class SweepJob:
 
     @property
     def out(self) -> Path:
+        """The sweep directory (``sweep.toml``, one run directory per run, the tables)."""
         return self.plan.out
 
     @property
     def total(self) -> int:
+        """Every run of the sweep (points x seeds), those finished before included."""
         return len(self.plan.jobs)
 
     def done(self) -> bool:
+        """True when every submitted run has finished (ok, unstable, failed or cancelled)."""
         return all(f.done() for f in self.futures.values())
 
     def running(self) -> int:
@@ -101,6 +104,8 @@ class SweepJob:
         return sum(1 for f in pending if getattr(f, "running", lambda: False)())
 
     def cancel(self) -> None:
+        """Cancel the runs not finished yet (each future's ``cancel()``); re-running the
+        sweep judges their run directories again (resume, or run from the start)."""
         for f in self.futures.values():
             f.cancel()
 
@@ -126,6 +131,8 @@ class SweepJob:
         return rows
 
     def write(self) -> list[Path]:
+        """Write ``results.csv`` (and ``results-mean.csv``, ``results.parquet`` when pyarrow
+        is installed) from the rows so far; returns the files written."""
         return write_table(self.table_rows(), self.out, self.plan.spec.keys)
 
     def result(self, timeout: float | None = None, progress: bool = False, poll: float = 0.25):

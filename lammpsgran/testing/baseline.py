@@ -49,6 +49,7 @@ class BaselineError(InputError):
 
     @property
     def name(self) -> str:
+        """The argument the error is about (the same as ``key``)."""
         return self.key
 
 
@@ -61,6 +62,10 @@ def _check_name(name: str) -> str:
 
 
 def path_of(name: str, directory) -> Path:
+    """The file of baseline ``name`` in ``directory``: ``DIRECTORY/NAME.json``.
+
+    Raises :class:`BaselineError` for a name that is empty, starts with a dot or holds a
+    path separator."""
     return Path(directory) / f"{_check_name(name)}.json"
 
 
@@ -110,6 +115,10 @@ def save(run, name: str, directory=DEFAULT_DIR, *, start: float | None = None,
 
 
 def load(name: str, directory=DEFAULT_DIR) -> dict:
+    """The stored baseline ``name`` (observable -> mean, error, unit, ...), as
+    ``lammpsgran baseline save`` or ``--lammpsgran-update-baselines`` wrote it.
+
+    Raises :class:`BaselineError` naming how to record it when there is none."""
     path = path_of(name, directory)
     if not path.is_file():
         raise BaselineError("NAME", name, f"no baseline {path}: record it with `lammpsgran "

@@ -44,6 +44,8 @@ def _ranks(text: str):
 
 
 def pytest_addoption(parser):
+    """The options ``--lammpsgran-np``, ``--lammpsgran-keep DIR`` and
+    ``--lammpsgran-update-baselines``."""
     g = parser.getgroup("lammpsgran", "lammpsgran scene runs and checks")
     g.addoption("--lammpsgran-np", default="1", metavar="N",
                 help="MPI ranks of the LAMMPS runs of the lammpsgran_run fixture (default 1; "
@@ -58,6 +60,7 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
+    """Register the ``lammps`` marker and remember the session's options."""
     STATE["config"] = config
     config.addinivalue_line("markers", LAMMPS_MARKER)
     np = _ranks(str(config.getoption("lammpsgran_np")))
@@ -77,11 +80,13 @@ def pytest_configure(config):
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item):
+    """Remember the running test, whose file's directory holds its baselines."""
     # assert_matches_baseline looks for baselines beside the test file that asks
     STATE["item"] = item
 
 
 def pytest_unconfigure(config):
+    """Forget the session."""
     STATE["config"] = STATE["item"] = None
 
 

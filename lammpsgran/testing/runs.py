@@ -106,6 +106,8 @@ def resolve(scene, overrides=None):
 
 
 def check_engine(engine: str) -> str:
+    """``engine`` if it names an engine (``"lammps"``, ``"numpy"``), else
+    :class:`~lammpsgran.testing.assertions.CheckFailed` listing them."""
     __tracebackhide__ = True
     from lammpsgran.engines import ENGINE_NAMES
     if engine not in ENGINE_NAMES:

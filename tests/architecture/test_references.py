@@ -53,7 +53,11 @@ def _texts() -> tuple[tuple[str, str], ...]:
     """(where, text) of the README, of every page of the docs site and of every module, class
     and function docstring."""
     out = [("README.md", (ROOT / "README.md").read_text())]
-    out += [(str(p.relative_to(ROOT)), p.read_text())
+    # a page's links to other pages ({doc}`reference/api`, [..](../howto/resume.md)) are the
+    # build's to check (make docs fails on a broken one), not repository paths
+    page_links = re.compile(r"\{doc\}`[^`]*`|\]\([^)]*\.md(?:#[^)]*)?\)|```\{toctree\}.*?```",
+                            re.S)
+    out += [(str(p.relative_to(ROOT)), page_links.sub("", p.read_text()))
             for p in sorted((ROOT / "docs").rglob("*.md"))
             if "_build" not in p.parts and "_generated" not in p.parts]
     for f in sorted(PKG.rglob("*.py")):

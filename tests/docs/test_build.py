@@ -84,8 +84,10 @@ def test_a_broken_cross_reference_fails_the_build(tmp_path):
         f"exec(compile(open(__file__).read(), __file__, 'exec'))\n"
         "templates_path = []\nhtml_static_path = []\nhtml_css_files = []\n")
     (src / "index.md").write_text("# Broken\n\n{func}`lammpsgran.no_such_function` and "
-                                  "{func}`lammpsgran.open_run`\n")
+                                  "{func}`lammpsgran.open_run`\n\n```{eval-rst}\n"
+                                  ".. autofunction:: lammpsgran.open_run\n```\n")
     done = sphinx(src, tmp_path / "out")
     assert done.returncode != 0
     assert "lammpsgran.no_such_function" in done.stderr
-    assert "open_run" not in done.stderr.replace("no_such_function", "")
+    assert "reference target not found: lammpsgran.no_such_function" in done.stderr
+    assert "reference target not found: lammpsgran.open_run " not in done.stderr

@@ -110,7 +110,7 @@ RESUME_SETUP = re.compile(r"^#\s*lammpsgran resume setup\b[^\n]*\n((?:#   \S[^\n
 def frictionless_setup_pair(deck: str) -> list[str]:
     """The pair commands the setup of a resumed run evaluates its forces with, as the law's
     LAMMPS rendering wrote them into the deck
-    (:attr:`~lammpsgran.engines.lammps.styles.PairLines.resume_setup`: for ``gran/hooke/history`` a ``pair_style`` with ``kt = gamma_t
+    (``resume_setup`` of :class:`~lammpsgran.engines.lammps.styles.PairLines`: for ``gran/hooke/history`` a ``pair_style`` with ``kt = gamma_t
     = 0``, for ``pair granular`` ``pair_coeff`` lines with no tangential stiffness or
     dashpot, so that no tangential force exists and the setup's Coulomb rescale leaves the
     restored history alone), or [] for a law without history."""

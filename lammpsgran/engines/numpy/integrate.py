@@ -103,7 +103,7 @@ class State:
     out: np.ndarray | None = None          # (3, P) scratch: fx, fy, tor of the contacts
     iout: np.ndarray | None = None         # (2, P) scratch: i, j of the contacts
     tmp: np.ndarray | None = None          # (3, N) scratch of a step
-    free_views: tuple | None = None        # views of the free disks' slices, see _free
+    free_views: tuple | None = None        # views of the free disks' slices, see free_slices
     # upper bound [m] on how far any disk has moved along x or y since the last neighbour
     # build, kept by step() (see _maybe_rebuild); inf = unknown, check exactly
     drift: float = math.inf
@@ -531,7 +531,7 @@ def setup(state: State, model: Model) -> PairTerms:
 
 def step(state: State, model: Model, *, energy: bool = False) -> State:
     """Advance one timestep (velocity Verlet, LAMMPS order); returns ``state``."""
-    v, f, x, omega, torque, dtfm, dtirot, t2, t1 = _free(state, model)
+    v, f, x, omega, torque, dtfm, dtirot, t2, t1 = free_slices(state, model)
     # The first half kick scales f and torque in place: compute_forces overwrites both
     # before anything reads them again, and an update in place streams one array less.
     f *= dtfm
@@ -552,7 +552,7 @@ def step(state: State, model: Model, *, energy: bool = False) -> State:
     return state
 
 
-def _free(state: State, model: Model) -> tuple:
+def free_slices(state: State, model: Model) -> tuple:
     """The free disks' slices ``(v, f, x, omega, torque, dtfm, dtirot)`` and two scratch
     slices, made once and kept: slicing them afresh every step cost ~4 us per step (3 ns per
     atom-step at 1,000 disks, measured).  Remade if an array of the state was replaced."""
