@@ -8,6 +8,8 @@ functions and overloads' stubs are not counted.
     python bench/docstring_coverage.py             # totals, then the modules missing most
     python bench/docstring_coverage.py --json      # the same as JSON
     python bench/docstring_coverage.py --missing   # every public name without a docstring
+    python bench/docstring_coverage.py --inherited # also count a method an API page shows
+                                                   # with its base class's docstring (imports)
 
 Issue 32 counted 289 of 907 undocumented (its own count, a little older); this script's
 figures before and after the docs branch are in that branch's commit messages.
@@ -60,6 +62,32 @@ def measure():
     return rows
 
 
+def inherit(rows) -> None:
+    """Mark documented the methods whose docstring comes from a base class."""
+    import importlib
+    import inspect
+    import sys
+    sys.path.insert(0, str(ROOT))
+    for r in rows:
+        if r["documented"] or r["kind"] != "method":
+            continue
+        try:
+            cls_name, meth = r["name"].split(".")
+            cls = getattr(importlib.import_module(r["module"]), cls_name)
+            attr = inspect.getattr_static(cls, meth)
+            attr = getattr(attr, "fget", attr)
+            attr = getattr(attr, "__func__", attr)
+            for base in cls.__mro__[1:]:
+                b = base.__dict__.get(meth)
+                b = getattr(b, "fget", b)
+                b = getattr(b, "__func__", b)
+                if b is not None and getattr(b, "__doc__", None):
+                    r["documented"] = True
+                    break
+        except Exception:   # noqa: BLE001 - a module that does not import: counted as is
+            continue
+
+
 def summary(rows):
     out = {}
     for kinds, label in ((("function", "method"), "functions and methods"),
@@ -75,8 +103,13 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--missing", action="store_true", help="list every undocumented name")
+    ap.add_argument("--inherited", action="store_true",
+                    help="a method without a docstring of its own counts when it inherits one "
+                         "(as autodoc shows it); imports the package")
     args = ap.parse_args(argv)
     rows = measure()
+    if args.inherited:
+        inherit(rows)
     mods = []
     for path in sorted(PACKAGE.rglob("*.py")):
         mod = public_module(path)

@@ -73,6 +73,8 @@ class Converter:
     unit: str = ""
 
     def convert(self, value: Any) -> Any:  # pragma: no cover - every converter overrides it
+        """The canonical value of ``value`` (a float for a real, a tuple for a vector...), or
+        :class:`Invalid` saying what passes."""
         raise NotImplementedError
 
     @property
@@ -86,6 +88,7 @@ class Converter:
             else self.phrase
 
     def with_unit(self, unit: str) -> "Converter":
+        """The same check with ``unit`` in its messages (``"m"``, ``"N/m"``)."""
         return _dc_replace(self, unit=unit) if hasattr(self, "__dataclass_fields__") else self
 
     def __call__(self, key: str, value: Any) -> Any:
@@ -96,6 +99,8 @@ class Converter:
 
 
 def scene_error(key: str, value: Any, exc: Invalid) -> SceneError:
+    """The :class:`SceneError` for scene key ``key``: the key (with the element's suffix,
+    ``particles.diameters[1]``), the offending value and "must be ..."."""
     msg = f"must be {exc.phrase}" + (f" ({exc.detail})" if exc.detail else "")
     bad = exc.value if (exc.suffix or exc.has_value) else value
     return SceneError(f"{key}{exc.suffix}", bad, msg)
@@ -188,6 +193,7 @@ def positive_real(hi: float | None = None, *, floor: float | None = None, coerce
 
 
 def nonnegative_real(hi: float | None = None) -> Real:
+    """A real ``>= 0`` (and ``<= hi`` when given)."""
     return Real(lo=0.0, hi=hi, style="nonnegative")
 
 
@@ -237,10 +243,12 @@ class Integer(Converter):
 
 
 def positive_int(hi: int | None = None) -> Integer:
+    """An integer ``>= 1`` (and ``<= hi`` when given)."""
     return Integer(lo=1, hi=hi)
 
 
 def nonnegative_int(hi: int | None = None) -> Integer:
+    """An integer ``>= 0`` (and ``<= hi`` when given)."""
     return Integer(lo=0, hi=hi)
 
 
@@ -268,6 +276,7 @@ class OneOf(Converter):
 
 
 def one_of(*options: str) -> OneOf:
+    """One of the strings ``options`` (``one_of("box", "annulus", "open")``)."""
     return OneOf(options=tuple(options))
 
 
@@ -351,6 +360,7 @@ class Either(Converter):
 
 @dataclass(frozen=True)
 class Boolean(Converter):
+    """``true`` or ``false`` (a TOML boolean; no 0/1 or strings)."""
     unit: str = ""
     pytype = bool
     type_name = "boolean"
@@ -441,6 +451,8 @@ class Vector2(Converter):
 
 
 def vector2(component: Real | None = None, norm: float | None = None) -> Vector2:
+    """Two reals ``[x, y]``, each checked by ``component`` (default any finite real), the
+    length at most ``norm`` when given."""
     return Vector2(component=component or real(), norm=norm)
 
 
@@ -480,6 +492,7 @@ class ListOf(Converter):
 
 
 def list_of(item: Converter, max_len: int = 1000) -> ListOf:
+    """A list of at most ``max_len`` values, each checked by ``item``."""
     return ListOf(item=item, max_len=max_len)
 
 

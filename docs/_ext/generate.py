@@ -108,7 +108,8 @@ def flow_dt() -> str:
         row = [name]
         for dt in dts:
             e = per.get(round(dt, 15))
-            row.append("" if e is None else f"{_num(e['mean'])} ± {_num(e.get('replica_se', 0))}")
+            row.append("" if e is None else
+                       f"{_num(e['mean'])} ± {float(e.get('replica_se', 0)):.2g}")
         rows.append(row)
     out += ["Each observable's replica mean ± standard error at each dt [s]:", "",
             table(["observable"] + [_num(t) for t in dts], rows), "",

@@ -88,7 +88,7 @@ def _candidates(target: str, modname: str | None, classname: str | None):
 
 _RELATIVE = re.compile(r":(?P<role>(?:py:)?(?:mod|func|class|meth|attr|data|exc|obj)):"
                        r"`(?P<tilde>~?)(?P<target>\.[A-Za-z_][\w.]*)`")
-_BARE = re.compile(r":(?P<role>(?:py:)?data):"
+_BARE = re.compile(r":(?P<role>(?:py:)?(?:func|class|meth|attr|data|exc|obj)):"
                    r"`(?P<tilde>~?)(?P<target>[A-Za-z_]\w*)`")
 
 
@@ -114,16 +114,23 @@ def absolute_refs(app, what, name, obj, options, lines):
     module = _import(mod)
 
     def spell_bare(m):
-        # a bare name the module defines or imports (``:data:`KN```), spelt out for the same
-        # reason
+        # a bare name the object's class or module defines or imports (``:data:`KN```,
+        # ``:attr:`parameters``` in a class), spelt out for the same reason
         target = m.group("target")
-        if module is None or not hasattr(module, target):
+        if what == "class" and hasattr(obj, target):
+            full = f"{obj.__module__}.{obj.__qualname__}.{target}"
+        elif module is not None and hasattr(module, target):
+            full = f"{mod}.{target}"
+        else:
             return m.group(0)
-        return f":{m.group('role')}:`{target} <{mod}.{target}>`"
+        return f":{m.group('role')}:`{target} <{full}>`"
 
-    text = _abs_values("\n".join(_BARE.sub(spell_bare, _RELATIVE.sub(spell, line))
-                                  for line in lines))
-    lines[:] = text.split("\n")
+    lines[:] = [_RELATIVE.sub(spell, line) for line in lines]
+    # the summary autosummary shows (the first paragraph): bare names too; only there, as
+    # the longer spelling would break a simple table's columns further down
+    end = next((i for i, line in enumerate(lines) if not line.strip()), len(lines))
+    lines[:end] = [_BARE.sub(spell_bare, line) for line in lines[:end]]
+    lines[:] = _abs_values("\n".join(lines)).split("\n")
 
 
 _LITERAL = re.compile(r"(``.*?``)", re.S)

@@ -120,13 +120,17 @@ class Collision:
 
     @property
     def restitution(self) -> float:
+        """The measured coefficient of restitution ``-v_out / v_in``."""
         return -self.v_out / self.v_in
 
     @property
     def contact_time(self) -> float:
+        """The measured contact time ``t_separate - t_touch`` [s]."""
         return self.t_separate - self.t_touch
 
     def to_dict(self) -> dict:
+        """Every field, with ``restitution`` and ``contact_time``, as ``compare.json``
+        records the collision."""
         return {**asdict(self), "restitution": self.restitution,
                 "contact_time": self.contact_time}
 

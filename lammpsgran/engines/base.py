@@ -60,13 +60,17 @@ class Stop:
 
     @property
     def requested(self) -> bool:
+        """True once SIGINT or SIGTERM arrived (the engines stop at the next step)."""
         return self.signum is not None
 
     @property
     def name(self) -> str | None:
+        """The signal's name (``"SIGINT"``, ``"SIGTERM"``), or None before one arrived."""
         return None if self.signum is None else signal.Signals(self.signum).name
 
     def request(self, signum: int) -> None:
+        """Record signal ``signum`` and run the ``forward`` callables (the signal handler
+        calls it)."""
         # never raise here: in-process LAMMPS runs this handler inside its callback, whose
         # wrapper would swallow the exception (and print a traceback)
         self.signum = signum
@@ -74,6 +78,7 @@ class Stop:
             f(signum)
 
     def reset(self) -> None:
+        """Forget the request and the forwards (before the next run)."""
         self.signum = None
         self.forward.clear()
 

@@ -151,6 +151,8 @@ class ContactLaw:
     # ------------------------------------------------------------------ records
     @classmethod
     def parameter(cls, name: str) -> Param | None:
+        """The declaration of parameter ``name`` (its converter, unit, default, range and
+        help: a :class:`~lammpsgran.laws.params.Param`), or None if the law has none."""
         return next((p for p in cls.parameters if p.name == name), None)
 
     @classmethod
@@ -164,9 +166,12 @@ class ContactLaw:
         return tuple(p.name for p in cls.parameters if p.record)
 
     def to_dict(self) -> dict:
+        """Every parameter by name (SI units), as the manifest records the law."""
         return asdict(self)
 
     def replace(self, **changes) -> "ContactLaw":
+        """A copy with some parameters changed (``law.replace(mu=0.5)``); the law is
+        frozen."""
         return replace(self, **changes)
 
     def with_walls(self) -> "ContactLaw":
@@ -304,6 +309,8 @@ class SpringDashpot(ContactLaw):
         return "gamma_t = 0 and no tangential spring"
 
     def natural_frequency(self, pair: "Pair | float") -> float:
+        """The undamped angular frequency ``w0 = sqrt(kn / m_eff)`` [rad/s] of ``pair`` (a
+        :class:`~lammpsgran.laws.Pair`, or its effective mass m_eff [kg])."""
         return math.sqrt(self.kn / as_pair(pair).m_eff)
 
     def collision(self, pair: "Pair | float") -> tuple[float, float]:
@@ -312,6 +319,8 @@ class SpringDashpot(ContactLaw):
         raise NotImplementedError
 
     def restitution(self, pair: "Pair | float") -> float:
+        """The coefficient of restitution e of a head-on collision of ``pair`` (the first
+        element of :meth:`collision`)."""
         return self.collision(pair)[0]
 
     def contact_time(self, pair: "Pair | float") -> float:

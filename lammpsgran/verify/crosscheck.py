@@ -86,10 +86,14 @@ class CompareResult:
 
     @property
     def agree_until(self) -> int | None:
+        """The last dumped step up to which the engines' positions agree within
+        :data:`lammpsgran.verify.divergence.TOLERANCE` (None: not even at step 0)."""
         return self.engines.agree_until()
 
     @property
     def max_position_difference(self) -> float:
+        """The largest position difference between the engines over the window, relative
+        to a diameter (as :data:`lammpsgran.verify.divergence.TOLERANCE` is)."""
         return float(self.engines.position.max(initial=0.0))
 
     @property
@@ -116,6 +120,8 @@ class CompareResult:
         return int(e.steps[np.argmax(bad)]) if bad.any() else None
 
     def summary(self) -> str:
+        """The text ``lammpsgran compare`` prints: the window, its activity, where the
+        engines agree and the first collision's e and t_c in each."""
         a = self.agree_until
         w = self.window
         lines = [f"compare {self.scene}: {self.steps} steps of {self.dt:.4g} s, law "
@@ -154,6 +160,7 @@ class CompareResult:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
+        """What ``compare.json`` holds (see the compare-engines how-to)."""
         act = self.activity.to_dict() if self.activity is not None else None
         return {"scene": self.scene, "steps": self.steps, "dt": self.dt, "law": self.law,
                 "numpy_law": self.numpy_law, "diameter": self.diameter,
