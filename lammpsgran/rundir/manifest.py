@@ -82,6 +82,13 @@ _OPTIONAL = ("wall_law", "law_run", "wall_law_run", "ns_per_atom_step", "suggest
 
 @dataclass
 class Manifest:
+    """``manifest.json`` as one typed record: what a run was and how it went, one attribute
+    per field of the file (the module docstring lists them with their meaning).
+
+    Read with :func:`read_manifest` (or ``open_run(DIR).manifest``, which also tells a
+    killed run, ``incomplete``), written with :func:`write_manifest`; :meth:`to_dict` and
+    :meth:`from_dict` are the file's JSON, version 0 (lammpsgran 0.1) included."""
+
     engine: str
     status: str = "running"
     message: str = ""
@@ -152,6 +159,8 @@ class Manifest:
 
     # ------------------------------------------------------------------ the file
     def to_dict(self) -> dict:
+        """The file's dict: every field (optional ones only when set), the unknown keys of
+        :attr:`extra` written back as they were."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
         d["types"] = [asdict(t) for t in self.types]
         d["segments"] = [{k: v for k, v in asdict(s).items() if v is not None}
