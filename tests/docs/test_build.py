@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow
+# one build per session: every test of this module on one xdist worker (make test: loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("docs-build")]
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
