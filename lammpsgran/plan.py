@@ -24,6 +24,12 @@ from lammpsgran.scene.model import Scene, SceneError
 from lammpsgran.scene.schema import check_run_length
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 
+__all__ = ["Plan", "make_plan", "judge_flow", "impact_speed", "pairs", "stiffest",
+           "smallest_m_eff", "reference_pair", "reference_m_eff", "law_for", "walls_for",
+           "conservative_dt", "overdamping", "auto_dt", "integrator_for", "energy_scale",
+           "settle_plan", "AUTO_DT_FRACTION", "SETTLE_AUTO_CHUNKS", "ENERGY_LIMIT_FACTOR",
+           "MAX_AUTO_DAMPING", "MIN_IMPACT_SPEED", "FLOW_MIN_FREE", "FLOW_MIN_CONTACT_TIMES"]
+
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
 SETTLE_AUTO_CHUNKS = 100   # run.settle = "auto": this many quench chunks of t_c / 2 each
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up

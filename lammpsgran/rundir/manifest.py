@@ -44,6 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["MANIFEST", "VERSION", "AtomType", "Segment", "Manifest", "write_manifest",
+           "read_manifest"]
+
 MANIFEST = "manifest.json"
 #: the version this lammpsgran writes
 VERSION = 1

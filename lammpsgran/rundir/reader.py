@@ -36,6 +36,9 @@ if TYPE_CHECKING:
     from lammpsgran.scene.model import Scene
 
 
+__all__ = ["Run"]
+
+
 class Run:
     """A run directory: its :class:`~lammpsgran.rundir.manifest.Manifest`, its
     :class:`~lammpsgran.scene.Scene`, the contact law that ran, and its frames, contacts and
