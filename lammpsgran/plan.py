@@ -24,6 +24,12 @@ from lammpsgran.scene.model import Scene, SceneError
 from lammpsgran.scene.schema import check_run_length
 from lammpsgran.setup.system import FREE, WALL, WHEEL, System
 
+__all__ = ["Plan", "make_plan", "judge_flow", "impact_speed", "pairs", "stiffest",
+           "smallest_m_eff", "reference_pair", "reference_m_eff", "law_for", "walls_for",
+           "conservative_dt", "overdamping", "auto_dt", "integrator_for", "energy_scale",
+           "settle_plan", "AUTO_DT_FRACTION", "SETTLE_AUTO_CHUNKS", "ENERGY_LIMIT_FACTOR",
+           "MAX_AUTO_DAMPING", "MIN_IMPACT_SPEED", "FLOW_MIN_FREE", "FLOW_MIN_CONTACT_TIMES"]
+
 AUTO_DT_FRACTION = 50      # dt = t_c / 50 for the Hooke family when run.dt = "auto"
 SETTLE_AUTO_CHUNKS = 100   # run.settle = "auto": this many quench chunks of t_c / 2 each
 ENERGY_LIMIT_FACTOR = 1e3  # a run whose KE exceeds this times its energy scale has blown up
@@ -60,6 +66,8 @@ class Plan:
 
     @property
     def duration(self) -> float:
+        """The simulated time the plan covers [s]: ``dt * steps`` (the settling stage not
+        counted)."""
         return self.dt * self.steps
 
     @property
@@ -423,7 +431,44 @@ def make_plan(scene: Scene) -> Plan:
     """Resolve a validated scene into what an engine runs (the same plan for every engine:
     each runs every law exactly).  Whether an engine runs the scene's ``run.integrator`` is
     the engine's capability, checked before this
-    (:func:`lammpsgran.engines.check_integrator`)."""
+    (:func:`lammpsgran.engines.check_integrator`).
+
+    The steps, in order: the integrator; the :class:`~lammpsgran.setup.system.System` (walls
+    built, disks placed or packed); the contact law and, with ``[walls.contact]``, the walls'
+    own; the stiffest pair at the scene's impact speed; dt (given, or ``"auto"``: the flow
+    rule for a sustained flow, else the per-collision accuracy rule, see
+    :mod:`lammpsgran.timestep`); the steps (``run.steps`` or ``run.duration / dt``, within one
+    LAMMPS ``run``); the dump interval (``run.dump_every``, 0: about 100 frames); the energy
+    limit past which a run counts as blown up; the settling stage.
+
+    Parameters
+    ----------
+    scene : lammpsgran.scene.model.Scene
+        A validated scene (:func:`lammpsgran.load_scene`).
+
+    Returns
+    -------
+    Plan
+        With ``notes`` recording every choice for the manifest (``dt_rule``,
+        ``dt_auto.predicted_errors``, the stiffest and reference pairs, ``settle``).
+
+    Raises
+    ------
+    lammpsgran.scene.SceneError
+        The scene gives no disk, or its run is longer than one LAMMPS ``run``.
+
+    Examples
+    --------
+    >>> from lammpsgran import load_scene
+    >>> from lammpsgran.plan import make_plan
+    >>> plan = make_plan(load_scene("two-disk"))
+    >>> plan.system.n, plan.law.name
+    (2, 'hooke')
+    >>> plan.notes["dt_rule"].split(",")[0]     # how dt was chosen, for the manifest
+    'auto'
+    >>> round(plan.dt * plan.steps, 6) == round(plan.duration, 6)
+    True
+    """
     integrator = integrator_for(scene)
     system = build_system(scene)
     if system.n == 0:

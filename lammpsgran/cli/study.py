@@ -1,8 +1,9 @@
 """``lammpsgran study couette``: the Couette study of Howell & Behringer
 (:mod:`lammpsgran.studies.couette`).
 
-Its design options are the study's declared options (:data:`lammpsgran.studies.couette.
-design.OPTIONS`: one flag each, its help and default from the declaration); the run options
+Its design options are the study's declared options
+(:data:`lammpsgran.studies.couette.design.OPTIONS`: one flag each, its help and default
+from the declaration); the run options
 (``--out``, ``--workers``, ``--scheduler``, ``--engine``, ``--set``, ``--quick``, ...) are the
 command's own.  Exit status 0 when the results (and page) are written; 2 for invalid options
 (the message names the flag, the value and what is allowed), before anything runs; 1 when

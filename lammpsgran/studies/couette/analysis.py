@@ -4,8 +4,9 @@
 
 1. :class:`~lammpsgran.analysis.stationarity.ObservableSeries` over every frame: the
    pressure and coordination frame by frame, so that the run is judged steady on its
-   kinetic energy, pressure and coordination (:func:`~lammpsgran.analysis.stationarity.
-   steadiness`), and the averaging window starts where all three are steady;
+   kinetic energy, pressure and coordination
+   (:func:`~lammpsgran.analysis.stationarity.steadiness`), and the averaging window starts
+   where all three are steady;
 2. :class:`~lammpsgran.analysis.couette.CouetteProfiles` and
    :class:`~lammpsgran.analysis.network.ContactNetwork` over that window: the profiles,
    the mean pressure and coordination with their block errors, the wheel's slip and torque,
