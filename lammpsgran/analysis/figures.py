@@ -69,10 +69,10 @@ def _couette_figures(C, out: Path, tag: str) -> list[dict]:
         xx = np.linspace(lo, hi, 50)
         ax.plot(xx, res["decay_amplitude"] * np.exp(-xx / lam), "r-", lw=2,
                 label=f"exp fit on [{lo:.1f}, {hi:.1f}] d: lambda = {lam:.2f} +- {lam_e:.2f} d")
-    ax.set_yscale("log")
     pos = res["v_norm"][sel]
     pos = pos[np.isfinite(pos) & (pos > 0)]
-    if pos.size:
+    if pos.size:     # a wheel that does not move (a v0 run at rest) has nothing to log-scale
+        ax.set_yscale("log")
         ax.set_ylim(max(pos.min() * 0.5, 1e-4), 1.5)
     ax.set_xlabel("distance from the wheel (r - R_i) / d")
     ax.set_ylabel(r"$v_\theta / (\Omega R_i)$")
