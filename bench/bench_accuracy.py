@@ -54,12 +54,11 @@ def scene(gap, dt, integrator, accuracy):
 
 
 def row(engine, integrator, dt, phases, accuracy, tmp: Path) -> dict:
-    plan = make_plan(load_scene(scene(GAP, dt, integrator, accuracy)), engine)
+    from lammpsgran.engines import engine_class
+    plan = make_plan(load_scene(scene(GAP, dt, integrator, accuracy)))
     dt = plan.dt
     # the law the engine integrates (LAMMPS: the plugin, or its fallback)
-    from lammpsgran.engines.lammps.deck import resolve_plugin
-    resolve_plugin(plan)
-    law = plan.law.run_in_lammps(plan.notes) if engine == "lammps" else plan.law
+    law = engine_class(engine).laws_run(plan)[0]
     m_eff = 0.5 * float(plan.system.mass[0])
     e_th, tc_th = law.collision(m_eff)
     es, tcs = [], []
@@ -68,7 +67,7 @@ def row(engine, integrator, dt, phases, accuracy, tmp: Path) -> dict:
         out = tmp / f"{engine}-{integrator}-{dt:g}-{k}"
         m = lammpsgran.run(scene(gap, dt, integrator, accuracy), out, engine=engine,
                            progress=False)
-        assert m["status"] == "ok", m["message"]
+        assert m.status == "ok", m.message
         e, tc = collision_observables(out)
         es.append(e)
         tcs.append(tc)

@@ -79,7 +79,7 @@ def main(argv=None):
                 t0 = time.perf_counter()
                 m = lammpsgran.run(kind, out, progress=False, overrides=scene_for(kind, n) + [
                     f"run.steps={steps}", f"run.dump_every={steps // (args.frames - 1)}"])
-                print(f"built {out.name}: {m['n_free']} free disks, {steps} steps in "
+                print(f"built {out.name}: {m.n_free} free disks, {steps} steps in "
                       f"{time.perf_counter() - t0:.1f} s", flush=True)
             run = lammpsgran.open_run(out)
             nfr = sum(1 for _ in run.frames())
@@ -102,8 +102,8 @@ def main(argv=None):
             fixed = {k: statistics.median(t_one[k]) - per[k] for k in kinds}
             f = CoarseGrainedFields(run).run(stop=1)
             grid = "x".join(str(s) for s in f.grid.shape)
-            rows.append((kind, run.manifest["n_free"], grid, per, fixed))
-            print(f"  {kind} {run.manifest['n_free']}: per frame " + ", ".join(
+            rows.append((kind, run.manifest.n_free, grid, per, fixed))
+            print(f"  {kind} {run.manifest.n_free}: per frame " + ", ".join(
                 f"{k} {v * 1e3:.1f} ms" for k, v in per.items()) + "; fixed per pass " +
                 ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in fixed.items()), flush=True)
     print(f"\nseconds per frame (marginal: passes over all {args.frames} frames and over one, "

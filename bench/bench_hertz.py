@@ -63,7 +63,7 @@ def runs(speeds, accuracy) -> None:
                 c = first_collision(out)
                 want = hertz_tc(c.m_eff, c.r_eff, es, v)
                 got.append(c.contact_time)
-                print(f"  {engine:6s} v = {v:<5g} m/s  dt = {m['dt']:.3g} s  t_c = "
+                print(f"  {engine:6s} v = {v:<5g} m/s  dt = {m.dt:.3g} s  t_c = "
                       f"{c.contact_time * 1e3:.6f} ms  Hertz {want * 1e3:.6f} ms  "
                       f"({c.contact_time / want - 1:+.2e})  e = {c.restitution:.6f}")
             slope = np.polyfit(np.log(speeds), np.log(got), 1)[0]

@@ -54,7 +54,7 @@ def sequential(out: Path, runs: int, duration: float) -> float:
     for seed in range(1, runs + 1):
         m = lammpsgran.run("box", out / f"seed{seed}", overrides=[
             f"run.duration={duration}", f"particles.seed={seed}"], progress=False)
-        assert m["status"] == "ok", m["message"]
+        assert m.status == "ok", m.message
     return time.perf_counter() - t0
 
 
@@ -196,7 +196,7 @@ def _one_run(rundir: str, seed: int, duration: float) -> float:
     import lammpsgran
     m = lammpsgran.run("box", rundir, overrides=[f"run.duration={duration}",
                                                  f"particles.seed={seed}"], progress=False)
-    return m["wall_time"]
+    return m.wall_time
 
 
 def bench_overhead(tmp: Path, duration: float, pairs: int) -> None:

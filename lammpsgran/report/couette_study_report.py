@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from lammpsgran.plotting import pyplot, save_figure, write_columns_csv
+from lammpsgran.studies.couette.results import _arr, _f  # the results' own readers
 
 DPI = 110
 _csv = write_columns_csv
@@ -25,17 +26,6 @@ MARKERS = "os^Dv<>p"
 
 def _save(fig, path) -> str:
     return save_figure(fig, path, dpi=DPI)
-
-
-def _f(v) -> float:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _arr(v) -> np.ndarray:
-    return np.array([math.nan if x is None else x for x in np.atleast_1d(v)], dtype=float)
 
 
 def _fmt(v, e=None, digits=3) -> str:

@@ -13,16 +13,25 @@ from .signals import _SIGNAL, _stop_on_signals
 from lammpsgran.engines import DEFAULT_ENGINE  # noqa: E402
 
 
-def _quiet_teardown() -> None:
+def _quiet_teardown():
     """After Ctrl-C/SIGTERM the driver closes connections its workers are still using:
     Dask and Tornado log that as errors with tracebacks ("Error in batched write", a
-    closed stream).  Stopping on purpose is said once, by :class:`SweepInterrupted`."""
+    closed stream).  Stopping on purpose is said once, by :class:`SweepInterrupted`.
+    Returns the function that gives the loggers their levels back (a notebook's next sweep
+    logs as before)."""
     import logging
     roots = ("distributed", "tornado", "asyncio")
     names = [n for n in list(logging.root.manager.loggerDict)
              if n.split(".")[0] in roots] + list(roots)
-    for name in names:      # children Dask's config gives a level of their own too
+    # children Dask's config gives a level of their own too
+    levels = {name: logging.getLogger(name).level for name in names}
+    for name in names:
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+    def restore() -> None:
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
+    return restore
 
 
 def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine=DEFAULT_ENGINE,
@@ -53,6 +62,7 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
     say(f"sweep: {plan.describe()}")
     session = None
     job = None
+    restore_logging = None
     with _stop_on_signals():
         try:
             if plan.todo:
@@ -71,7 +81,7 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
             job = SweepJob(executor, plan)
             return job.result(progress=progress)
         except KeyboardInterrupt:
-            _quiet_teardown()
+            restore_logging = _quiet_teardown()
             if session is not None and session.owns_cluster:
                 session.stop_workers()
             elif job is not None:
@@ -82,9 +92,13 @@ def sweep(scene, grid=None, out="sweep", *, set=None, zip=False, seeds=1, engine
             raise SweepInterrupted(finished, len(plan.jobs), plan.out, _SIGNAL["name"]) \
                 from None
         finally:
-            if session is not None and client is None:
-                session.close()
-            elif session is not None:
-                for f in (job.futures.values() if job else []):
-                    if not f.done():
-                        f.cancel()
+            try:
+                if session is not None and client is None:
+                    session.close()
+                elif session is not None:
+                    for f in (job.futures.values() if job else []):
+                        if not f.done():
+                            f.cancel()
+            finally:
+                if restore_logging is not None:
+                    restore_logging()

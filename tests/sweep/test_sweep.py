@@ -498,3 +498,14 @@ def test_the_sweeps_options_are_checked_by_their_declared_converters(kw, message
     with pytest.raises(SweepError) as exc:
         define("box", {"contact.mu": [0.1]}, **kw)
     assert str(exc.value) == message
+
+
+def test_a_stopped_sweep_gives_dasks_loggers_their_levels_back():
+    import logging
+    from lammpsgran.sweep.run import _quiet_teardown
+    log = logging.getLogger("distributed.batched")
+    log.setLevel(logging.INFO)
+    restore = _quiet_teardown()
+    assert not log.isEnabledFor(logging.CRITICAL)      # quiet while the driver tears down
+    restore()
+    assert log.level == logging.INFO and log.isEnabledFor(logging.INFO)
