@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -254,7 +255,8 @@ def test_ctrl_c_stops_a_long_inversion_cleanly(lammps_run, tmp_path):
     reader = threading.Thread(target=lambda: chunks.extend(iter(lambda: p.stderr.read(1), "")))
     reader.start()
     deadline = time.monotonic() + 120
-    while "1/" not in "".join(chunks):   # the progress bar counts a first fitted disk
+    # the progress bar counts a first fitted disk (it may skip counts: 2/24 first)
+    while not re.search(r"\|\s*[1-9]\d*/\d+ \[", "".join(chunks)):
         assert p.poll() is None, "".join(chunks)
         assert time.monotonic() < deadline, "no disk fitted in 120 s"
         time.sleep(0.05)
