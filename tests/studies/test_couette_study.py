@@ -99,6 +99,23 @@ def test_quick_study_results_page_and_tables(quick):
 
 
 @pytest.mark.lammps
+def test_a_moved_study_reads_its_runs_where_they_are(quick, tmp_path):
+    """A cached analysis names the run where it is now: a study copied elsewhere (or resumed
+    from another working directory) renders G^2 from its own runs, not from a stale path."""
+    import shutil
+    from lammpsgran.studies.couette import analysis
+    out, res = quick
+    src = Path(res["runs"][0]["rundir"])
+    cache = out / "analysis" / src.parent.parent.name / src.parent.name / f"{src.name}.json"
+    assert cache.is_file()
+    moved = tmp_path / "elsewhere" / src.name
+    shutil.copytree(src, moved)           # copy2 keeps the manifest's mtime: the cache holds
+    point = analysis.analyze_cached(moved, cache)
+    assert point["rundir"] == str(moved)
+    assert json.loads(cache.read_text())["_manifest_mtime_ns"] == point["_manifest_mtime_ns"]
+
+
+@pytest.mark.lammps
 def test_quick_study_physics(quick):
     """The denser cell carries the stress; the layer's own rate and inertial number are
     finite where it does; the experiment's cell is the bigger one."""
@@ -139,6 +156,11 @@ def test_finished_only_reports_without_running(tmp_path):
     assert "1 of 2 runs the study asks for are not in" in (tmp_path / "report.html").read_text()
     sessions = json.loads((tmp_path / runs.SESSIONS).read_text())
     assert [s["finished_only"] for s in sessions] == [True, False, True]
+    assert sessions[-1]["finished_before"] == 1
+    # a run the design no longer asks for is not counted as one of its finished runs
+    runs.run_study(tmp_path, define(fractions="0.76", **one), workers=1, finished_only=True)
+    last = json.loads((tmp_path / runs.SESSIONS).read_text())[-1]
+    assert last["finished_before"] == 0 == last["finished_after"]
 
 
 @pytest.mark.lammps
@@ -225,6 +247,30 @@ def test_slow_wheels_are_submitted_last_and_replica_by_replica():
     fast = plan[:-4]
     assert [s for *_, s in fast] == sorted(s for *_, s in fast)    # first replicas first
     assert len(design.expected_points(spec.groups())) == len(plan)
+
+
+def test_each_slow_wheel_can_have_its_own_fractions():
+    """--slow-fractions: one list for every slow wheel, or OMEGA=FRACTIONS items (the slowest,
+    dearest wheel at the densest fraction only); a table must name exactly --slow-omegas."""
+    few = dict(fractions="0.8", omegas="1,3", rate_fractions="0.8", mus="none",
+               experiment="none", seeds=1, slow_omegas="0.3,0.1")
+    slow = {g.omega: g.fractions for g in define(**few, slow_fractions="0.825,0.8275").groups()
+            if g.slow}
+    assert slow == {0.3: (0.825, 0.8275), 0.1: (0.825, 0.8275)}
+    spec = define(**few, slow_fractions="0.3=0.825,0.8275;0.1=0.8275")
+    assert {g.omega: g.fractions for g in spec.groups() if g.slow} == {
+        0.3: (0.825, 0.8275), 0.1: (0.8275,)}
+    assert define(**few, slow_fractions={0.3: [0.82], 0.1: [0.83]}).slow_fractions_at(0.1) \
+        == [0.83]
+    with pytest.raises(StudyOptionError) as exc:
+        define(**few, slow_fractions="0.3=0.825;0.2=0.8")
+    assert exc.value.key == "--slow-fractions" and "0.2" in str(exc.value)
+    with pytest.raises(StudyOptionError) as exc:
+        define(**few, slow_fractions="0.3=0.825")
+    assert "no fractions for a wheel of --slow-omegas, 0.1" in str(exc.value)
+    with pytest.raises(StudyOptionError) as exc:
+        define(**few, slow_fractions="0.3=0.95")
+    assert exc.value.key.startswith("--slow-fractions")
 
 
 def test_cli_rejects_bad_options(cli):

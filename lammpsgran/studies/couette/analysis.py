@@ -127,7 +127,9 @@ def analyze_point(rundir) -> dict:
 def analyze_cached(rundir, cache) -> dict:
     """:func:`analyze_point`, kept as JSON in ``cache`` and reused while the run's manifest
     is unchanged and the cache is this analysis version's (a resumed study does not analyse
-    finished runs again)."""
+    finished runs again).  The point's ``rundir`` is where the run is now (a study moved, or
+    resumed from another directory, reads its runs where they are, not where they were
+    analysed)."""
     rundir, cache = Path(rundir), Path(cache)
     stamp = (rundir / "manifest.json").stat().st_mtime_ns
     if cache.is_file():
@@ -135,7 +137,7 @@ def analyze_cached(rundir, cache) -> dict:
             saved = json.loads(cache.read_text())
             if saved.get("_manifest_mtime_ns") == stamp and \
                     saved.get("analysis_version") == ANALYSIS_VERSION:
-                return saved
+                return saved | {"rundir": str(rundir)}
         except (OSError, ValueError):
             pass
     out = analyze_point(rundir)

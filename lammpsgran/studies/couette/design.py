@@ -148,6 +148,61 @@ SPEED = positive_real(1000.0).with_unit("rad/s")
 SPEEDS = ListOf(item=positive_real(1000.0), max_len=20, unit="rad/s")
 
 
+def slow_text(text: str):
+    """``"0.825,0.8275"`` (every slow wheel over these fractions) or
+    ``"0.3=0.825,0.8275;0.1=0.8275"`` (``OMEGA=FRACTIONS`` items separated by ``;``: each
+    slow wheel its own, so the slowest and dearest can run at the densest fraction only)."""
+    text = str(text).strip()
+    if "=" not in text:
+        return fractions_text(text)
+    out = {}
+    for item in text.split(";"):
+        w_text, _, frac = item.partition("=")
+        try:
+            w = float(w_text)
+        except ValueError:
+            raise Invalid("packing fractions as a comma list (0.825,0.8275) or OMEGA=FRACTIONS "
+                          "items separated by ';' (0.3=0.825,0.8275;0.1=0.8275)") from None
+        out[w] = fractions_text(frac)
+    return out
+
+
+@dataclass(frozen=True)
+class SlowFractions(Converter):
+    """The slow wheels' packing fractions: one list for every slow wheel, or
+    ``{omega: fractions}`` (each slow wheel its own; :func:`define` checks that the wheels
+    are those of ``slow_omegas``)."""
+
+    unit: str = ""
+    pytype = (list, dict)
+    type_name = "packing fractions, or a table of wheel speed -> packing fractions"
+
+    @property
+    def phrase(self) -> str:
+        return (f"{FRACTIONS.phrase}, or a table of slow wheel speeds [rad/s] each with its "
+                "own (on the command line: 0.825,0.8275 or 0.3=0.825,0.8275;0.1=0.8275)")
+
+    def convert(self, value: Any):
+        if isinstance(value, dict):
+            if not value or len(value) > 20:
+                raise Invalid(self.phrase)
+            out = {}
+            for w, fr in value.items():
+                try:
+                    speed = positive_real(1000.0).convert(w)
+                except Invalid:
+                    raise Invalid(self.phrase, w, f"[{w!r}]") from None
+                try:
+                    out[speed] = FRACTIONS.convert(list(fr))
+                except (Invalid, TypeError):
+                    raise Invalid(FRACTIONS.phrase, fr, f"[{w!r}]") from None
+            return out
+        try:
+            return FRACTIONS.convert(value)
+        except Invalid:
+            raise Invalid(self.phrase) from None
+
+
 @dataclass(frozen=True)
 class FrictionScan(Converter):
     """``{mu: fractions or None}``: frictions in [0, 10], each with its own packing fractions
@@ -298,9 +353,10 @@ OPTIONS: tuple[Option, ...] = (
            "the slow wheels [rad/s] at mu = 0.28 over --slow-fractions (the regime's "
            "rate series: submitted last, the slowest last), or none", quick=[0.5],
            parse=words_or(numbers_text, "none"), metavar="A,B,C"),
-    Option("slow_fractions", FRACTIONS, fractions_text(DEFAULT_SLOW_FRACTIONS),
-           "packing fractions of the slow wheels (the densest)", quick=[0.80],
-           parse=fractions_text, metavar="PHIS"),
+    Option("slow_fractions", SlowFractions(), fractions_text(DEFAULT_SLOW_FRACTIONS),
+           "packing fractions of the slow wheels (the densest): one comma list for every "
+           "slow wheel, or OMEGA=FRACTIONS items separated by ';', each slow wheel its own "
+           "(0.3=0.825,0.8275;0.1=0.8275)", quick=[0.80], parse=slow_text, metavar="PHIS"),
     Option("seeds", Integer(lo=1, hi=100), 3, "replicas (independent packings) per point",
            quick=2, metavar="N"),
     Option("turns", positive_real(1000.0), 3.0,
@@ -390,7 +446,7 @@ class StudySpec:
     omegas: list
     rate_fractions: list | None = None   # None: every one of fractions
     slow_omegas: list = field(default_factory=list)
-    slow_fractions: list = field(default_factory=list)
+    slow_fractions: list | dict = field(default_factory=list)   # dict: {omega: fractions}
     seeds: int = 3
     turns: float | None = 3.0
     duration: float | None = None
@@ -434,7 +490,7 @@ class StudySpec:
                                   tuple(fr or self.fractions), self.seeds,
                                   self.run_length(w0), self.wall_mu, base))
                    for mu, fr in self.mus.items() if mu != MU_SEED]
-        ranked += [(4, 1.0 / w, rate(w, self.slow_fractions, slow=True))
+        ranked += [(4, 1.0 / w, rate(w, self.slow_fractions_at(w), slow=True))
                    for w in self.slow_omegas if w not in speeds]
         if self.experiment:
             w_exp = experiment_omega(w0, self.set)
@@ -449,6 +505,12 @@ class StudySpec:
                                          tuple(self.experiment), self.experiment_seeds,
                                          float(dur), self.wall_mu, own)))
         return [g for *_, g in sorted(ranked, key=lambda item: item[:2])]
+
+    def slow_fractions_at(self, omega: float) -> list:
+        """The packing fractions of the slow wheel ``omega`` [rad/s]."""
+        if isinstance(self.slow_fractions, dict):
+            return list(self.slow_fractions[omega])
+        return list(self.slow_fractions)
 
     @property
     def n_runs(self) -> int:
@@ -496,9 +558,25 @@ def define(*, quick: bool = False, **given) -> StudySpec:
             vals[k] = []
     if vals["duration"] is not None:
         vals["turns"] = None
+    _check_slow_table(vals["slow_omegas"], vals["slow_fractions"], given.get("slow_fractions"))
     spec = StudySpec(quick=quick, **vals)
     check_scenes(spec)
     return spec
+
+
+def _check_slow_table(omegas: list, table, given) -> None:
+    """A ``--slow-fractions`` table names exactly the wheels of ``--slow-omegas``."""
+    if not isinstance(table, dict):
+        return
+    named, slow = set(table), set(omegas)
+    if named != slow:
+        odd = sorted(named - slow) or sorted(slow - named)
+        what = ("a wheel not among --slow-omegas" if named - slow
+                else "no fractions for a wheel of --slow-omegas")
+        raise StudyOptionError("--slow-fractions", given if given is not None else table,
+                               f"a list for every slow wheel, or one OMEGA=FRACTIONS item for "
+                               f"each of --slow-omegas ({', '.join(f'{w:g}' for w in omegas) or 'none'}):"
+                               f" {what}, {odd[0]:g}")
 
 
 def check_scenes(spec: StudySpec) -> None:
@@ -546,7 +624,8 @@ def describe_plan(spec: StudySpec) -> str:
              f"the walls' friction {spec.wall_mu:g} in every group"]
     for g in groups:
         lines.append(f"  {g.name:<34} {g.scene:<15} mu = {g.mu:<4g} Omega = {g.omega:<6.4g} "
-                     f"{len(g.fractions)} fractions ({', '.join(f'{v:g}' for v in g.fractions)})"
+                     f"{len(g.fractions)} fraction{'s' if len(g.fractions) != 1 else ''} "
+                     f"({', '.join(f'{v:g}' for v in g.fractions)})"
                      f" x {g.seeds} replicas, {g.duration:.4g} s ({g.turns:.3g} turns) each")
     if spec.extend:
         lines.append(f"a run not steady is continued by its own length, {spec.extend} "

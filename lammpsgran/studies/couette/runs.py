@@ -49,10 +49,10 @@ def _rows(table) -> list[dict]:
     return list(table)
 
 
-def _finished(out: Path) -> int:
-    from lammpsgran.rundir.lifecycle import FINISHED, run_state
-    return sum(1 for m in (Path(out) / "runs").glob("*/seed*/*/manifest.json")
-               if run_state(m.parent).state == FINISHED)
+def _finished(out: Path, groups) -> int:
+    """How many of the design's runs are finished (:func:`finished_runs`'s judge): a
+    directory left by a grid or group no longer in the design is not counted."""
+    return len(finished_runs(out, groups)[0])
 
 
 def sweep_dir(out: Path, group: Group, seed: int) -> Path:
@@ -207,7 +207,7 @@ def _results(futures, each=None) -> list:
     return out
 
 
-def _stopped(session, out, timing, reused, n_runs, t0, jobs=()):
+def _stopped(session, out, groups, timing, reused, n_runs, t0, jobs=()):
     """Ctrl-C or SIGTERM: stop the workers (the runs they had are interrupted and resume
     next time), log the session, and return the :class:`SweepInterrupted` to raise."""
     from lammpsgran import sweep as sw
@@ -218,8 +218,8 @@ def _stopped(session, out, timing, reused, n_runs, t0, jobs=()):
     timing.setdefault("runs_s", time.perf_counter() - t0)
     timing["total_s"] = time.perf_counter() - t0
     timing["interrupted"] = True
-    record_session(out, timing, reused, _finished(out))
-    return sw.SweepInterrupted(_finished(out), n_runs, out, signal=_STOPPED_BY["name"])
+    record_session(out, timing, reused, _finished(out, groups))
+    return sw.SweepInterrupted(_finished(out, groups), n_runs, out, signal=_STOPPED_BY["name"])
 
 
 def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n_runs, say,
@@ -229,6 +229,7 @@ def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n
     (the same order as ``done``).  Ctrl-C or SIGTERM stops it as it stops the runs: the
     extended runs are interrupted runs that the next invocation resumes."""
     client = session.client
+    groups = spec.groups()
     t1 = time.perf_counter()
     timing["extended"] = timing.get("extended", {})
     failed = set()      # runs whose extension did not end ok: not tried again
@@ -274,7 +275,7 @@ def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n
                     f"({time.perf_counter() - t0:.0f} s)")
         except KeyboardInterrupt:
             timing["extend_s"] = time.perf_counter() - t1
-            raise _stopped(session, out, timing, reused, n_runs, t0, pending) from None
+            raise _stopped(session, out, groups, timing, reused, n_runs, t0, pending) from None
     timing["extend_s"] = time.perf_counter() - t1
     return points
 
@@ -301,7 +302,7 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
     groups = spec.groups()
     plan = replica_plan(groups)
     n_runs = sum(g.runs for g in groups)
-    reused = _finished(out)
+    reused = _finished(out, groups)
     t0 = time.perf_counter()
     session = sw.start_session(workers=workers, scheduler=scheduler, runs=n_runs)
     say(f"study couette: {n_runs} runs in {len(groups)} groups on {session.description} "
@@ -327,10 +328,10 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
                         rows = _rows(job.result(progress=False))
                         ok = sum(r.get("status") == "ok" for r in rows)
                         say(f"study couette: {g.name} seed {seed}: {ok} of {len(rows)} runs "
-                            f"ok ({time.perf_counter() - t0:.0f} s, {_finished(out)} of "
+                            f"ok ({time.perf_counter() - t0:.0f} s, {_finished(out, groups)} of "
                             f"{n_runs} finished)")
                 except KeyboardInterrupt:
-                    raise _stopped(session, out, timing, reused, n_runs, t0,
+                    raise _stopped(session, out, groups, timing, reused, n_runs, t0,
                                    [job for *_, job in jobs]) from None
         timing["runs_s"] = time.perf_counter() - t0
         done, missing = finished_runs(out, groups)
@@ -346,7 +347,7 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
                 points = _results(client.map(analyze_cached, [str(rd) for _, rd in done],
                                              caches, pure=False))
             except KeyboardInterrupt:
-                raise _stopped(session, out, timing, reused, n_runs, t0) from None
+                raise _stopped(session, out, groups, timing, reused, n_runs, t0) from None
         timing["analysis_s"] = time.perf_counter() - t1
         if not finished_only and spec.extend:
             points = _extend_unsteady(out, spec, session, done, caches, points, timing,
@@ -373,7 +374,7 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
                                              [p["t_start"] for p in g2_runs],
                                              [spec.g2_frames] * len(g2_runs), pure=False))
                 except KeyboardInterrupt:
-                    raise _stopped(session, out, timing, reused, n_runs, t0) from None
+                    raise _stopped(session, out, groups, timing, reused, n_runs, t0) from None
         timing["g2_s"] = time.perf_counter() - t1
     finally:
         session.close()
@@ -385,18 +386,18 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
              "points": points, "g2": g2, "stress_optic": C, "missing": missing,
              "expected": len(expected_points(groups)), "timing": timing,
              "sessions": [*logged_sessions(out), session_row(timing, reused,
-                                                              _finished(out))]}
+                                                              _finished(out, groups))]}
     results = compute(study)
     timing["results_s"] = time.perf_counter() - t1
     results["wall_time"] = wall_time(study["sessions"][:-1]
-                                     + [session_row(timing, reused, _finished(out))])
+                                     + [session_row(timing, reused, _finished(out, groups))])
     write_json(out / STUDY_JSON, results)
     t1 = time.perf_counter()
     if write_page is not None:
         write_page(results, out)
     timing["report_s"] = time.perf_counter() - t1
     timing["total_s"] = time.perf_counter() - t0
-    sessions = record_session(out, timing, reused, _finished(out))
+    sessions = record_session(out, timing, reused, _finished(out, groups))
     # study.json gets this session's page time too (the page itself cannot quote it)
     results["wall_time"] = wall_time(sessions)
     results["sessions"] = sessions
