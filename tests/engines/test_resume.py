@@ -120,6 +120,9 @@ def _gzip_dumps_read_back(full: Path, cut: Path) -> None:
     ("couette", []),                        # ciamarra: the gran/ciamarra plugin, fix move
     ("two-disk", []),                       # hooke, open box
     ("lj-gas", []),                         # lennard-jones, atom_style atomic
+    ("box", ["particles.speed=0.5", "contact.model=hertz-mindlin",    # pair granular's
+             "contact.material.youngs_modulus=4e6",                  # mindlin history
+             "contact.material.poisson_ratio=0.5", "contact.material.restitution=0.8"]),
 ])
 def test_lammps_resume_is_bit_for_bit(tmp_path, scene, extra):
     full = tmp_path / "full"

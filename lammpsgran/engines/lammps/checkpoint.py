@@ -26,10 +26,18 @@ tolerance (1e-13 relative) for exactly this reason.  A resume here instead:
    restart step is always a re-neighbouring step in LAMMPS (``Neighbor::decide``) and, on a
    multiple of 1000, a sorting step (``atom_modify sort 1000`` by default);
 4. writes the checkpoint's forces and torques back into LAMMPS's arrays, puts the real pair
-   style back, and ``run N upto pre no`` continues without a second setup.
+   style back, has LAMMPS initialise it (:func:`reinit_command`), and ``run N upto pre no``
+   continues without a second setup.
+
+Found here, step 4's init: ``pair granular`` (Hertz-Mindlin) derives its sub-models'
+constants (the Mindlin stiffness of ``tangential mindlin NULL``, the damping of
+``coeff_restitution``) in LAMMPS's init, not in ``pair_coeff``, and ``run ... pre no`` skips
+the init: without it the resumed Hertz-Mindlin run integrated uninitialised coefficients and
+was 6e-4 m off the uninterrupted run 250 steps later (the box scene); with it, bit for bit.
+``gran/hooke/history`` sets its coefficients in ``pair_coeff`` and is bit for bit either way.
 
 In one process (the in-process engine) the result is the uninterrupted run's, bit for bit
-(``tests/engines/test_resume.py`` compares the dumps byte by byte for all four contact laws).  Under
+(``tests/engines/test_resume.py`` compares the dumps byte by byte for every registered contact law).  Under
 ``mpiexec`` step 4 cannot run (plain ``lmp`` has no Python); :func:`half_step_setup` does the
 next best in LAMMPS commands: the setup sees the half-step velocities ``v - dt/2 f/m``
 (from the checkpoint's forces, as atomfile variables), so its forces are step n's to
@@ -73,10 +81,14 @@ NEXT_PRINT = "lammpsgran_next_print"
 
 
 def is_sphere(deck: str) -> bool:
+    """Whether the deck declares ``atom_style sphere`` (atoms with radii, spins and
+    torques; a deck without it has no torques to checkpoint)."""
     return re.search(r"^atom_style\s+sphere\b", deck, re.M) is not None
 
 
 def force_columns(deck: str) -> str:
+    """The columns of a checkpoint's forces dump: :data:`FORCE_COLUMNS_SPHERE` (forces and
+    torques) for an ``atom_style sphere`` deck, else :data:`FORCE_COLUMNS_ATOMIC`."""
     return FORCE_COLUMNS_SPHERE if is_sphere(deck) else FORCE_COLUMNS_ATOMIC
 
 
@@ -100,7 +112,19 @@ def final_commands(deck: str) -> str:
             f"modify sort id format float %.17g\n")
 
 
+REINIT_SCRATCH = f"{CHECKPOINT_DIR}/reinit.restart"
+
+
+def reinit_command() -> str:
+    """A command that runs LAMMPS's init (``lmp->init()``: every pair style's ``init_style``
+    and ``init_one``) without a setup or a force evaluation: ``write_restart`` to a scratch
+    file (:data:`REINIT_SCRATCH`, deleted after), which also re-applies the periodic
+    boundaries and rebuilds the atom map -- a no-op on a state a setup has just built."""
+    return f"write_restart   {REINIT_SCRATCH}"
+
+
 def pair_lines(deck: str) -> list[str]:
+    """The deck's ``pair_style`` and ``pair_coeff`` lines, in deck order."""
     return [l for l in deck.splitlines() if re.match(r"^pair_(style|coeff)\b", l)]
 
 
@@ -203,6 +227,8 @@ def half_step_setup(deck: str, forces: np.ndarray, step: int, directory: Path) -
 
 
 def history_instances(raw: bytes) -> set[int]:
+    """The numbers ``k`` of every ``NEIGH_HISTORY_HH<k>`` fix ID in the restart file ``raw``
+    (empty: no contact history is stored; see :func:`retarget_history`)."""
     return {int(m.group(1)) for m in _HISTORY.finditer(raw)}
 
 

@@ -247,6 +247,11 @@ def run_inprocess(deck: str, rundir: Path, steps: int, progress=None, *,
                     _restore_forces(lmp, forces)
                     if setup_pair:
                         lmp.commands_string("\n".join(ck.pair_lines(deck)))
+                        # the real pair coefficients need LAMMPS's init before the run
+                        # continues without a setup (pair granular derives its models'
+                        # constants there): a scratch write_restart runs it
+                        lmp.command(ck.reinit_command())
+                        (rundir / ck.REINIT_SCRATCH).unlink(missing_ok=True)
                 except Exception as exc:
                     raise _classify(str(exc), start) from None
                 tail = tail.replace(" upto", " upto pre no", 1)
@@ -284,6 +289,8 @@ def lmp_command() -> list[str]:
 
 
 def mpiexec_command() -> str:
+    """The ``mpiexec`` of the ``mpich`` wheel (beside this Python), else the first on
+    ``PATH``; raises :class:`LammpsError` when there is none."""
     cand = Path(sys.executable).with_name("mpiexec")
     if cand.exists():
         return str(cand)
