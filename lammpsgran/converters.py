@@ -146,6 +146,9 @@ class Real(Converter):
         return f"in {self.interval()}{u}"
 
     def interval(self) -> str:
+        """The accepted range in interval notation, without the unit: ``"(0, 10]"``
+        (``positive_real(10)``), ``"[0.001, 10]"`` (with ``floor=1e-3``: a floor is the
+        closed lower end), ``"[0, inf]"`` (a missing bound is ``-inf`` or ``inf``)."""
         lo = self.floor if self.floor is not None else self.lo
         lb = "(" if (self.lo_open and self.floor is None) else "["
         rb = ")" if self.hi_open else "]"
@@ -335,6 +338,7 @@ class Either(Converter):
 
     @property
     def type_name(self) -> str:   # type: ignore[override]
+        """The README's "type" column: the number's, then "or string" (``"real or string"``)."""
         return f"{self.number.type_name} or string"
 
     @property
@@ -468,6 +472,7 @@ class ListOf(Converter):
 
     @property
     def type_name(self) -> str:   # type: ignore[override]
+        """The README's "type" column: ``"list of reals"`` (the item's type, plural)."""
         return f"list of {self.item.type_name}s"
 
     @property

@@ -43,6 +43,8 @@ class Blocks:
     t_end: float           # [s], last analysed frame
 
     def describe(self) -> str:
+        """One line for reports: "400 frames, t = 0.1-2 s; errors from 12 blocks of 32
+        frames (0.16 s)"."""
         return (f"{self.n_frames} frames, t = {self.t_start:.4g}-{self.t_end:.4g} s; errors "
                 f"from {self.n_blocks} blocks of {self.block_frames} frames "
                 f"({self.block_time:.3g} s)")
@@ -75,6 +77,9 @@ class BlockAccumulator:
         return acc
 
     def add(self, samples: dict) -> None:
+        """Add one frame's ``samples`` (arrays by name, the same keys and shapes every
+        frame; copied, not kept); when ``2 * blocks`` blocks are complete, neighbours merge
+        pairwise and the block length doubles."""
         self.total = self._add(self.total, samples)
         self.n += 1
         self.current = self._add(self.current, samples)
@@ -93,10 +98,15 @@ class BlockAccumulator:
 
     @property
     def mean(self) -> dict:
+        """The average of each sample over every frame added, the incomplete last block's
+        included ({} before the first)."""
         return {k: v / self.n for k, v in (self.total or {}).items()}
 
     @property
     def block_means(self) -> list[dict]:
+        """The averages of each complete block, in time order (the frames of an incomplete
+        last block are left out), from which each block's results are derived for
+        :func:`block_error`."""
         return [{k: v / self.size for k, v in b.items()} for b in self.done]
 
 

@@ -49,9 +49,12 @@ class ContactActivity:
         return self.contact_steps > 0 and self.peak_force > 0.0
 
     def to_dict(self) -> dict:
+        """Every field, with :attr:`exercised`: ``compare.json``'s ``activity``."""
         return {**asdict(self), "exercised": self.exercised}
 
     def describe(self) -> str:
+        """One sentence for reports: the contact-steps, the frames they come from, the
+        distinct contacts and the peak force, or that the window held free flight only."""
         if not self.exercised:
             return (f"no contact in any of the {self.frames} dumped frames: the window held "
                     "free flight only")
@@ -160,6 +163,8 @@ class NoCollision:
         return self.reason
 
     def to_dict(self) -> dict:
+        """``{"reason": ...}``: how ``compare.json`` and :func:`collision_summary` record a
+        collision that could not be measured."""
         return {"reason": self.reason}
 
 

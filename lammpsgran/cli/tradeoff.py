@@ -117,7 +117,7 @@ def register(subparsers) -> None:
                         "another engine/integrator of the same flow): each observable's "
                         "timestep error against cost with the statistical floor, and "
                         "winners.md/.csv, the cheapest dt below the floor")
-    q.add_argument("--laws", help="comma list or 'all' (default: all four)")
+    q.add_argument("--laws", help="comma list or 'all' (default: every registered law)")
     q.add_argument("--engines", help="comma list (default: both)")
     q.add_argument("--integrators",
                    help="integrators, comma list or 'all' (default: "

@@ -118,6 +118,14 @@ def scaled_collision(beta: float) -> tuple[float, float, float]:
 
 @register
 class HertzMindlin(ContactLaw):
+    """``hertz-mindlin``: the sphere law of LAMMPS's ``pair granular`` on disks (module
+    docstring).  Parameters: ``youngs_modulus`` ``E`` [Pa], ``poisson_ratio`` ``nu`` and
+    ``restitution`` ``e`` (the ``[contact.material]`` table), ``mu`` and
+    ``tangential_damping`` (``x_gamma_t``).  Nonlinear
+    (:attr:`~lammpsgran.laws.base.ContactLaw.speed_dependent`): its contact time, peak
+    overlap and stability mode depend on the pair's impact speed (``pair.speed``), its
+    restitution does not."""
+
     name = "hertz-mindlin"
     about = ("Hertz normal force from [contact.material], Mindlin tangential stiffness with "
              "history and Coulomb friction, damping for the material's restitution (LAMMPS "
@@ -148,6 +156,8 @@ class HertzMindlin(ContactLaw):
     # --------------------------------------------------------------- constants
     @property
     def e_star(self) -> float:
+        """``E* = E / (2 (1 - nu^2))`` [Pa]: the effective modulus of two disks of this
+        material (:func:`effective_modulus`)."""
         return effective_modulus(self.youngs_modulus, self.poisson_ratio)
 
     @property
@@ -162,6 +172,9 @@ class HertzMindlin(ContactLaw):
 
     @property
     def beta(self) -> float:
+        """The damping coefficient ``beta = -sqrt(5) ln e / sqrt(pi^2 + ln^2 e)`` of the
+        restitution ``e`` (:func:`damping_coefficient`; 0 for ``e = 1``), dimensionless: the
+        normal dashpot is ``eta_n = beta sqrt(m_eff F_ne / delta)``."""
         return damping_coefficient(self.restitution)
 
     def _scales(self, pair: Pair) -> tuple[float, float]:
@@ -185,6 +198,9 @@ class HertzMindlin(ContactLaw):
         return e, tau_c * t
 
     def contact_time(self, pair) -> float:
+        """The duration ``t_c`` [s] of a head-on collision of ``pair`` at ``pair.speed``
+        (the second element of :meth:`collision`: ``~ v^(-1/5)``); raises ValueError when the
+        pair has no ``r_eff`` or no impact speed."""
         return self.collision(pair)[1]
 
     def restitution_at(self) -> float:

@@ -12,18 +12,24 @@ def block(heading=None, table=None, figure=None, note=None, warning=None) -> dic
 
 
 def heading(text: str) -> dict:
+    """A section heading (``<h2>``)."""
     return block(heading=text)
 
 
 def table(rows: list[tuple], header: tuple | None = None) -> dict:
+    """A table of ``rows`` (one cell per item), under the column names ``header`` when
+    given (None: no header row)."""
     return block(table={"header": list(header or ()), "rows": [list(r) for r in rows]})
 
 
 def figure(src: str, caption: str) -> dict:
+    """An image ``src`` (a path relative to the page, ``figures/x.png``) with its
+    ``caption``, which is also its alt text."""
     return block(figure={"src": src, "caption": caption})
 
 
 def note(text: str) -> dict:
+    """A paragraph of explanation in the page's note style."""
     return block(note=text)
 
 

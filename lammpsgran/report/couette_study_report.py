@@ -379,6 +379,10 @@ def fig_regimes(res, fig_dir: Path) -> dict:
 
 
 def fig_profiles(res, fig_dir: Path) -> dict:
+    """Velocity profiles of the seed friction, one panel per packing fraction, one line per
+    wheel speed: v / (Omega R_i) against the distance from the wheel in diameters (the
+    replicas' mean with its standard error); writes the figure and its CSV into
+    ``fig_dir`` and returns the figure's entry for the page."""
     plt = pyplot()
     rates = _by_omega(res["points"])
     phis = sorted({p["phi_nominal"] for ps in rates.values() for p in ps})
@@ -440,6 +444,9 @@ def fig_profiles(res, fig_dir: Path) -> dict:
 
 
 def fig_experiment(res, fig_dir: Path) -> dict:
+    """The experiment's own cell (``couette-howell``) beside the scaled cell at the scan's
+    wheel speed: P / k_n and the decay length against the packing fraction; figure, CSV
+    and the page's entry as :func:`fig_profiles`."""
     plt = pyplot()
     scan = res["spec"]["scan_omega"]
     exp = sorted([p for p in res["points"] if p["role"] == "experiment"],
@@ -501,6 +508,9 @@ def fig_experiment(res, fig_dir: Path) -> dict:
 
 
 def fig_decay(res, fig_dir: Path) -> dict:
+    """The shear band's decay length [d] against the packing fraction, one line per wheel
+    speed of the seed friction (errors from the replicas); figure, CSV and entry as
+    :func:`fig_profiles`."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.6, 4.1))
     cols = {}
@@ -544,6 +554,9 @@ def fig_decay(res, fig_dir: Path) -> dict:
 
 
 def fig_forces(res, fig_dir: Path) -> dict:
+    """The contact-force distribution P(f / <f>), one panel per wheel speed, one line per
+    packing fraction (points with fewer than the constants' ``min_forces`` forces left
+    out); figure, CSV and entry as :func:`fig_profiles`."""
     plt = pyplot()
     rates = _by_omega(res["points"])
     fig, axes = plt.subplots(1, len(rates), figsize=(4.6 * len(rates), 3.9), squeeze=False,
@@ -597,6 +610,9 @@ def fig_forces(res, fig_dir: Path) -> dict:
 
 
 def fig_g2(res, fig_dir: Path) -> dict:
+    """The photoelastic image's G^2 against the pressure [N/m] of every rendered frame, by
+    packing fraction, with the study's one stress-optic calibration; figure, CSV and entry
+    as :func:`fig_profiles`."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.6, 4.2))
     by_dir = {p["rundir"]: p for p in res["runs"]}
@@ -842,6 +858,8 @@ def table_columns(res) -> dict:
 
 
 def points_columns(res) -> dict:
+    """The points' table (one row per group and packing fraction, the replicas' means and
+    errors) as CSV columns: ``{name: [values]}``."""
     keys = ("mean_packing_fraction", "mean_pressure", "pressure_over_kn", "coordination",
             "rattler_fraction", "decay_length_d", "force_tail", "inertial_number",
             "wheel_slip")
@@ -953,6 +971,9 @@ def design_sentence(res) -> str:
 
 
 def facts(res) -> list[tuple[str, str]]:
+    """The page's summary rows ``[(label, text)]``: the design, runs used and left out,
+    steadiness, regimes, the slow-wheel limit, the error understatement and what is not
+    done."""
     spec = res["spec"]
     runs = res["runs"]
     n_free = {}
@@ -1035,6 +1056,8 @@ def facts(res) -> list[tuple[str, str]]:
 
 
 def phi_c_rows(res) -> list[list[str]]:
+    """The page's phi_c(mu) table: one row per friction with phi_c, its interval, bracket
+    and the hinge fit's verdict (chi^2, dof, p)."""
     rows = []
     for r in res["phi_c_vs_mu"]:
         if not math.isfinite(_f(r["hinge_chi2"])):
@@ -1054,6 +1077,9 @@ def phi_c_rows(res) -> list[list[str]]:
 
 
 def point_rows(res) -> list[list[str]]:
+    """The page's points table: one row per (group, packing fraction), rate groups first,
+    with P / k_n, the pressure with its replica and block errors, coordination and the
+    regime."""
     reg = {(r["group"], r["phi_scene"]): r for r in res["regimes"]}
     order = {"rate": 0, "friction": 1, "experiment": 2}
     rows = []
@@ -1075,6 +1101,8 @@ def point_rows(res) -> list[list[str]]:
 
 
 def exponent_rows(res) -> list[list[str]]:
+    """The page's rate-exponent table: fraction, wheel-speed pair, n with its 95% interval,
+    degrees of freedom, replicas and the inertial numbers at both speeds."""
     return [[f"{e['phi_scene']:g}", f"{e['omega_slow']:g}-{e['omega_fast']:g}",
              f"{e['n']:.2f}", _iv(e["n_lo"], e["n_hi"], 2),
              f"{_f(e['dof']):.1f}" if math.isfinite(_f(e["dof"])) else "-",

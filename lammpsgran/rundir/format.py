@@ -67,10 +67,13 @@ class DumpSpec:
 
     @property
     def float_format(self) -> str:
+        """The ``%`` format of every float in the dumps: ``precision`` significant digits
+        (``"%.16e"`` at 17, a double exactly)."""
         return f"%.{self.precision - 1}e"
 
     @property
     def suffix(self) -> str:
+        """What the dumps' file names end with: ``".gz"`` when gzipped, else ""."""
         return ".gz" if self.compress == "gzip" else ""
 
 
@@ -157,6 +160,11 @@ class DumpWriter:
         self.contacts = _open_write(Path(rundir) / CONTACTS, compress, mode)
 
     def frame(self, step: int, box, ids, types, x, v, omega, radius, mass, f) -> None:
+        """Append one frame to ``traj.dump`` in the writer's columns (``z`` and ``vz`` as
+        0), rows in the order given: ``box`` ``(xlo, xhi, ylo, yhi)`` [m], (N,) ``ids`` and
+        ``types``, (N, 2) ``x`` [m], ``v`` [m/s] and ``f`` [N], (N,) ``omega`` [rad/s],
+        ``radius`` [m] and ``mass`` [kg]; every array is needed, even for a column left
+        out."""
         n = len(ids)
         zeros = np.zeros(n)
         source = {"x": x[:, 0], "y": x[:, 1], "z": zeros, "vx": v[:, 0], "vy": v[:, 1],
@@ -173,6 +181,9 @@ class DumpWriter:
             self.traj.write("\n".join(lines) + "\n")
 
     def contact_frame(self, step: int, box, id1, id2, dist, fn, fn_vec, ft_vec) -> None:
+        """Append one frame of M pair rows to ``contacts.dump`` (module docstring): (M,)
+        ``id1``, ``id2``, ``dist`` [m] and signed ``fn`` [N], (M, 2) ``fn_vec`` and ``ft_vec``
+        [N] on ``id1``; every row given is written (readers drop the forceless ones)."""
         m = len(id1)
         self.contacts.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{m}\n"
                             f"{_box_lines(box)}ITEM: ENTRIES {' '.join(CONTACT_COLUMNS)}\n")
@@ -185,10 +196,12 @@ class DumpWriter:
             self.contacts.write("\n".join(lines) + "\n")
 
     def flush(self) -> None:
+        """Push both dumps' buffered frames to their files."""
         self.traj.flush()
         self.contacts.flush()
 
     def close(self) -> None:
+        """Flush and close both dumps."""
         self.traj.close()
         self.contacts.close()
 
@@ -203,9 +216,12 @@ class ThermoWriter:
             self.fh.write(",".join(THERMO_COLUMNS) + "\n")
 
     def row(self, step, time, ke_trans, ke_rot, pe) -> None:
+        """Append one line: ``step``, ``time`` [s] and the energies ``ke_trans``, ``ke_rot``
+        and ``pe`` [J], each float in ``%.16e`` (a double exactly)."""
         self.fh.write(f"{int(step)},{time:.16e},{ke_trans:.16e},{ke_rot:.16e},{pe:.16e}\n")
 
     def close(self) -> None:
+        """Close ``thermo.csv`` (its rows are flushed)."""
         self.fh.close()
 
 

@@ -40,6 +40,9 @@ def _now() -> float:
 
 
 def write_lock(rundir, *, step: int = 0, started: float | None = None) -> dict:
+    """Write ``run.lock`` in ``rundir`` for this process, atomically (a temporary file
+    renamed): ``pid``, ``host``, ``started`` (epoch seconds; None: now), ``heartbeat`` (now)
+    and the last completed ``step``.  Returns what it wrote."""
     info = {"pid": os.getpid(), "host": socket.gethostname(),
             "started": started if started is not None else _now(), "heartbeat": _now(),
             "step": int(step)}
@@ -54,6 +57,8 @@ def _write(path: Path, info: dict) -> None:
 
 
 def read_lock(rundir) -> dict | None:
+    """The ``run.lock`` of ``rundir`` as written by :func:`write_lock`, or None when there
+    is none or it cannot be read as JSON."""
     path = Path(rundir) / LOCK
     try:
         return json.loads(path.read_text())
@@ -62,6 +67,7 @@ def read_lock(rundir) -> dict | None:
 
 
 def remove_lock(rundir) -> None:
+    """Delete ``run.lock`` from ``rundir`` (nothing to do when it is gone)."""
     (Path(rundir) / LOCK).unlink(missing_ok=True)
 
 
@@ -335,12 +341,13 @@ ARTIFACTS = ("scene.toml", MANIFEST, "traj.dump",
 
 
 def is_run_dir(path) -> bool:
+    """Whether ``path`` holds a run's files: a ``manifest.json`` or a ``scene.toml``."""
     p = Path(path)
     return (p / MANIFEST).exists() or (p / "scene.toml").exists()
 
 
 def describe(path) -> str:
-    """"scene 'box' (lammps, ok, 7651 of 7651 steps)" for the run in ``path``."""
+    """"a run of scene 'box' (lammps, ok, 7651 of 7651 steps)" for the run in ``path``."""
     try:
         m = read_manifest(path)
     except (OSError, ValueError):

@@ -34,3 +34,14 @@ def test_tradeoff_cli_writes_csv_and_chart(cli, tmp_path):
 def test_tradeoff_rejects_unknown_law(cli, tmp_path):
     code, _, err = cli("tradeoff", "two-disk", "--laws", "hertz", "--out", tmp_path)
     assert code == 2 and "--laws" in err and "hertz" in err and "allowed" in err
+
+
+def test_the_chart_draws_every_registered_law(tmp_path):
+    """One integrator: a colour per law for every registered law, Hertz-Mindlin included
+    (the chart had colours for four laws and failed with a KeyError on the fifth)."""
+    from lammpsgran.timestep.evidence.tradeoff import LAWS, Point, chart
+    pts = [Point(law, engine, dt, dt / 1e-3, 10 * dt, "restitution", 1 / dt, 100.0, "ok")
+           for law in LAWS for engine in ("lammps", "numpy") for dt in (1e-5, 1e-4)]
+    assert "hertz-mindlin" in LAWS and len({p.law for p in pts}) == len(LAWS)
+    path = chart(pts, tmp_path / "tradeoff.png")
+    assert path.stat().st_size > 10_000

@@ -83,6 +83,10 @@ class Types:
 
     @classmethod
     def of(cls, table: list[dict]) -> "Types":
+        """The spans of a type table (``table`` of :func:`lammpsgran.setup.system.atom_types`,
+        one ``{"type", "role", ...}`` per type): ``"lo*hi"`` (or ``"k"`` for one type) of the
+        free types and of the others (wall and wheel), "" where there is none.  Types are
+        numbered free first, so each span holds its role's types only."""
         def span(ts):
             if not ts:
                 return ""
@@ -99,6 +103,12 @@ class Style:
     """How LAMMPS runs one law class."""
 
     def lines(self, law, wall_law, types: Types) -> PairLines:
+        """The pair part of the deck that runs ``law`` on every pair and, when ``wall_law``
+        is given (``[walls.contact]``; None: the grains' law everywhere), ``wall_law`` on the
+        pairs of free and ghost disks (``types.walls()``), as :class:`PairLines`: its
+        ``plugin`` names the lammpsgran pair style the lines need ("" for stock LAMMPS;
+        :meth:`fallback` says what runs when that cannot be built).  Each rendering
+        overrides it."""
         raise NotImplementedError
 
     def wall_fix(self, law) -> str:
@@ -151,6 +161,9 @@ def style_of(law: ContactLaw | type) -> Style:
 
 
 def runs_in_lammps(law: ContactLaw | type) -> bool:
+    """Whether LAMMPS has a rendering of ``law``'s class (or of the law class ``law``),
+    registered with :func:`renders`; False: the law runs on ``--engine numpy`` only
+    (:func:`style_of` would raise)."""
     return (law if isinstance(law, type) else type(law)) in STYLES
 
 
@@ -204,6 +217,10 @@ class HookeStyle(Style):
     law, the same doubles, per-type-pair coefficients)."""
 
     def lines(self, law, wall_law, types):
+        """Without a wall law stock ``pair_style gran/hooke kn NULL gamma_n gamma_t mu 1``
+        (no history, no plugin); with one ``gran/hooke/typed kn gamma_n gamma_t mu`` (the
+        plugin) and a second ``pair_coeff`` with the wall law's coefficients for the free/ghost
+        pairs, when the scene has both."""
         if wall_law is None:
             return PairLines(f"gran/hooke {_f(law.kn)} NULL {_f(law.gamma_n)} "
                              f"{_f(law.gamma_t)} {_f(law.mu)} 1", ["* *"],
@@ -261,6 +278,12 @@ class CundallStrackStyle(Style):
     (gran/hooke/history projects it); 3.6e-8 m apart over a 200-step oblique collision."""
 
     def lines(self, law, wall_law, types):
+        """With a wall law (or for
+        :class:`~lammpsgran.laws.cundall_strack.CundallStrackGranular`) ``pair granular hooke
+        ... linear_history`` for every pair, a second ``pair_coeff`` for the free/ghost pairs;
+        at ``mu = 0`` (no history) stock ``gran/hooke``; else ``gran/hooke/history kn kt gamma_n
+        gamma_t mu 1``.  ``resume_setup`` (the two history styles): the same pair commands with
+        ``kt = gamma_t = 0``, for a resumed run's setup (no tangential force)."""
         if wall_law is not None or isinstance(law, CundallStrackGranular):
             return _granular_lines(law, wall_law, types, "history",
                                    "# Cundall-Strack as pair granular computes it (every pair: "
@@ -364,6 +387,10 @@ class CiamarraStyle(Style):
     seed constants)."""
 
     def lines(self, law, wall_law, types):
+        """``pair_style gran/ciamarra kn gamma_n gamma_t mu`` (lammpsgran's plugin: the law
+        exactly) and, with a wall law, a ``pair_coeff`` with its four coefficients for the
+        free/ghost pairs.  Where the plugin cannot be built :meth:`fallback` runs the
+        ``gran/hooke`` mapping (:func:`mapped`)."""
         coeffs = ["* *"]
         if wall_law is not None and types.walls():
             coeffs.append(f"{types.walls()} {_viscous(wall_law)}")
@@ -402,6 +429,8 @@ class CiamarraStyle(Style):
         return lines, hooke, whooke, warning
 
     def wall_fix(self, law):
+        """Always raises ValueError: ``fix wall/gran`` takes the stock styles only, so
+        ciamarra has no flat walls in LAMMPS."""
         # fix wall/gran knows the stock styles only: flat walls (a measurement variant) get
         # the mapping for the law's own typical pair whatever the pair style is
         raise ValueError("ciamarra: flat walls (fix wall/gran) take stock styles only")
@@ -431,6 +460,12 @@ class HertzMindlinStyle(Style):
     no history is kept (``linear_nohistory 0 0``)."""
 
     def lines(self, law, wall_law, types):
+        """``pair_style granular`` with ``pair_coeff * * hertz/material E e nu damping
+        coeff_restitution tangential mindlin NULL x_gamma_t mu rolling none twisting none``
+        (``linear_nohistory 0.0 0.0`` at ``mu = 0``) and, with a wall law, a second
+        ``pair_coeff`` for the free/ghost pairs.  Where a history is kept ``resume_setup``
+        holds the ``pair_coeff`` lines with ``mindlin 0.0 0.0 mu`` (a resumed run's setup: no
+        tangential force)."""
         coeffs = [f"* * {_hertz(law)}"]
         if wall_law is not None and types.walls():
             coeffs.append(f"{types.walls()} {_hertz(wall_law)}")
@@ -471,6 +506,8 @@ class LennardJonesStyle(Style):
     """``lj/cut`` (seed eq. 8-9), unshifted; ``atom_style atomic`` (no torque can arise)."""
 
     def lines(self, law, wall_law, types):
+        """``pair_style lj/cut cutoff`` and ``pair_coeff * * epsilon sigma``; ``wall_law`` is
+        not used (the walls take the law's own interaction)."""
         return PairLines(f"lj/cut {_f(law.cutoff)}", [f"* * {_f(law.epsilon)} {_f(law.sigma)}"],
                          "# Lennard-Jones, seed eq. 8-9: U = 4 eps ((sigma/r)^12 - "
                          "(sigma/r)^6), unshifted, r < cutoff.")

@@ -35,11 +35,15 @@ class When:
     strict: bool = True
 
     def holds(self, scene: Any) -> bool:
+        """Whether the condition is met in ``scene`` (read with :func:`lookup_attr`: the
+        selector's section must be built already)."""
         v = lookup_attr(scene, self.selector)
         return (not v) if self.empty else (v in self.values)
 
     @property
     def doc(self) -> str:
+        """The condition as the schema reference words it (Markdown), by the selector's
+        last part: ``"shape = box / open"``; with ``empty``, ``"`material` is absent"``."""
         name = self.selector.rsplit(".", 1)[-1]
         if self.empty:
             return f"`{name}` is absent"
@@ -80,16 +84,21 @@ class Field:
 
     @property
     def key(self) -> str:
+        """The dotted key, ``section.name`` (``name`` alone at the top level)."""
         return f"{self.section}.{self.name}" if self.section else self.name
 
     @property
     def required(self) -> bool:
+        """Whether the key must be given (its default is :data:`REQUIRED`)."""
         return self.default is REQUIRED
 
     def applies(self, scene: Any) -> bool:
+        """Whether every condition of ``when`` holds in ``scene`` (True without any)."""
         return all(w.holds(scene) for w in self.when)
 
     def failed_strict(self, scene: Any) -> When | None:
+        """The first strict condition of ``when`` that does not hold in ``scene`` (the key
+        is then an error to give), or None."""
         return next((w for w in self.when if w.strict and not w.holds(scene)), None)
 
 
@@ -118,12 +127,16 @@ class Exclusive:
 
     @property
     def doc(self) -> str:
+        """The rule for the schema's "Rules across keys" (Markdown): the keys, the
+        fallback, and that overriding one replaces the others."""
         keys = ", ".join(f"`{n}`" for n in self.names)
         return (f"`[{self.section}]`: at most one of {keys}; none given means "
                 f"`{self.fallback[0]} = {fmt(self.fallback[1])}`. Overriding one replaces the "
                 "others.")
 
     def message(self, given: list[str]) -> str:
+        """The error when more than one of the keys is given (``given``: those given, in
+        ``names`` order; the error is raised at the second)."""
         if len(self.names) == 2:
             a, b = (f"{self.section}.{n}" for n in self.names)
             return f"give {a} or {b}, not both"

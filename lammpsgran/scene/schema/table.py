@@ -363,10 +363,14 @@ def field_of(key: str) -> Field | None:
 
 
 def section_of(name: str) -> Section | None:
+    """The :class:`~lammpsgran.scene.schema.dsl.Section` named ``name`` (``"run.dump"``;
+    ``""``: the top level), or None."""
     return next((s for s in SECTIONS if s.name == name), None)
 
 
 def exclusive_of(section: str) -> Exclusive | None:
+    """The group of mutually exclusive keys of ``section``
+    (:class:`~lammpsgran.scene.schema.dsl.Exclusive`, :data:`EXCLUSIVE`), or None."""
     return next((g for g in EXCLUSIVE if g.section == section), None)
 
 
@@ -382,6 +386,8 @@ BUILD_ORDER = ("domain", "particles", "contact", "walls", "run")
 
 
 def allowed_keys(section: str) -> list[str]:
+    """The key names ``section`` takes, in table order: its fields (the registered laws'
+    parameters included) and, for the top level (``""``), the top-level sections."""
     keys = [f.name for f in fields_of(section)]
     if section == "":
         keys += [s.name for s in top_sections()]

@@ -69,6 +69,7 @@ class StudyOptionError(InputError):
 
     @property
     def name(self) -> str:
+        """The flag the error is about (``key``): what the command line names."""
         return self.key
 
 
@@ -179,10 +180,13 @@ class SlowFractions(Converter):
 
     @property
     def phrase(self) -> str:
+        """What is allowed, as an error message says it."""
         return (f"{FRACTIONS.phrase}, or a table of slow wheel speeds [rad/s] each with its "
                 "own (on the command line: 0.825,0.8275 or 0.3=0.825,0.8275;0.1=0.8275)")
 
     def convert(self, value: Any):
+        """A checked list of fractions, or ``{omega: fractions}``; raises
+        :class:`~lammpsgran.converters.Invalid` naming the bad wheel or fraction."""
         if isinstance(value, dict):
             if not value or len(value) > 20:
                 raise Invalid(self.phrase)
@@ -287,13 +291,16 @@ class Option:
 
     @property
     def option(self) -> str:
+        """The command-line flag: ``flag``, or ``--name`` with dashes for underscores."""
         return self.flag or "--" + self.name.replace("_", "-")
 
     @property
     def has_quick(self) -> bool:
+        """Whether ``--quick`` gives this option a value of its own."""
         return self.quick is not _UNSET
 
     def default_for(self, quick: bool) -> Any:
+        """The default, or with ``quick`` the ``--quick`` value where there is one."""
         return self.quick if (quick and self.quick is not _UNSET) else self.default
 
     def value(self, given: Any) -> Any:
@@ -421,20 +428,25 @@ class Group:
 
     @property
     def grid(self) -> dict:
+        """The sweep's grid: ``{"particles.packing_fraction": [...]}``."""
         return {"particles.packing_fraction": list(self.fractions)}
 
     @property
     def overrides(self) -> list[str]:
+        """Every run's scene overrides: the grains' and the walls' friction, the wheel speed,
+        the run length, then the study's own (``set``: dump precision, ``--set``)."""
         return [f"contact.mu={self.mu!r}", f"walls.contact.mu={self.wall_mu!r}",
                 f"walls.inner_omega={self.omega!r}", f"run.duration={self.duration!r}",
                 *self.set]
 
     @property
     def runs(self) -> int:
+        """How many runs the group asks for: fractions x replicas."""
         return len(self.fractions) * self.seeds
 
     @property
     def turns(self) -> float:
+        """Wheel turns per run: ``|Omega| duration / 2 pi``."""
         return abs(self.omega) * self.duration / (2 * math.pi)
 
 
@@ -514,9 +526,11 @@ class StudySpec:
 
     @property
     def n_runs(self) -> int:
+        """How many runs the whole study asks for (every group's :attr:`Group.runs`)."""
         return sum(g.runs for g in self.groups())
 
     def as_dict(self) -> dict:
+        """The spec as a plain dict of its fields (``study.json``'s ``spec``)."""
         return {f.name: getattr(self, f.name) for f in dc_fields(self)}
 
 

@@ -191,6 +191,8 @@ class Bound:
         self.unit_dt = self.unit_dt or self.dt
 
     def to_dict(self) -> dict:
+        """Every field by name (SI units), as the sweep's record holds the bound
+        (:meth:`StabilitySweep.to_dict`)."""
         return asdict(self)
 
 
@@ -248,6 +250,8 @@ class Case:
     escaped: int = 0
 
     def to_dict(self) -> dict:
+        """Every field by name, ``cls`` as ``"class"`` (``"stable"``, ``"inaccurate"`` or
+        ``"unstable"``)."""
         d = asdict(self)
         d["class"] = d.pop("cls")
         return d
@@ -296,6 +300,17 @@ class StabilitySweep:
                 dt_max: float | None = None, n: int = DEFAULT_CASES,
                 duration: float | None = None, overrides=None, out=None,
                 bisect: bool = True) -> "StabilitySweep":
+        """Run the sweep on ``engine`` and return ``self``.
+
+        ``scene``: a scene (name, path, table or :class:`~lammpsgran.scene.model.Scene`),
+        with ``overrides`` (``KEY=VALUE`` strings, as ``--set``) and ``duration`` [s] (None:
+        the scene's) applied.  ``n`` cases at dts spaced geometrically over ``[dt_min,
+        dt_max]`` [s] (default 0.2 .. 3 times the bound's ``unit_dt``, :data:`DEFAULT_RANGE`),
+        then, with ``bisect``, geometric bisection to ``rtol`` of the first instability (and
+        of the last, when cases above it are not unstable; module docstring).  Each case is a
+        run directory ``case-NNN`` in ``out`` (None: a temporary directory, deleted at the
+        end).  Raises :class:`~lammpsgran.errors.SceneError` for a bad scene or override, and
+        for a bad range or case count (:func:`check_range`)."""
         from lammpsgran.plan import make_plan
         base = load_scene(scene, list(overrides or []))
         if duration is not None:
@@ -367,11 +382,14 @@ class StabilitySweep:
     # ---------------------------------------------------------------- results
     @property
     def bound(self) -> Bound:
+        """The linear stability bound of the scene on its engine and integrator
+        (:func:`bound_for`)."""
         self._require()
         return self._bound
 
     @property
     def cases(self) -> list[Case]:
+        """Every case run, the bisection's included (``bisection``), sorted by dt."""
         self._require()
         return list(self._cases)
 
@@ -409,6 +427,10 @@ class StabilitySweep:
         return [c.dt for c in self._cases if c.dt > self._measured and c.cls != "unstable"]
 
     def to_dict(self) -> dict:
+        """The sweep as JSON-ready records (``lammpsgran stability --json``): the scene,
+        engine, model and integrator, the measured thresholds [s] and their ratio to the
+        bound, the accurate dt, the windows, the range, the bound (:meth:`Bound.to_dict`),
+        the thresholds of the classes and every case (:meth:`Case.to_dict`)."""
         self._require()
         b = self._bound
         m = self._measured
@@ -427,6 +449,9 @@ class StabilitySweep:
         }
 
     def table(self) -> str:
+        """The sweep as text for a terminal: the bound and the seed report's, the classes,
+        one line per case (bisection cases starred), the measured threshold against both
+        bounds and the resonance windows."""
         self._require()
         b, acc = self._bound, self.scene.run.accuracy
         lines = [

@@ -1,7 +1,7 @@
 """Speed against accuracy: error against cost for each contact law, engine, integrator and dt.
 
-``lammpsgran tradeoff SCENE [--integrators LIST|all]`` runs the scene with each of the four
-contact laws on both engines (the NumPy engine with each integrator asked for; LAMMPS runs
+``lammpsgran tradeoff SCENE [--integrators LIST|all]`` runs the scene with every registered
+contact law on both engines (the NumPy engine with each integrator asked for; LAMMPS runs
 velocity Verlet only) over a range of timesteps and writes ``tradeoff.csv``, the chart
 ``tradeoff.png`` (error against cost, log-log, one curve per method, the accuracy/cost
 frontier of each law drawn through the cheapest points) and ``winners.md`` (which method is
@@ -92,6 +92,14 @@ DENSE = {
 
 @dataclass
 class Point:
+    """One measured case of the sweep (a row of ``tradeoff.csv``): the ``law``, ``engine``
+    and ``integrator``; ``dt`` [s] and ``dt_over_unit``, dt over the law's time unit for the
+    scene's stiffest pair (:meth:`~lammpsgran.laws.base.ContactLaw.time_unit`: a contact
+    time, or a potential's oscillation period); ``error`` of kind ``error_kind`` (module
+    docstring; NaN, kind ``"unstable"``, for a run whose status is not ``ok``); the cost
+    ``wall_per_sim_s`` [wall s per simulated s] and ``ns_per_atom_step`` [ns]; the run's
+    manifest ``status``."""
+
     law: str
     engine: str
     dt: float
@@ -105,6 +113,7 @@ class Point:
 
     @property
     def method(self) -> str:
+        """``engine/integrator`` (``"numpy/leapfrog"``): a curve of the chart."""
         return f"{self.engine}/{self.integrator}"
 
 
@@ -330,6 +339,8 @@ def winners_markdown(rows: list[dict]) -> str:
 
 
 def write_csv(points: list[Point], path: Path) -> Path:
+    """Write ``points`` to ``path`` as CSV, one column per :class:`Point` field in field
+    order; returns ``path``."""
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(list(Point.__dataclass_fields__))
@@ -339,6 +350,8 @@ def write_csv(points: list[Point], path: Path) -> Path:
 
 
 def read_csv(path: Path) -> list[Point]:
+    """The points of a CSV :func:`write_csv` wrote (a file without the ``integrator``
+    column reads as the default integrator's)."""
     with open(path) as fh:
         rows = list(csv.DictReader(fh))
     out = []
@@ -398,7 +411,8 @@ def chart(points: list[Point], path: Path, title: str = "") -> Path:
 
 def _chart_laws(points: list[Point], path: Path, title: str, plt) -> Path:
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    colors = {"hooke": "C0", "ciamarra": "C1", "cundall-strack": "C2", "lennard-jones": "C3"}
+    # a colour per registered law (Hertz-Mindlin and a user's own law included)
+    colors = {law: f"C{k % 10}" for k, law in enumerate(LAWS)}
     marks = {"lammps": ("o", "-"), "numpy": ("s", "--")}
     for law in LAWS:
         for engine in ENGINES:

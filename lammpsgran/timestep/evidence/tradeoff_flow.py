@@ -51,6 +51,14 @@ class EvidenceError(InputError):
 
 @dataclass
 class FlowPoint:
+    """One observable at one dt of one method's ladder (a row of ``tradeoff.csv``, a point
+    of the chart; module docstring): ``dt`` [s] and ``fraction_of_bound`` (dt over the
+    evidence's stability bound), ``collision_dt`` (the per-collision rung), ``cost`` [wall s
+    per simulated s]; the systematic error, the raw difference with its error and the
+    floors in the observable's units, the error and the floors also relative (``_rel``) to
+    ``scale``, ``|a|``, the dt -> 0 value; ``budget`` [s] the evidence's wall-time budget
+    (NaN: none recorded)."""
+
     observable: str
     engine: str
     integrator: str
@@ -72,14 +80,19 @@ class FlowPoint:
 
     @property
     def method(self) -> str:
+        """``engine/integrator`` (``"lammps/velocity-verlet"``): one series of the chart."""
         return f"{self.engine}/{self.integrator}"
 
     @property
     def below_floor(self) -> bool:
+        """The systematic error is below one run's statistical floor ``sigma`` (a smaller dt
+        buys nothing one run can see)."""
         return self.systematic < self.floor
 
     @property
     def below_budget_floor(self) -> bool:
+        """The systematic error is below the statistical error at the evidence's budget
+        (``floor_budget``; False where that is NaN)."""
         return self.systematic < self.floor_budget
 
 
@@ -190,7 +203,7 @@ def gather(evidences: list[tuple[str, dict]], scene: str | None = None,
 def winners(pts: list[FlowPoint]) -> list[dict]:
     """Per observable and method: the cheapest dt whose systematic error is below one run's
     statistical floor ``sigma``, and the cheapest below the budget's floor; None where no dt
-    of the ladder is.  ``relative_to_smallest``: how much cheaper than the ladder's smallest
+    of the ladder is.  ``cheaper_than_smallest_dt``: how much cheaper than the ladder's smallest
     dt (the most accurate, dearest rung)."""
     rows = []
     for name in dict.fromkeys(p.observable for p in pts):
@@ -255,6 +268,8 @@ def winners_markdown(rows: list[dict], measured: list[str]) -> str:
 
 
 def write_csv(pts: list[FlowPoint], path) -> Path:
+    """Write ``pts`` to ``path`` as CSV (``tradeoff.csv``): ``method``, every
+    :class:`FlowPoint` field, ``below_floor`` and ``below_budget_floor``; returns the path."""
     names = [f.name for f in fields(FlowPoint)]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -266,6 +281,8 @@ def write_csv(pts: list[FlowPoint], path) -> Path:
 
 
 def write_winners_csv(rows: list[dict], path) -> Path:
+    """Write the rows of :func:`winners` to ``path`` as CSV (``winners.csv``), a column per
+    key of the first row, None as an empty cell; returns the path."""
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
