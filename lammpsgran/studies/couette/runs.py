@@ -239,9 +239,12 @@ def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n
             for _ in range(spec.extend):
                 due = [(i, extension_due(g, p, spec.extend)) for i, ((g, _), p)
                        in enumerate(zip(done, points)) if i not in failed]
-                # the longest first: they set the round's wall time
+                # the cheapest first, as the runs go (the slowest wheels last): a study
+                # stopped at a deadline has continued as many runs as it could, and a
+                # continuation of a slow wheel (~1 worker-hour at 0.03 rad/s) does not hold
+                # up the minutes-long ones
                 due = sorted([(i, d) for i, d in due if d is not None],
-                             key=lambda item: -points[item[0]]["wall_time"])
+                             key=lambda item: points[item[0]]["wall_time"])
                 if not due:
                     break
                 say(f"study couette: {len(due)} run{'s' if len(due) != 1 else ''} not "
