@@ -168,6 +168,52 @@ def slow_text(text: str):
     return out
 
 
+def seeds_text(text: str) -> dict:
+    """``"0.1=5;0.5=4"``: ``MU=N`` items separated by ``;`` (replicas of those frictions of
+    the scan), or ``"none"`` (every friction ``--seeds``)."""
+    text = str(text).strip()
+    if text.lower() == "none":
+        return {}
+    out = {}
+    for item in text.split(";"):
+        mu_text, eq, n_text = item.partition("=")
+        try:
+            out[float(mu_text)] = int(n_text)
+        except ValueError:
+            raise Invalid("MU=N items separated by ';' (0.1=5;0.5=4), or none") from None
+    return out
+
+
+@dataclass(frozen=True)
+class ScanSeeds(Converter):
+    """``{mu: replicas}``: frictions of the scan that take more (or fewer) replicas than
+    ``seeds`` (:func:`define` checks that each is a friction of ``mus``)."""
+
+    unit: str = ""
+    pytype = dict
+    type_name = "table of friction -> replicas"
+
+    @property
+    def phrase(self) -> str:
+        """What is allowed, as an error message says it."""
+        return ("a table of frictions of --mus, each with a replica count in [1, 100] (on "
+                "the command line: 0.1=5;0.5=4, or none)")
+
+    def convert(self, value: Any) -> dict:
+        """A checked ``{mu: replicas}``; raises :class:`~lammpsgran.converters.Invalid`
+        naming the bad entry."""
+        if not isinstance(value, dict) or len(value) > 20:
+            raise Invalid(self.phrase)
+        out = {}
+        for mu, n in value.items():
+            try:
+                m = in_range(0.0, 10.0, coerce=True).convert(mu)
+                out[m] = Integer(lo=1, hi=100).convert(n)
+            except Invalid:
+                raise Invalid(self.phrase, n, f"[{mu!r}]") from None
+        return out
+
+
 @dataclass(frozen=True)
 class SlowFractions(Converter):
     """The slow wheels' packing fractions: one list for every slow wheel, or
@@ -379,6 +425,11 @@ OPTIONS: tuple[Option, ...] = (
            "the friction scan of the grains at --scan-omega: MU=FRACTIONS items separated "
            "by ';', a comma list of frictions (each over --fractions), or none",
            quick={1.0: [0.80]}, parse=scan_text, metavar="SCAN"),
+    Option("scan_seeds", ScanSeeds(), {},
+           "replicas of some frictions of the scan instead of --seeds, MU=N items separated "
+           "by ';' (0.1=5: more packings where the transition sits at the densest fraction "
+           "the cell packs to, so that it is bracketed by the replicas), or none",
+           parse=seeds_text, metavar="MU=N"),
     Option("scan_omega", SPEED, 3.0, "the friction scan's wheel speed [rad/s]",
            quick=2.0, metavar="W"),
     Option("wall_mu", in_range(0.0, 10.0), 1.0,
@@ -464,6 +515,7 @@ class StudySpec:
     duration: float | None = None
     extend: int = 3
     mus: dict = field(default_factory=dict)
+    scan_seeds: dict = field(default_factory=dict)   # {mu: replicas} instead of seeds
     scan_omega: float = 3.0
     wall_mu: float = 1.0
     experiment: list = field(default_factory=list)
@@ -499,7 +551,8 @@ class StudySpec:
         ranked += [(2, -self.run_length(w), rate(w, self.rate_fractions or self.fractions))
                    for w in speeds[1:]]
         ranked += [(3, 0.0, Group(f"friction_mu{mu:g}_omega{w0:g}", "friction", SCENE, mu, w0,
-                                  tuple(fr or self.fractions), self.seeds,
+                                  tuple(fr or self.fractions),
+                                  self.scan_seeds.get(mu, self.seeds),
                                   self.run_length(w0), self.wall_mu, base))
                    for mu, fr in self.mus.items() if mu != MU_SEED]
         ranked += [(4, 1.0 / w, rate(w, self.slow_fractions_at(w), slow=True))
@@ -573,6 +626,12 @@ def define(*, quick: bool = False, **given) -> StudySpec:
     if vals["duration"] is not None:
         vals["turns"] = None
     _check_slow_table(vals["slow_omegas"], vals["slow_fractions"], given.get("slow_fractions"))
+    odd = sorted(set(vals["scan_seeds"]) - (set(vals["mus"]) - {MU_SEED}))
+    if odd:
+        raise StudyOptionError("--scan-seeds", given.get("scan_seeds", vals["scan_seeds"]),
+                               "frictions of the scan's groups (--mus, other than the seed's "
+                               f"{MU_SEED:g}: its replicas are --seeds): "
+                               f"{odd[0]:g} is not one")
     spec = StudySpec(quick=quick, **vals)
     check_scenes(spec)
     return spec
