@@ -273,22 +273,27 @@ def test_each_slow_wheel_can_have_its_own_fractions():
     assert exc.value.key.startswith("--slow-fractions")
 
 
-def test_a_friction_of_the_scan_can_take_more_replicas():
-    """--scan-seeds 0.1=5: that friction's sweeps run 5 packings (seeds base..base+4), every
-    other group --seeds; a friction not in the scan is refused, naming the flag."""
+def test_a_group_can_take_its_own_replica_count():
+    """--group-seeds friction_mu0.1_omega3=5;rate_mu0.28_omega0.3=2: those sweeps run 5 and 2
+    packings (seeds base, base+1, ...), every other group --seeds; a name that is not a group
+    of the design is refused, naming the flag and the groups."""
     few = dict(fractions="0.8", omegas="3", mus="0.1=0.8,0.82;1=0.8", experiment="none",
-               seeds=3, slow_omegas="none")
-    spec = define(**few, scan_seeds="0.1=5")
+               seeds=3, slow_omegas="0.3", slow_fractions="0.8")
+    spec = define(**few, group_seeds="friction_mu0.1_omega3=5;rate_mu0.28_omega0.3=2")
     seeds = {g.name: g.seeds for g in spec.groups()}
     assert seeds == {"rate_mu0.28_omega3": 3, "friction_mu0.1_omega3": 5,
-                     "friction_mu1_omega3": 3}
+                     "friction_mu1_omega3": 3, "rate_mu0.28_omega0.3": 2}
     plan = design.replica_plan(spec.groups())
-    assert sorted(s for g, s in plan if g.mu == 0.1) == list(range(plan[0][1], plan[0][1] + 5))
-    assert len(design.expected_points(spec.groups())) == 3 + 2 * 5 + 3
-    for bad in ("0.5=4", "0.28=4"):
-        with pytest.raises(StudyOptionError) as exc:
-            define(**few, scan_seeds=bad)
-        assert exc.value.key == "--scan-seeds" and "is not one" in str(exc.value)
+    base = plan[0][1]
+    assert sorted(s for g, s in plan if g.mu == 0.1) == list(range(base, base + 5))
+    assert len(design.expected_points(spec.groups())) == 3 + 2 * 5 + 3 + 2
+    with pytest.raises(StudyOptionError) as exc:
+        define(**few, group_seeds="friction_mu0.5_omega3=4")
+    assert exc.value.key == "--group-seeds" and "'friction_mu0.5_omega3' is not one" in \
+        str(exc.value) and "friction_mu0.1_omega3" in str(exc.value)
+    with pytest.raises(StudyOptionError) as exc:
+        define(**few, group_seeds="friction_mu0.1_omega3=0")
+    assert exc.value.key.startswith("--group-seeds")
 
 
 def test_cli_rejects_bad_options(cli):

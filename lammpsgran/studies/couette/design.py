@@ -40,7 +40,7 @@ is continued from its last checkpoint by its own length, ``extend`` times at mos
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields as dc_fields
+from dataclasses import dataclass, field, fields as dc_fields, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -169,48 +169,52 @@ def slow_text(text: str):
 
 
 def seeds_text(text: str) -> dict:
-    """``"0.1=5;0.5=4"``: ``MU=N`` items separated by ``;`` (replicas of those frictions of
-    the scan), or ``"none"`` (every friction ``--seeds``)."""
+    """``"friction_mu0.1_omega3=5;rate_mu0.28_omega0.03=2"``: ``GROUP=N`` items separated by
+    ``;`` (the groups' names as ``--plan`` prints them), or ``"none"``."""
     text = str(text).strip()
     if text.lower() == "none":
         return {}
     out = {}
     for item in text.split(";"):
-        mu_text, eq, n_text = item.partition("=")
+        name, _, n_text = item.partition("=")
         try:
-            out[float(mu_text)] = int(n_text)
+            out[name.strip()] = int(n_text)
         except ValueError:
-            raise Invalid("MU=N items separated by ';' (0.1=5;0.5=4), or none") from None
+            raise Invalid("GROUP=N items separated by ';' (friction_mu0.1_omega3=5), "
+                          "or none") from None
     return out
 
 
 @dataclass(frozen=True)
-class ScanSeeds(Converter):
-    """``{mu: replicas}``: frictions of the scan that take more (or fewer) replicas than
-    ``seeds`` (:func:`define` checks that each is a friction of ``mus``)."""
+class GroupSeeds(Converter):
+    """``{group name: replicas}``: groups that take more (or fewer) replicas than their
+    default (``seeds``; ``experiment_seeds`` for the experiment's cell).  :func:`define`
+    checks that each name is a group of the design."""
 
     unit: str = ""
     pytype = dict
-    type_name = "table of friction -> replicas"
+    type_name = "table of group -> replicas"
 
     @property
     def phrase(self) -> str:
         """What is allowed, as an error message says it."""
-        return ("a table of frictions of --mus, each with a replica count in [1, 100] (on "
-                "the command line: 0.1=5;0.5=4, or none)")
+        return ("a table of the design's groups (as --plan names them), each with a "
+                "replica count in [1, 100] (on the command line: friction_mu0.1_omega3=5, "
+                "or none)")
 
     def convert(self, value: Any) -> dict:
-        """A checked ``{mu: replicas}``; raises :class:`~lammpsgran.converters.Invalid`
+        """A checked ``{name: replicas}``; raises :class:`~lammpsgran.converters.Invalid`
         naming the bad entry."""
-        if not isinstance(value, dict) or len(value) > 20:
+        if not isinstance(value, dict) or len(value) > 50:
             raise Invalid(self.phrase)
         out = {}
-        for mu, n in value.items():
+        for name, n in value.items():
+            if not isinstance(name, str) or not name:
+                raise Invalid(self.phrase, name)
             try:
-                m = in_range(0.0, 10.0, coerce=True).convert(mu)
-                out[m] = Integer(lo=1, hi=100).convert(n)
+                out[name] = Integer(lo=1, hi=100).convert(n)
             except Invalid:
-                raise Invalid(self.phrase, n, f"[{mu!r}]") from None
+                raise Invalid(self.phrase, n, f"[{name!r}]") from None
         return out
 
 
@@ -425,11 +429,12 @@ OPTIONS: tuple[Option, ...] = (
            "the friction scan of the grains at --scan-omega: MU=FRACTIONS items separated "
            "by ';', a comma list of frictions (each over --fractions), or none",
            quick={1.0: [0.80]}, parse=scan_text, metavar="SCAN"),
-    Option("scan_seeds", ScanSeeds(), {},
-           "replicas of some frictions of the scan instead of --seeds, MU=N items separated "
-           "by ';' (0.1=5: more packings where the transition sits at the densest fraction "
-           "the cell packs to, so that it is bracketed by the replicas), or none",
-           parse=seeds_text, metavar="MU=N"),
+    Option("group_seeds", GroupSeeds(), {},
+           "replicas of some groups instead of --seeds, GROUP=N items separated by ';', "
+           "the names as --plan prints them (friction_mu0.1_omega3=5: more packings where "
+           "a transition sits at the densest fraction the cell packs to; "
+           "rate_mu0.28_omega0.03=2: fewer of the dearest wheel), or none",
+           parse=seeds_text, metavar="GROUP=N"),
     Option("scan_omega", SPEED, 3.0, "the friction scan's wheel speed [rad/s]",
            quick=2.0, metavar="W"),
     Option("wall_mu", in_range(0.0, 10.0), 1.0,
@@ -515,7 +520,7 @@ class StudySpec:
     duration: float | None = None
     extend: int = 3
     mus: dict = field(default_factory=dict)
-    scan_seeds: dict = field(default_factory=dict)   # {mu: replicas} instead of seeds
+    group_seeds: dict = field(default_factory=dict)   # {group name: replicas}
     scan_omega: float = 3.0
     wall_mu: float = 1.0
     experiment: list = field(default_factory=list)
@@ -551,8 +556,7 @@ class StudySpec:
         ranked += [(2, -self.run_length(w), rate(w, self.rate_fractions or self.fractions))
                    for w in speeds[1:]]
         ranked += [(3, 0.0, Group(f"friction_mu{mu:g}_omega{w0:g}", "friction", SCENE, mu, w0,
-                                  tuple(fr or self.fractions),
-                                  self.scan_seeds.get(mu, self.seeds),
+                                  tuple(fr or self.fractions), self.seeds,
                                   self.run_length(w0), self.wall_mu, base))
                    for mu, fr in self.mus.items() if mu != MU_SEED]
         ranked += [(4, 1.0 / w, rate(w, self.slow_fractions_at(w), slow=True))
@@ -569,7 +573,8 @@ class StudySpec:
                                          "experiment", EXPERIMENT_SCENE, MU_SEED, w_exp,
                                          tuple(self.experiment), self.experiment_seeds,
                                          float(dur), self.wall_mu, own)))
-        return [g for *_, g in sorted(ranked, key=lambda item: item[:2])]
+        return [replace(g, seeds=self.group_seeds.get(g.name, g.seeds))
+                for *_, g in sorted(ranked, key=lambda item: item[:2])]
 
     def slow_fractions_at(self, omega: float) -> list:
         """The packing fractions of the slow wheel ``omega`` [rad/s]."""
@@ -626,13 +631,13 @@ def define(*, quick: bool = False, **given) -> StudySpec:
     if vals["duration"] is not None:
         vals["turns"] = None
     _check_slow_table(vals["slow_omegas"], vals["slow_fractions"], given.get("slow_fractions"))
-    odd = sorted(set(vals["scan_seeds"]) - (set(vals["mus"]) - {MU_SEED}))
-    if odd:
-        raise StudyOptionError("--scan-seeds", given.get("scan_seeds", vals["scan_seeds"]),
-                               "frictions of the scan's groups (--mus, other than the seed's "
-                               f"{MU_SEED:g}: its replicas are --seeds): "
-                               f"{odd[0]:g} is not one")
     spec = StudySpec(quick=quick, **vals)
+    names = [g.name for g in spec.groups()]
+    odd = [n for n in spec.group_seeds if n not in names]
+    if odd:
+        raise StudyOptionError("--group-seeds", given.get("group_seeds", spec.group_seeds),
+                               f"groups of the design ({', '.join(names)}): {odd[0]!r} is "
+                               "not one")
     check_scenes(spec)
     return spec
 
