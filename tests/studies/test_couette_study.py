@@ -516,3 +516,21 @@ def test_extension_due_adds_one_length_at_a_time():
     assert runs.extension_due(g, {"steady_reached": False, "duration": 3 * base}, 2) is None
     assert runs.extension_due(g, {"steady_reached": False, "duration": base}, 0) is None
     assert define().extend == 3 and define(quick=True).extend == 0
+
+
+def test_a_runs_wall_time_counts_its_segments():
+    """A run stopped in its continuation: its finished segment's time plus the stopped one's
+    (the manifest's own wall_time is the stopped segment's alone); a finished run: the sum of
+    its segments."""
+    from lammpsgran.rundir.manifest import Manifest, Segment
+    from lammpsgran.studies.couette.analysis import run_wall_time
+    first = Segment(started="t0", from_step=0, engine="lammps", to_step=100, wall_time=1942.8,
+                    status="ok")
+    stopped = Manifest(engine="lammps", status="interrupted", wall_time=40.7,
+                       segments=[first, Segment(started="t1", from_step=100,
+                                                engine="lammps")])
+    assert run_wall_time(stopped) == pytest.approx(1983.5)
+    second = Segment(started="t1", from_step=100, engine="lammps", to_step=200,
+                     wall_time=692.0, status="ok")
+    done = Manifest(engine="lammps", status="ok", wall_time=2634.8, segments=[first, second])
+    assert run_wall_time(done) == pytest.approx(2634.8)

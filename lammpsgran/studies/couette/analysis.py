@@ -27,7 +27,8 @@ import numpy as np
 
 from lammpsgran.plotting import write_json
 
-ANALYSIS_VERSION = 2      # 1: lammpsgran 0.1's kinetic-energy steadiness; 2: issue 31's
+ANALYSIS_VERSION = 3      # 1: lammpsgran 0.1's kinetic-energy steadiness; 2: issue 31's;
+                          # 3: a stopped continuation's wall time counts the run's segments
 G2_FRAMES = 3
 
 
@@ -44,6 +45,19 @@ def _plain(v):
 def _run(rundir):
     from lammpsgran.rundir.reader import Run
     return Run(rundir)
+
+
+def run_wall_time(m) -> float:
+    """A run's wall time [s] over its segments: every segment that ended with its time
+    recorded, plus the stopped one's where the run was stopped in a continuation (the
+    manifest's own ``wall_time`` is then that segment's alone, up to its last heartbeat).
+    A segment killed without a record (a worker stopped before it wrote one) is not
+    counted, so this is a lower bound for a run resumed after such a stop."""
+    done = sum(float(sg.wall_time) for sg in m.segments if sg.wall_time)
+    last = m.segments[-1] if m.segments else None
+    if last is not None and not last.wall_time and m.wall_time:
+        return done + float(m.wall_time)
+    return done if done > 0 else float(m.wall_time or 0.0)
 
 
 def analyze_point(rundir) -> dict:
@@ -77,7 +91,7 @@ def analyze_point(rundir) -> dict:
            "wall_mu": float(wall.get("mu", scene.contact.mu)),
            "kn": kn, "seed": int(scene.particles.seed), "rho_2d": rho_2d,
            "n_free": int(m.n_free), "n_atoms": int(m.n_atoms),
-           "wall_time": float(m.wall_time or 0.0), "dt": float(m.dt),
+           "wall_time": run_wall_time(m), "dt": float(m.dt),
            "duration": float(m.duration or 0.0), "steps": int(m.steps or 0),
            "settle": m.notes.get("settle", {}), "dt_rule": str(m.notes.get("dt_rule", "")),
            "t_steady": st.t_start, "steady_reached": bool(st.reached),
