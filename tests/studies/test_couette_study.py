@@ -110,9 +110,10 @@ def test_a_moved_study_reads_its_runs_where_they_are(quick, tmp_path):
     assert cache.is_file()
     moved = tmp_path / "elsewhere" / src.name
     shutil.copytree(src, moved)           # copy2 keeps the manifest's mtime: the cache holds
+    written = cache.stat().st_mtime_ns
     point = analysis.analyze_cached(moved, cache)
+    assert cache.stat().st_mtime_ns == written     # read from the cache, not analysed again
     assert point["rundir"] == str(moved)
-    assert json.loads(cache.read_text())["_manifest_mtime_ns"] == point["_manifest_mtime_ns"]
 
 
 @pytest.mark.lammps

@@ -123,23 +123,32 @@ def words_or(parse: Callable, *words: str) -> Callable:
     return inner
 
 
+def keyed_items(text: str, key: Callable, value: Callable, phrase: str) -> dict:
+    """``"K=V;K=V"`` as ``{key(K): value(V)}``; a key or value its converter refuses with
+    ValueError raises :class:`~lammpsgran.converters.Invalid` with ``phrase`` (the converters'
+    own Invalid, e.g. :func:`fractions_text`'s, passes through)."""
+    out = {}
+    for item in str(text).strip().split(";"):
+        k_text, _, v_text = item.partition("=")
+        try:
+            out[key(k_text)] = value(v_text)
+        except ValueError:
+            raise Invalid(phrase) from None
+    return out
+
+
 def scan_text(text: str) -> dict:
     """``"0.1,0.5"`` (each friction over ``fractions``) or ``"0.1=0.8:0.85:6;0.5=0.78,0.8"``
     (``MU=FRACTIONS`` items separated by ``;``), or ``"none"``."""
     text = str(text).strip()
     if text.lower() == "none":
         return {}
-    out = {}
-    items = text.split(";") if "=" in text else text.split(",")
-    for item in items:
-        mu_text, _, frac = item.partition("=")
-        try:
-            mu = float(mu_text)
-        except ValueError:
-            raise Invalid("frictions as a comma list (0.1,0.5,0.8,1) or MU=FRACTIONS items "
-                          "separated by ';' (0.1=0.8:0.85:6;0.5=0.78,0.8), or none") from None
-        out[mu] = fractions_text(frac) if frac.strip() else None
-    return out
+    phrase = ("frictions as a comma list (0.1,0.5,0.8,1) or MU=FRACTIONS items separated "
+              "by ';' (0.1=0.8:0.85:6;0.5=0.78,0.8), or none")
+    if "=" not in text:
+        return keyed_items(text.replace(",", ";"), float, lambda v: None, phrase)
+    return keyed_items(text, float, lambda v: fractions_text(v) if v.strip() else None,
+                       phrase)
 
 
 # ---------------------------------------------------------------------------- converters
@@ -147,6 +156,7 @@ FRACTION = in_range(*FRACTION_RANGE)
 FRACTIONS = ListOf(item=FRACTION, max_len=100)
 SPEED = positive_real(1000.0).with_unit("rad/s")
 SPEEDS = ListOf(item=positive_real(1000.0), max_len=20, unit="rad/s")
+REPLICAS = Integer(lo=1, hi=100)
 
 
 def slow_text(text: str):
@@ -156,16 +166,9 @@ def slow_text(text: str):
     text = str(text).strip()
     if "=" not in text:
         return fractions_text(text)
-    out = {}
-    for item in text.split(";"):
-        w_text, _, frac = item.partition("=")
-        try:
-            w = float(w_text)
-        except ValueError:
-            raise Invalid("packing fractions as a comma list (0.825,0.8275) or OMEGA=FRACTIONS "
-                          "items separated by ';' (0.3=0.825,0.8275;0.1=0.8275)") from None
-        out[w] = fractions_text(frac)
-    return out
+    return keyed_items(text, float, fractions_text,
+                       "packing fractions as a comma list (0.825,0.8275) or OMEGA=FRACTIONS "
+                       "items separated by ';' (0.3=0.825,0.8275;0.1=0.8275)")
 
 
 def seeds_text(text: str) -> dict:
@@ -174,15 +177,8 @@ def seeds_text(text: str) -> dict:
     text = str(text).strip()
     if text.lower() == "none":
         return {}
-    out = {}
-    for item in text.split(";"):
-        name, _, n_text = item.partition("=")
-        try:
-            out[name.strip()] = int(n_text)
-        except ValueError:
-            raise Invalid("GROUP=N items separated by ';' (friction_mu0.1_omega3=5), "
-                          "or none") from None
-    return out
+    return keyed_items(text, str.strip, int,
+                       "GROUP=N items separated by ';' (friction_mu0.1_omega3=5), or none")
 
 
 @dataclass(frozen=True)
@@ -212,7 +208,7 @@ class GroupSeeds(Converter):
             if not isinstance(name, str) or not name:
                 raise Invalid(self.phrase, name)
             try:
-                out[name] = Integer(lo=1, hi=100).convert(n)
+                out[name] = REPLICAS.convert(n)
             except Invalid:
                 raise Invalid(self.phrase, n, f"[{name!r}]") from None
         return out
@@ -243,7 +239,7 @@ class SlowFractions(Converter):
             out = {}
             for w, fr in value.items():
                 try:
-                    speed = positive_real(1000.0).convert(w)
+                    speed = SPEED.convert(w)
                 except Invalid:
                     raise Invalid(self.phrase, w, f"[{w!r}]") from None
                 try:
@@ -414,7 +410,7 @@ OPTIONS: tuple[Option, ...] = (
            "packing fractions of the slow wheels (the densest): one comma list for every "
            "slow wheel, or OMEGA=FRACTIONS items separated by ';', each slow wheel its own "
            "(0.3=0.825,0.8275;0.1=0.8275)", quick=[0.80], parse=slow_text, metavar="PHIS"),
-    Option("seeds", Integer(lo=1, hi=100), 3, "replicas (independent packings) per point",
+    Option("seeds", REPLICAS, 3, "replicas (independent packings) per point",
            quick=2, metavar="N"),
     Option("turns", positive_real(1000.0), 3.0,
            "wheel turns per run (3: Omega t_end = 6 pi); --duration replaces it",
@@ -446,7 +442,7 @@ OPTIONS: tuple[Option, ...] = (
            "packing fractions of the experiment's cell (couette-howell), or none",
            quick=[0.80], flag="--experiment-fractions",
            parse=words_or(fractions_text, "none"), metavar="PHIS"),
-    Option("experiment_seeds", Integer(lo=1, hi=100), 2,
+    Option("experiment_seeds", REPLICAS, 2,
            "replicas per experiment-cell point", quick=1, metavar="N"),
     Option("experiment_duration", positive_real(1e6), None,
            "seconds of shear per experiment-cell run (default as --turns / --duration)",

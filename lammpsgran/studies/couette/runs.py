@@ -218,8 +218,9 @@ def _stopped(session, out, groups, timing, reused, n_runs, t0, jobs=()):
     timing.setdefault("runs_s", time.perf_counter() - t0)
     timing["total_s"] = time.perf_counter() - t0
     timing["interrupted"] = True
-    record_session(out, timing, reused, _finished(out, groups))
-    return sw.SweepInterrupted(_finished(out, groups), n_runs, out, signal=_STOPPED_BY["name"])
+    finished = _finished(out, groups)
+    record_session(out, timing, reused, finished)
+    return sw.SweepInterrupted(finished, n_runs, out, signal=_STOPPED_BY["name"])
 
 
 def _extend_unsteady(out, spec, session, done, caches, points, timing, reused, n_runs, say,
@@ -389,18 +390,18 @@ def run_study(out, spec: StudySpec | None = None, *, workers: int | None = None,
              "points": points, "g2": g2, "stress_optic": C, "missing": missing,
              "expected": len(expected_points(groups)), "timing": timing,
              "sessions": [*logged_sessions(out), session_row(timing, reused,
-                                                              _finished(out, groups))]}
+                                                              len(done))]}
     results = compute(study)
     timing["results_s"] = time.perf_counter() - t1
     results["wall_time"] = wall_time(study["sessions"][:-1]
-                                     + [session_row(timing, reused, _finished(out, groups))])
+                                     + [session_row(timing, reused, len(done))])
     write_json(out / STUDY_JSON, results)
     t1 = time.perf_counter()
     if write_page is not None:
         write_page(results, out)
     timing["report_s"] = time.perf_counter() - t1
     timing["total_s"] = time.perf_counter() - t0
-    sessions = record_session(out, timing, reused, _finished(out, groups))
+    sessions = record_session(out, timing, reused, len(done))
     # study.json gets this session's page time too (the page itself cannot quote it)
     results["wall_time"] = wall_time(sessions)
     results["sessions"] = sessions
